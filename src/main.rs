@@ -1,0 +1,225 @@
+//! The `morphwatt` command line.
+
+use clap::{Parser, Subcommand, ValueEnum};
+use morphwatt::mesh::{generate, Format, LoadOptions, Mesh};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "morphwatt", version, about = "Morph, slice and estimate the print energy of soft, biomimetic meshes")]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Load a mesh, validate it and print its measures.
+    Inspect {
+        /// Mesh file (STL binary/ASCII, OBJ, OFF; told by content).
+        mesh: PathBuf,
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+        /// Keep the file's vertices as they are (no welding; STL is always welded).
+        #[arg(long)]
+        keep_vertices: bool,
+    },
+    /// Convert a mesh between formats (by the output's extension), optionally
+    /// midpoint-subdivided N times (4^N faces per face; area and volume unchanged).
+    Convert {
+        /// Input mesh.
+        input: PathBuf,
+        /// Output mesh (.stl binary, .obj, .off).
+        output: PathBuf,
+        /// Write ASCII STL instead of binary.
+        #[arg(long)]
+        ascii: bool,
+        /// Subdivision passes.
+        #[arg(long, default_value_t = 0)]
+        subdivide: u32,
+        /// Keep the file's vertices as they are (no welding).
+        #[arg(long)]
+        keep_vertices: bool,
+    },
+    /// Write an analytic test shape (known volume and area).
+    Generate {
+        /// Shape.
+        shape: Shape,
+        /// Output mesh (.stl, .obj, .off).
+        output: PathBuf,
+        /// Size (mm): box sides "a,b,c"; sphere "r"; torus "R,r".
+        #[arg(long, value_delimiter = ',', default_values_t = [10.0])]
+        size: Vec<f64>,
+        /// Resolution: segments around (sphere, torus).
+        #[arg(long, default_value_t = 64)]
+        segments: u32,
+        /// Write ASCII STL instead of binary.
+        #[arg(long)]
+        ascii: bool,
+    },
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Shape {
+    Box,
+    Sphere,
+    Torus,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli.cmd) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("morphwatt: error: {e}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+fn out_format(path: &std::path::Path, ascii: bool) -> Option<Format> {
+    match Format::from_extension(path) {
+        Some(Format::Stl) if ascii => Some(Format::StlAscii),
+        f => f,
+    }
+}
+
+fn run(cmd: Cmd) -> morphwatt::Result<()> {
+    match cmd {
+        Cmd::Inspect {
+            mesh,
+            json,
+            keep_vertices,
+        } => {
+            let m = Mesh::load(&mesh, LoadOptions { weld: !keep_vertices })?;
+            inspect(&mesh, &m, json);
+            Ok(())
+        }
+        Cmd::Convert {
+            input,
+            output,
+            ascii,
+            subdivide,
+            keep_vertices,
+        } => {
+            let mut m = Mesh::load(&input, LoadOptions { weld: !keep_vertices })?;
+            for _ in 0..subdivide {
+                m = generate::subdivide(&m);
+            }
+            m.save(&output, out_format(&output, ascii))
+        }
+        Cmd::Generate {
+            shape,
+            output,
+            size,
+            segments,
+            ascii,
+        } => {
+            let need = |n: usize| -> morphwatt::Result<()> {
+                if size.len() != n || size.iter().any(|s| !s.is_finite() || *s <= 0.0) {
+                    return Err(morphwatt::Error::InvalidArgument(format!(
+                        "--size needs {n} positive value(s), got {size:?}"
+                    )));
+                }
+                Ok(())
+            };
+            let m = match shape {
+                Shape::Box => {
+                    need(3)?;
+                    generate::cuboid([size[0], size[1], size[2]], [0.0; 3])
+                }
+                Shape::Sphere => {
+                    need(1)?;
+                    generate::uv_sphere(size[0], segments.max(6) / 2, segments.max(6))
+                }
+                Shape::Torus => {
+                    need(2)?;
+                    if size[1] >= size[0] {
+                        return Err(morphwatt::Error::InvalidArgument("torus needs R > r".into()));
+                    }
+                    generate::torus(size[0], size[1], segments.max(3), (segments / 2).max(3))
+                }
+            };
+            m.save(&output, out_format(&output, ascii))
+        }
+    }
+}
+
+fn inspect(path: &std::path::Path, m: &Mesh, json: bool) {
+    let v = m.validation();
+    let s = m.measures();
+    if json {
+        let out = serde_json::json!({
+            "file": path.display().to_string(),
+            "vertices": v.vertices,
+            "faces": v.faces,
+            "watertight": v.watertight,
+            "manifold": v.manifold,
+            "consistently_oriented": v.consistently_oriented,
+            "inward": v.inward,
+            "area": s.area,
+            "volume": s.volume,
+            "centroid": s.centroid,
+            "centroid_is_volumetric": s.centroid_is_volumetric,
+            "aabb": { "min": s.aabb.min, "max": s.aabb.max },
+            "diagonal": s.diagonal,
+            "obb": { "center": s.obb.center, "extents": s.obb.extents, "axes": s.obb.axes, "volume": s.obb.volume },
+            "cog_ratio": s.cog_ratio,
+            "extent_ratio": s.extent_ratio,
+            "validation": v,
+            "problems": v.problems(),
+        });
+        println!("{}", serde_json::to_string_pretty(&out).expect("JSON of plain numbers"));
+        return;
+    }
+    let yn = |b: bool| if b { "yes" } else { "no" };
+    let p3 = |a: [f64; 3]| format!("{:.6}, {:.6}, {:.6}", a[0], a[1], a[2]);
+    println!("{}", path.display());
+    let rows: Vec<(&str, String)> = vec![
+        ("vertices", v.vertices.to_string()),
+        ("faces", v.faces.to_string()),
+        ("edges", v.edges.to_string()),
+        ("components", v.components.to_string()),
+        ("euler characteristic", v.euler_characteristic.to_string()),
+        ("watertight", yn(v.watertight).into()),
+        ("manifold", yn(v.manifold).into()),
+        ("consistently oriented", yn(v.consistently_oriented).into()),
+        ("inward facing", yn(v.inward).into()),
+        ("area", format!("{:.6}", s.area)),
+        ("volume", format!("{:.6}", s.volume)),
+        (
+            if s.centroid_is_volumetric { "centroid (volume)" } else { "centroid (surface)" },
+            p3(s.centroid),
+        ),
+        ("aabb min", p3(s.aabb.min)),
+        ("aabb max", p3(s.aabb.max)),
+        ("aabb diagonal", format!("{:.6}", s.diagonal)),
+        ("obb centre", p3(s.obb.center)),
+        ("obb extents", p3(s.obb.extents)),
+        ("obb volume", format!("{:.6}", s.obb.volume)),
+        (
+            "centre of gravity in aabb",
+            format!(
+                "{:.4}%, {:.4}%, {:.4}%",
+                100.0 * s.cog_ratio[0],
+                100.0 * s.cog_ratio[1],
+                100.0 * s.cog_ratio[2]
+            ),
+        ),
+        (
+            "aabb side ratio",
+            format!("{:.4} : {:.4} : {:.4}", s.extent_ratio[0], s.extent_ratio[1], s.extent_ratio[2]),
+        ),
+    ];
+    for (k, val) in rows {
+        println!("  {k:<28} {val}");
+    }
+    let problems = v.problems();
+    if !problems.is_empty() {
+        println!("  problems:");
+        for p in problems {
+            println!("    - {p}");
+        }
+    }
+}

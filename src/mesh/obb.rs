@@ -1,0 +1,346 @@
+//! Oriented bounding box: the paper's OBB, "the bounding box with the minimum
+//! volume" (section 4.1).
+//!
+//! Method (a hull-based search, then a local refinement):
+//! 1. the convex hull of the points (`chull`; large inputs are split into blocks
+//!    whose hulls are computed in parallel, then the hull of the hull vertices);
+//! 2. candidate orientations: the three principal axes of the hull's surface
+//!    (area-weighted covariance, so the sampling density of the mesh does not
+//!    bias it), and one per distinct hull face normal. For a candidate normal the
+//!    hull is projected on the orthogonal plane and the minimum-area enclosing
+//!    rectangle is found exactly by rotating calipers over the 2D hull's edges
+//!    (Freeman and Shapira 1975), giving a box with one face flush with that
+//!    hull face;
+//! 3. the smallest candidate box is refined by coordinate descent over small
+//!    rotations about its own axes (steps from 2 degrees down to 1e-4 degrees).
+//!
+//! The result is exact when a minimal box has a face flush with a hull face
+//! (always true in 2D, and for most shapes in 3D; O'Rourke's exact algorithm only
+//! requires two adjacent faces flush with hull *edges*), and is never larger than
+//! the PCA box. Degenerate inputs (all points on a plane, a line or a point) get a
+//! box with zero extents along the missing directions.
+
+use nalgebra::{Matrix3, Vector3};
+use rayon::prelude::*;
+use serde::Serialize;
+
+/// An oriented box.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Obb {
+    /// Centre (file units).
+    pub center: [f64; 3],
+    /// Unit axes, one per row, right-handed, sorted by decreasing extent.
+    pub axes: [[f64; 3]; 3],
+    /// Full side lengths along `axes` (not half-lengths), decreasing.
+    pub extents: [f64; 3],
+    /// `extents[0] * extents[1] * extents[2]`.
+    pub volume: f64,
+}
+
+type V3 = Vector3<f64>;
+
+/// Hull vertices of `points` (all points when a hull cannot be formed).
+fn hull_points(points: &[[f64; 3]]) -> (Vec<V3>, Vec<[usize; 3]>) {
+    let as_vecs = |ps: &[[f64; 3]]| ps.iter().map(|p| p.to_vec()).collect::<Vec<_>>();
+    let hull_of = |ps: Vec<Vec<f64>>| -> Option<(Vec<Vec<f64>>, Vec<usize>)> {
+        chull::ConvexHullWrapper::try_new(&ps, None).ok().map(|h| h.vertices_indices())
+    };
+    const CHUNK: usize = 20_000;
+    let mut pts: Vec<Vec<f64>> = if points.len() > 2 * CHUNK {
+        points
+            .par_chunks(CHUNK)
+            .flat_map_iter(|c| match hull_of(as_vecs(c)) {
+                Some((v, _)) => v,
+                None => as_vecs(c),
+            })
+            .collect()
+    } else {
+        as_vecs(points)
+    };
+    match hull_of(std::mem::take(&mut pts)) {
+        Some((v, idx)) => (
+            v.iter().map(|p| V3::new(p[0], p[1], p[2])).collect(),
+            idx.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect(),
+        ),
+        None => (points.iter().map(|p| V3::new(p[0], p[1], p[2])).collect(), Vec::new()),
+    }
+}
+
+/// Extents of `pts` along the rows of `r`: (min, max) per axis.
+fn span(pts: &[V3], r: &Matrix3<f64>) -> ([f64; 3], [f64; 3]) {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in pts {
+        let q = r * p;
+        for i in 0..3 {
+            lo[i] = lo[i].min(q[i]);
+            hi[i] = hi[i].max(q[i]);
+        }
+    }
+    (lo, hi)
+}
+
+fn volume_of(pts: &[V3], r: &Matrix3<f64>) -> f64 {
+    let (lo, hi) = span(pts, r);
+    (hi[0] - lo[0]) * (hi[1] - lo[1]) * (hi[2] - lo[2])
+}
+
+/// An orthonormal basis with `n` as third row.
+fn frame(n: V3) -> Matrix3<f64> {
+    let n = n.normalize();
+    let a = if n.x.abs() < 0.9 { V3::x() } else { V3::y() };
+    let u = n.cross(&a).normalize();
+    let w = n.cross(&u);
+    Matrix3::from_rows(&[u.transpose(), w.transpose(), n.transpose()])
+}
+
+/// 2D convex hull (Andrew's monotone chain), counter-clockwise.
+fn hull2(mut p: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
+    p.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    p.dedup();
+    if p.len() < 3 {
+        return p;
+    }
+    let cr = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
+    let mut h: Vec<[f64; 2]> = Vec::with_capacity(2 * p.len());
+    // Lower hull, then upper hull; `floor` keeps the upper pass off the lower one.
+    for (pass, floor) in [(0, 2usize), (1, 0)] {
+        let floor = if pass == 0 { floor } else { h.len() + 1 };
+        let iter: Box<dyn Iterator<Item = &[f64; 2]>> = if pass == 0 {
+            Box::new(p.iter())
+        } else {
+            Box::new(p.iter().rev().skip(1))
+        };
+        for &q in iter {
+            while h.len() >= floor && cr(h[h.len() - 2], h[h.len() - 1], q) <= 0.0 {
+                h.pop();
+            }
+            h.push(q);
+        }
+    }
+    h.pop();
+    h
+}
+
+/// Minimum-area rectangle around a convex polygon: the angle of its first side.
+fn min_rect_angle(h: &[[f64; 2]]) -> f64 {
+    if h.len() < 3 {
+        return match h {
+            [a, b] => (b[1] - a[1]).atan2(b[0] - a[0]),
+            _ => 0.0,
+        };
+    }
+    let mut best = (f64::INFINITY, 0.0);
+    for i in 0..h.len() {
+        let a = h[i];
+        let b = h[(i + 1) % h.len()];
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        let l = (dx * dx + dy * dy).sqrt();
+        if l == 0.0 {
+            continue;
+        }
+        let (ux, uy) = (dx / l, dy / l);
+        let (mut lo_u, mut hi_u, mut hi_v) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
+        for q in h {
+            let (rx, ry) = (q[0] - a[0], q[1] - a[1]);
+            let su = rx * ux + ry * uy;
+            let sv = -rx * uy + ry * ux;
+            lo_u = lo_u.min(su);
+            hi_u = hi_u.max(su);
+            hi_v = hi_v.max(sv.abs());
+        }
+        let area = (hi_u - lo_u) * hi_v;
+        if area < best.0 {
+            best = (area, uy.atan2(ux));
+        }
+    }
+    best.1
+}
+
+/// The box for a candidate normal `n`: rotating calipers in the plane ⟂ n.
+fn box_for_normal(pts: &[V3], n: V3) -> Matrix3<f64> {
+    let f = frame(n);
+    let p2: Vec<[f64; 2]> = pts
+        .iter()
+        .map(|p| {
+            let q = f * p;
+            [q.x, q.y]
+        })
+        .collect();
+    let t = min_rect_angle(&hull2(p2));
+    let (s, c) = t.sin_cos();
+    let u = f.row(0).transpose() * c + f.row(1).transpose() * s;
+    let w = f.row(2).transpose().cross(&u);
+    Matrix3::from_rows(&[u.transpose(), w.transpose(), f.row(2).clone_owned()])
+}
+
+fn rot(axis: usize, a: f64) -> Matrix3<f64> {
+    let (s, c) = a.sin_cos();
+    match axis {
+        0 => Matrix3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c),
+        1 => Matrix3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c),
+        _ => Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0),
+    }
+}
+
+/// The oriented bounding box of `points` (see the module docs).
+pub fn obb(points: &[[f64; 3]]) -> Obb {
+    if points.is_empty() {
+        return Obb {
+            center: [0.0; 3],
+            axes: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+            extents: [0.0; 3],
+            volume: 0.0,
+        };
+    }
+    let (hull, tris) = hull_points(points);
+    // Area-weighted covariance of the hull surface (vertex covariance if no hull).
+    let mut cov = Matrix3::zeros();
+    let mut mean = V3::zeros();
+    if !tris.is_empty() {
+        let mut total = 0.0;
+        for t in &tris {
+            let (a, b, c) = (hull[t[0]], hull[t[1]], hull[t[2]]);
+            let ar = 0.5 * (b - a).cross(&(c - a)).norm();
+            total += ar;
+            mean += ar * (a + b + c) / 3.0;
+        }
+        mean /= total.max(f64::MIN_POSITIVE);
+        for t in &tris {
+            let (a, b, c) = (hull[t[0]] - mean, hull[t[1]] - mean, hull[t[2]] - mean);
+            let ar = 0.5 * (b - a).cross(&(c - a)).norm();
+            // Exact second moment of a triangle: (sum of outer products + outer of sum) / 12.
+            let s = a + b + c;
+            cov += ar / 12.0 * (a * a.transpose() + b * b.transpose() + c * c.transpose() + s * s.transpose());
+        }
+    } else {
+        for p in &hull {
+            mean += p;
+        }
+        mean /= hull.len() as f64;
+        for p in &hull {
+            let d = p - mean;
+            cov += d * d.transpose();
+        }
+    }
+    let eig = cov.symmetric_eigen();
+    let mut best_r = eig.eigenvectors.transpose();
+    let mut best_v = volume_of(&hull, &best_r);
+    // Candidate normals: PCA axes and distinct hull face normals.
+    let mut normals: Vec<V3> = (0..3).map(|i| eig.eigenvectors.column(i).clone_owned()).collect();
+    let mut seen = hashbrown::HashSet::new();
+    for t in &tris {
+        let (a, b, c) = (hull[t[0]], hull[t[1]], hull[t[2]]);
+        let n = (b - a).cross(&(c - a));
+        let l = n.norm();
+        if l == 0.0 {
+            continue;
+        }
+        let mut n = n / l;
+        // n and -n give the same box.
+        if n.x < 0.0 || (n.x == 0.0 && (n.y < 0.0 || (n.y == 0.0 && n.z < 0.0))) {
+            n = -n;
+        }
+        let key = ((n.x * 1e6).round() as i64, (n.y * 1e6).round() as i64, (n.z * 1e6).round() as i64);
+        if seen.insert(key) {
+            normals.push(n);
+        }
+    }
+    if let Some((v, r)) = normals
+        .par_iter()
+        .map(|&n| {
+            let r = box_for_normal(&hull, n);
+            (volume_of(&hull, &r), r)
+        })
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+    {
+        if v < best_v {
+            best_v = v;
+            best_r = r;
+        }
+    }
+    // Local refinement by small rotations about the box's own axes.
+    let mut step = 2.0f64.to_radians();
+    while step > 1e-6 {
+        let mut improved = false;
+        for axis in 0..3 {
+            for sgn in [1.0, -1.0] {
+                let r = rot(axis, sgn * step) * best_r;
+                let v = volume_of(&hull, &r);
+                if v < best_v * (1.0 - 1e-15) {
+                    best_v = v;
+                    best_r = r;
+                    improved = true;
+                }
+            }
+        }
+        if !improved {
+            step *= 0.5;
+        }
+    }
+    let (lo, hi) = span(&hull, &best_r);
+    let mut order = [0usize, 1, 2];
+    let ext = [hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]];
+    order.sort_by(|&a, &b| ext[b].total_cmp(&ext[a]));
+    let mid = V3::new(0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.5 * (lo[2] + hi[2]));
+    let center = best_r.transpose() * mid;
+    let mut axes = [[0.0; 3]; 3];
+    for (k, &i) in order.iter().enumerate() {
+        let a = best_r.row(i);
+        axes[k] = [a[0], a[1], a[2]];
+    }
+    // Right-handed: third axis = first x second.
+    let a0 = V3::from(axes[0]);
+    let a1 = V3::from(axes[1]);
+    let a2 = a0.cross(&a1);
+    axes[2] = [a2.x, a2.y, a2.z];
+    let extents = [ext[order[0]], ext[order[1]], ext[order[2]]];
+    Obb {
+        center: [center.x, center.y, center.z],
+        axes,
+        extents,
+        volume: extents[0] * extents[1] * extents[2],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rotated_box(dims: [f64; 3], r: Matrix3<f64>, t: V3) -> Vec<[f64; 3]> {
+        let mut out = Vec::new();
+        for i in 0..8 {
+            let p = V3::new(
+                if i & 1 == 0 { -0.5 } else { 0.5 } * dims[0],
+                if i & 2 == 0 { -0.5 } else { 0.5 } * dims[1],
+                if i & 4 == 0 { -0.5 } else { 0.5 } * dims[2],
+            );
+            let q = r * p + t;
+            out.push([q.x, q.y, q.z]);
+        }
+        out
+    }
+
+    #[test]
+    fn recovers_a_rotated_box() {
+        let r = rot(2, 0.3) * rot(0, 0.7) * rot(1, -0.2);
+        let pts = rotated_box([4.0, 2.0, 1.0], r, V3::new(3.0, -1.0, 2.0));
+        let b = obb(&pts);
+        assert!((b.volume - 8.0).abs() < 1e-9, "{b:?}");
+        for (e, w) in b.extents.iter().zip([4.0, 2.0, 1.0]) {
+            assert!((e - w).abs() < 1e-9);
+        }
+        for (c, w) in b.center.iter().zip([3.0, -1.0, 2.0]) {
+            assert!((c - w).abs() < 1e-9);
+        }
+        let a = r.column(0);
+        let dotp = a[0] * b.axes[0][0] + a[1] * b.axes[0][1] + a[2] * b.axes[0][2];
+        assert!((dotp.abs() - 1.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn hull2_of_square_with_inner_point() {
+        let h = hull2(vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [0.5, 0.5], [0.5, 0.0]]);
+        assert_eq!(h.len(), 4);
+    }
+}
