@@ -2,11 +2,12 @@
 //! volume" (section 4.1).
 //!
 //! Method (a hull-based search, then a local refinement):
-//! 1. the convex hull of the points (`chull`; large inputs are split into blocks
+//! 1. the convex hull of the points (`parry3d`; large inputs are split into blocks
 //!    whose hulls are computed in parallel, then the hull of the hull vertices);
 //! 2. candidate orientations: the three principal axes of the hull's surface
 //!    (area-weighted covariance, so the sampling density of the mesh does not
-//!    bias it), and one per distinct hull face normal. For a candidate normal the
+//!    bias it), and the normals of the 256 distinct hull face planes of largest
+//!    area (coplanar facets merge). For a candidate normal the
 //!    hull is projected on the orthogonal plane and the minimum-area enclosing
 //!    rectangle is found exactly by rotating calipers over the 2D hull's edges
 //!    (Freeman and Shapira 1975), giving a box with one face flush with that
@@ -39,31 +40,71 @@ pub struct Obb {
 
 type V3 = Vector3<f64>;
 
-/// Hull vertices of `points` (all points when a hull cannot be formed).
-fn hull_points(points: &[[f64; 3]]) -> (Vec<V3>, Vec<[usize; 3]>) {
-    let as_vecs = |ps: &[[f64; 3]]| ps.iter().map(|p| p.to_vec()).collect::<Vec<_>>();
-    let hull_of = |ps: Vec<Vec<f64>>| -> Option<(Vec<Vec<f64>>, Vec<usize>)> {
-        chull::ConvexHullWrapper::try_new(&ps, None).ok().map(|h| h.vertices_indices())
-    };
-    const CHUNK: usize = 20_000;
-    let mut pts: Vec<Vec<f64>> = if points.len() > 2 * CHUNK {
+/// Convex hull of `points` (parry3d): vertices and triangles. Large inputs are
+/// split into blocks whose hulls are taken in parallel; the hull of the blocks'
+/// hull vertices is the hull of all. `None` for degenerate (flat) inputs.
+fn hull_points(points: &[[f64; 3]]) -> Option<(Vec<V3>, Vec<[usize; 3]>)> {
+    use parry3d_f64::math::Vector3 as P;
+    let to_p = |ps: &[[f64; 3]]| ps.iter().map(|p| P::new(p[0], p[1], p[2])).collect::<Vec<_>>();
+    const CHUNK: usize = 1 << 16;
+    let pts: Vec<P> = if points.len() > 2 * CHUNK {
         points
             .par_chunks(CHUNK)
-            .flat_map_iter(|c| match hull_of(as_vecs(c)) {
-                Some((v, _)) => v,
-                None => as_vecs(c),
+            .flat_map_iter(|c| {
+                let ps = to_p(c);
+                match parry3d_f64::transformation::try_convex_hull(&ps) {
+                    Ok((v, _)) => v,
+                    Err(_) => ps,
+                }
             })
             .collect()
     } else {
-        as_vecs(points)
+        to_p(points)
     };
-    match hull_of(std::mem::take(&mut pts)) {
-        Some((v, idx)) => (
-            v.iter().map(|p| V3::new(p[0], p[1], p[2])).collect(),
-            idx.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect(),
-        ),
-        None => (points.iter().map(|p| V3::new(p[0], p[1], p[2])).collect(), Vec::new()),
+    let (v, f) = parry3d_f64::transformation::try_convex_hull(&pts).ok()?;
+    if f.is_empty() {
+        return None;
     }
+    Some((
+        v.iter().map(|p| V3::new(p.x, p.y, p.z)).collect(),
+        f.iter().map(|t| [t[0] as usize, t[1] as usize, t[2] as usize]).collect(),
+    ))
+}
+
+/// Normals closer than this (unit vectors) count as one plane in [`corners`].
+const CORNER_TOLERANCE: f64 = 1e-5;
+
+/// Hull vertices that are corners: a vertex inside a flat region of the hull
+/// (all its faces share one normal, to [`CORNER_TOLERANCE`]) cannot touch a box
+/// without a corner touching too, so the search runs over corners only; the
+/// final extents are measured over every hull vertex, so the box still
+/// encloses all points exactly.
+fn corners(hull: &[V3], tris: &[[usize; 3]]) -> Vec<V3> {
+    let mut first: Vec<Option<V3>> = vec![None; hull.len()];
+    let mut corner = vec![false; hull.len()];
+    for t in tris {
+        let n = (hull[t[1]] - hull[t[0]]).cross(&(hull[t[2]] - hull[t[0]]));
+        let l = n.norm();
+        if l == 0.0 {
+            continue;
+        }
+        let n = n / l;
+        for &i in t {
+            match first[i] {
+                None => first[i] = Some(n),
+                Some(m) => {
+                    if (m - n).norm() > CORNER_TOLERANCE {
+                        corner[i] = true
+                    }
+                }
+            }
+        }
+    }
+    hull.iter()
+        .zip(&corner)
+        .filter(|(_, &c)| c)
+        .map(|(p, _)| *p)
+        .collect()
 }
 
 /// Extents of `pts` along the rows of `r`: (min, max) per axis.
@@ -122,39 +163,80 @@ fn hull2(mut p: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
     h
 }
 
-/// Minimum-area rectangle around a convex polygon: the angle of its first side.
+/// Minimum-area rectangle around a convex polygon `h` (counter-clockwise, no
+/// repeated points): the angle of its first side. Rotating calipers: for each
+/// hull edge, the farthest point from it and the extreme points along it advance
+/// monotonically around the polygon, so the whole search is O(h).
 fn min_rect_angle(h: &[[f64; 2]]) -> f64 {
-    if h.len() < 3 {
+    let n = h.len();
+    if n < 3 {
         return match h {
             [a, b] => (b[1] - a[1]).atan2(b[0] - a[0]),
             _ => 0.0,
         };
     }
+    let dotp = |a: [f64; 2], u: [f64; 2]| a[0] * u[0] + a[1] * u[1];
     let mut best = (f64::INFINITY, 0.0);
-    for i in 0..h.len() {
+    // Indices of the support points: max along u, max along the inward normal,
+    // min along u.
+    let (mut right, mut top, mut left) = (1usize, 1usize, 1usize);
+    for i in 0..n {
         let a = h[i];
-        let b = h[(i + 1) % h.len()];
+        let b = h[(i + 1) % n];
         let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
         let l = (dx * dx + dy * dy).sqrt();
         if l == 0.0 {
             continue;
         }
-        let (ux, uy) = (dx / l, dy / l);
-        let (mut lo_u, mut hi_u, mut hi_v) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
-        for q in h {
-            let (rx, ry) = (q[0] - a[0], q[1] - a[1]);
-            let su = rx * ux + ry * uy;
-            let sv = -rx * uy + ry * ux;
-            lo_u = lo_u.min(su);
-            hi_u = hi_u.max(su);
-            hi_v = hi_v.max(sv.abs());
+        let u = [dx / l, dy / l];
+        let v = [-u[1], u[0]]; // inward (polygon is counter-clockwise)
+        if i == 0 {
+            right = i + 1;
         }
-        let area = (hi_u - lo_u) * hi_v;
+        while dotp(h[(right + 1) % n], u) > dotp(h[right % n], u) {
+            right += 1;
+        }
+        if i == 0 {
+            top = right;
+        }
+        while dotp(h[(top + 1) % n], v) > dotp(h[top % n], v) {
+            top += 1;
+        }
+        if i == 0 {
+            left = top;
+        }
+        while dotp(h[(left + 1) % n], u) < dotp(h[left % n], u) {
+            left += 1;
+        }
+        let width = dotp(h[right % n], u) - dotp(h[left % n], u);
+        let height = dotp(h[top % n], v) - dotp(a, v);
+        let area = width * height;
         if area < best.0 {
-            best = (area, uy.atan2(ux));
+            best = (area, u[1].atan2(u[0]));
         }
     }
     best.1
+}
+
+/// Reference O(h^2) search, for tests.
+#[cfg(test)]
+fn min_rect_area_brute(h: &[[f64; 2]]) -> f64 {
+    let mut best = f64::INFINITY;
+    for i in 0..h.len() {
+        let (a, b) = (h[i], h[(i + 1) % h.len()]);
+        let l = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
+        let u = [(b[0] - a[0]) / l, (b[1] - a[1]) / l];
+        let (mut lo, mut hi, mut top) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
+        for q in h {
+            let su = (q[0] - a[0]) * u[0] + (q[1] - a[1]) * u[1];
+            let sv = -(q[0] - a[0]) * u[1] + (q[1] - a[1]) * u[0];
+            lo = lo.min(su);
+            hi = hi.max(su);
+            top = top.max(sv);
+        }
+        best = best.min((hi - lo) * top);
+    }
+    best
 }
 
 /// The box for a candidate normal `n`: rotating calipers in the plane ⟂ n.
@@ -193,7 +275,15 @@ pub fn obb(points: &[[f64; 3]]) -> Obb {
             volume: 0.0,
         };
     }
-    let (hull, tris) = hull_points(points);
+    let (hull, tris) = match hull_points(points) {
+        Some(ht) => ht,
+        None => (points.iter().map(|p| V3::new(p[0], p[1], p[2])).collect(), Vec::new()),
+    };
+    // Extents are measured over the hull's corners only.
+    let pts = match corners(&hull, &tris) {
+        c if c.len() >= 4 => c,
+        _ => hull.clone(),
+    };
     // Area-weighted covariance of the hull surface (vertex covariance if no hull).
     let mut cov = Matrix3::zeros();
     let mut mean = V3::zeros();
@@ -225,10 +315,13 @@ pub fn obb(points: &[[f64; 3]]) -> Obb {
     }
     let eig = cov.symmetric_eigen();
     let mut best_r = eig.eigenvectors.transpose();
-    let mut best_v = volume_of(&hull, &best_r);
-    // Candidate normals: PCA axes and distinct hull face normals.
+    let mut best_v = volume_of(&pts, &best_r);
+    // Candidate normals: PCA axes, then distinct hull face normals by decreasing
+    // total area (coplanar facets merge), at most MAX_CANDIDATES of them (on the
+    // real meshes in the test data 64 already give the same box after refinement).
+    const MAX_CANDIDATES: usize = 256;
     let mut normals: Vec<V3> = (0..3).map(|i| eig.eigenvectors.column(i).clone_owned()).collect();
-    let mut seen = hashbrown::HashSet::new();
+    let mut by_dir: hashbrown::HashMap<(i64, i64, i64), (f64, V3)> = hashbrown::HashMap::new();
     for t in &tris {
         let (a, b, c) = (hull[t[0]], hull[t[1]], hull[t[2]]);
         let n = (b - a).cross(&(c - a));
@@ -242,15 +335,16 @@ pub fn obb(points: &[[f64; 3]]) -> Obb {
             n = -n;
         }
         let key = ((n.x * 1e6).round() as i64, (n.y * 1e6).round() as i64, (n.z * 1e6).round() as i64);
-        if seen.insert(key) {
-            normals.push(n);
-        }
+        by_dir.entry(key).or_insert((0.0, n)).0 += l;
     }
+    let mut dirs: Vec<(f64, V3)> = by_dir.into_values().collect();
+    dirs.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.x.total_cmp(&b.1.x)).then(a.1.y.total_cmp(&b.1.y)));
+    normals.extend(dirs.iter().take(MAX_CANDIDATES).map(|d| d.1));
     if let Some((v, r)) = normals
         .par_iter()
         .map(|&n| {
-            let r = box_for_normal(&hull, n);
-            (volume_of(&hull, &r), r)
+            let r = box_for_normal(&pts, n);
+            (volume_of(&pts, &r), r)
         })
         .min_by(|a, b| a.0.total_cmp(&b.0))
     {
@@ -266,7 +360,7 @@ pub fn obb(points: &[[f64; 3]]) -> Obb {
         for axis in 0..3 {
             for sgn in [1.0, -1.0] {
                 let r = rot(axis, sgn * step) * best_r;
-                let v = volume_of(&hull, &r);
+                let v = volume_of(&pts, &r);
                 if v < best_v * (1.0 - 1e-15) {
                     best_v = v;
                     best_r = r;
@@ -336,6 +430,31 @@ mod tests {
         let a = r.column(0);
         let dotp = a[0] * b.axes[0][0] + a[1] * b.axes[0][1] + a[2] * b.axes[0][2];
         assert!((dotp.abs() - 1.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn rotating_calipers_match_the_brute_force_search() {
+        // Points on an irregular convex curve.
+        let pts: Vec<[f64; 2]> = (0..97)
+            .map(|i| {
+                let t = i as f64 * 0.0647;
+                [3.0 * t.cos() + 0.3 * (3.0 * t).sin(), 1.2 * t.sin()]
+            })
+            .collect();
+        let h = hull2(pts);
+        let t = min_rect_angle(&h);
+        let u = [t.cos(), t.sin()];
+        let (mut lo, mut hi, mut vlo, mut vhi) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+        for q in &h {
+            let su = q[0] * u[0] + q[1] * u[1];
+            let sv = -q[0] * u[1] + q[1] * u[0];
+            lo = lo.min(su);
+            hi = hi.max(su);
+            vlo = vlo.min(sv);
+            vhi = vhi.max(sv);
+        }
+        let area = (hi - lo) * (vhi - vlo);
+        assert!((area - min_rect_area_brute(&h)).abs() < 1e-9 * area);
     }
 
     #[test]

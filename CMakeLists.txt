@@ -1,0 +1,78 @@
+# morphwatt: builds the Rust library with cargo and exposes it to CMake as the
+# imported target morphwatt::morphwatt (shared) and morphwatt::morphwatt_static.
+#
+#   cmake -S . -B build -DMORPHWATT_BUILD_TESTS=ON && cmake --build build -j2
+#   ctest --test-dir build --output-on-failure
+#   cmake --install build --prefix /usr/local
+#
+# Consumers: find_package(morphwatt REQUIRED) + target_link_libraries(app
+# PRIVATE morphwatt::morphwatt), or pkg-config --cflags --libs morphwatt.
+cmake_minimum_required(VERSION 3.16)
+project(morphwatt VERSION 0.1.0 LANGUAGES C CXX)
+
+option(MORPHWATT_BUILD_TESTS "Build the C test and the C++ peer harness (needs CGAL, OpenMesh)" OFF)
+set(MORPHWATT_CARGO_TARGET_DIR "${CMAKE_CURRENT_SOURCE_DIR}/target" CACHE PATH
+    "cargo's target directory (shared with plain cargo builds so the library is built once)")
+
+find_program(CARGO cargo HINTS "$ENV{HOME}/.cargo/bin" REQUIRED)
+include(GNUInstallDirs)
+
+set(MW_LIB_DIR "${MORPHWATT_CARGO_TARGET_DIR}/release")
+set(MW_SHARED "${MW_LIB_DIR}/${CMAKE_SHARED_LIBRARY_PREFIX}morphwatt${CMAKE_SHARED_LIBRARY_SUFFIX}")
+set(MW_STATIC "${MW_LIB_DIR}/${CMAKE_STATIC_LIBRARY_PREFIX}morphwatt${CMAKE_STATIC_LIBRARY_SUFFIX}")
+file(GLOB_RECURSE MW_RUST_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.rs")
+
+# cargo decides itself whether anything needs rebuilding; the DEPENDS list only
+# tells CMake when to ask it.
+add_custom_command(
+  OUTPUT "${MW_SHARED}" "${MW_STATIC}"
+  COMMAND "${CARGO}" build --release --lib --locked
+          --manifest-path "${CMAKE_CURRENT_SOURCE_DIR}/Cargo.toml"
+          --target-dir "${MORPHWATT_CARGO_TARGET_DIR}"
+  DEPENDS ${MW_RUST_SOURCES} "${CMAKE_CURRENT_SOURCE_DIR}/Cargo.toml" "${CMAKE_CURRENT_SOURCE_DIR}/Cargo.lock"
+  WORKING_DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}"
+  COMMENT "cargo build --release --lib (morphwatt)"
+  USES_TERMINAL)
+add_custom_target(morphwatt_cargo ALL DEPENDS "${MW_SHARED}" "${MW_STATIC}")
+
+find_package(Threads REQUIRED)
+# What a Rust staticlib needs from the system (cargo rustc -- --print native-static-libs).
+set(MW_STATIC_DEPS Threads::Threads ${CMAKE_DL_LIBS} m rt util)
+
+add_library(morphwatt_shared SHARED IMPORTED GLOBAL)
+set_target_properties(morphwatt_shared PROPERTIES
+  IMPORTED_LOCATION "${MW_SHARED}"
+  IMPORTED_NO_SONAME TRUE
+  INTERFACE_INCLUDE_DIRECTORIES "${CMAKE_CURRENT_SOURCE_DIR}/include")
+add_dependencies(morphwatt_shared morphwatt_cargo)
+add_library(morphwatt::morphwatt ALIAS morphwatt_shared)
+
+add_library(morphwatt_static STATIC IMPORTED GLOBAL)
+set_target_properties(morphwatt_static PROPERTIES
+  IMPORTED_LOCATION "${MW_STATIC}"
+  INTERFACE_INCLUDE_DIRECTORIES "${CMAKE_CURRENT_SOURCE_DIR}/include"
+  INTERFACE_LINK_LIBRARIES "${MW_STATIC_DEPS}")
+add_dependencies(morphwatt_static morphwatt_cargo)
+add_library(morphwatt::morphwatt_static ALIAS morphwatt_static)
+
+# ---- install: header, libraries, CMake package config, pkg-config file ----
+install(FILES include/morphwatt.h DESTINATION "${CMAKE_INSTALL_INCLUDEDIR}")
+install(FILES "${MW_SHARED}" "${MW_STATIC}" DESTINATION "${CMAKE_INSTALL_LIBDIR}")
+include(CMakePackageConfigHelpers)
+configure_package_config_file(cmake/morphwatt-config.cmake.in
+  "${CMAKE_CURRENT_BINARY_DIR}/morphwatt-config.cmake"
+  INSTALL_DESTINATION "${CMAKE_INSTALL_LIBDIR}/cmake/morphwatt"
+  PATH_VARS CMAKE_INSTALL_INCLUDEDIR CMAKE_INSTALL_LIBDIR)
+write_basic_package_version_file("${CMAKE_CURRENT_BINARY_DIR}/morphwatt-config-version.cmake"
+  COMPATIBILITY SameMinorVersion)
+install(FILES "${CMAKE_CURRENT_BINARY_DIR}/morphwatt-config.cmake"
+              "${CMAKE_CURRENT_BINARY_DIR}/morphwatt-config-version.cmake"
+        DESTINATION "${CMAKE_INSTALL_LIBDIR}/cmake/morphwatt")
+configure_file(cmake/morphwatt.pc.in "${CMAKE_CURRENT_BINARY_DIR}/morphwatt.pc" @ONLY)
+install(FILES "${CMAKE_CURRENT_BINARY_DIR}/morphwatt.pc" DESTINATION "${CMAKE_INSTALL_LIBDIR}/pkgconfig")
+
+if(MORPHWATT_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests/c)
+  add_subdirectory(tests/cpp)
+endif()
