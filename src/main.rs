@@ -6,7 +6,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "morphwatt", version, about = "Morph, slice and estimate the print energy of soft, biomimetic meshes")]
+#[command(
+    name = "morphwatt",
+    version,
+    about = "Morph, slice and estimate the print energy of soft, biomimetic meshes"
+)]
 struct Cli {
     #[command(subcommand)]
     cmd: Cmd,
@@ -92,7 +96,12 @@ fn run(cmd: Cmd) -> morphwatt::Result<()> {
             json,
             keep_vertices,
         } => {
-            let m = Mesh::load(&mesh, LoadOptions { weld: !keep_vertices })?;
+            let m = Mesh::load(
+                &mesh,
+                LoadOptions {
+                    weld: !keep_vertices,
+                },
+            )?;
             inspect(&mesh, &m, json);
             Ok(())
         }
@@ -103,7 +112,12 @@ fn run(cmd: Cmd) -> morphwatt::Result<()> {
             subdivide,
             keep_vertices,
         } => {
-            let mut m = Mesh::load(&input, LoadOptions { weld: !keep_vertices })?;
+            let mut m = Mesh::load(
+                &input,
+                LoadOptions {
+                    weld: !keep_vertices,
+                },
+            )?;
             for _ in 0..subdivide {
                 m = generate::subdivide(&m);
             }
@@ -136,7 +150,9 @@ fn run(cmd: Cmd) -> morphwatt::Result<()> {
                 Shape::Torus => {
                     need(2)?;
                     if size[1] >= size[0] {
-                        return Err(morphwatt::Error::InvalidArgument("torus needs R > r".into()));
+                        return Err(morphwatt::Error::InvalidArgument(
+                            "torus needs R > r".into(),
+                        ));
                     }
                     generate::torus(size[0], size[1], segments.max(3), (segments / 2).max(3))
                 }
@@ -170,7 +186,10 @@ fn inspect(path: &std::path::Path, m: &Mesh, json: bool) {
             "validation": v,
             "problems": v.problems(),
         });
-        println!("{}", serde_json::to_string_pretty(&out).expect("JSON of plain numbers"));
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&out).expect("JSON of plain numbers")
+        );
         return;
     }
     let yn = |b: bool| if b { "yes" } else { "no" };
@@ -189,7 +208,11 @@ fn inspect(path: &std::path::Path, m: &Mesh, json: bool) {
         ("area", format!("{:.6}", s.area)),
         ("volume", format!("{:.6}", s.volume)),
         (
-            if s.centroid_is_volumetric { "centroid (volume)" } else { "centroid (surface)" },
+            if s.centroid_is_volumetric {
+                "centroid (volume)"
+            } else {
+                "centroid (surface)"
+            },
             p3(s.centroid),
         ),
         ("aabb min", p3(s.aabb.min)),
@@ -209,7 +232,10 @@ fn inspect(path: &std::path::Path, m: &Mesh, json: bool) {
         ),
         (
             "aabb side ratio",
-            format!("{:.4} : {:.4} : {:.4}", s.extent_ratio[0], s.extent_ratio[1], s.extent_ratio[2]),
+            format!(
+                "{:.4} : {:.4} : {:.4}",
+                s.extent_ratio[0], s.extent_ratio[1], s.extent_ratio[2]
+            ),
         ),
     ];
     for (k, val) in rows {

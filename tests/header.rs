@@ -6,7 +6,8 @@ use std::path::Path;
 
 fn generate() -> String {
     let crate_dir = env!("CARGO_MANIFEST_DIR");
-    let config = cbindgen::Config::from_file(Path::new(crate_dir).join("cbindgen.toml")).expect("cbindgen.toml");
+    let config = cbindgen::Config::from_file(Path::new(crate_dir).join("cbindgen.toml"))
+        .expect("cbindgen.toml");
     let mut out = Vec::new();
     cbindgen::Builder::new()
         .with_crate(crate_dir)
@@ -37,7 +38,10 @@ fn header_abi_constant_matches_the_library() {
     let text = generate();
     let want = format!("#define MW_ABI_VERSION {}", morphwatt::ffi::MW_ABI_VERSION);
     assert!(text.contains(&want), "header lacks `{want}`");
-    assert_eq!(morphwatt::ffi::mw_abi_version(), morphwatt::ffi::MW_ABI_VERSION);
+    assert_eq!(
+        morphwatt::ffi::mw_abi_version(),
+        morphwatt::ffi::MW_ABI_VERSION
+    );
 }
 
 #[test]
@@ -46,17 +50,35 @@ fn every_exported_item_is_documented() {
     let text = generate();
     let lines: Vec<&str> = text.lines().collect();
     for (i, l) in lines.iter().enumerate() {
-        let decl = l.starts_with("MwStatus mw_") || l.starts_with("void mw_") || l.starts_with("const char *mw_")
-            || l.starts_with("uint32_t mw_") || l.starts_with("#define MW_") || l.starts_with("typedef struct");
+        let decl = l.starts_with("MwStatus mw_")
+            || l.starts_with("void mw_")
+            || l.starts_with("const char *mw_")
+            || l.starts_with("uint32_t mw_")
+            || l.starts_with("#define MW_")
+            || l.starts_with("typedef struct");
         if decl && !l.starts_with("#define MW_MUST_USE") {
-            let prev = lines[..i].iter().rev().find(|p| !p.trim().is_empty()).copied().unwrap_or("");
+            let prev = lines[..i]
+                .iter()
+                .rev()
+                .find(|p| !p.trim().is_empty())
+                .copied()
+                .unwrap_or("");
             let prev_is_attr = prev.starts_with("MW_MUST_USE");
             let doc = if prev_is_attr {
-                lines[..i].iter().rev().skip(1).find(|p| !p.trim().is_empty()).copied().unwrap_or("")
+                lines[..i]
+                    .iter()
+                    .rev()
+                    .skip(1)
+                    .find(|p| !p.trim().is_empty())
+                    .copied()
+                    .unwrap_or("")
             } else {
                 prev
             };
-            assert!(doc.trim_start().starts_with("//"), "undocumented in header: `{l}`");
+            assert!(
+                doc.trim_start().starts_with("//"),
+                "undocumented in header: `{l}`"
+            );
         }
     }
 }

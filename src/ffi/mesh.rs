@@ -138,7 +138,11 @@ fn give(out: &mut *mut MwMesh, mesh: Mesh) {
 /// `path` must be NULL or a NUL-terminated string; `out` NULL or writable.
 #[no_mangle]
 #[must_use]
-pub unsafe extern "C" fn mw_mesh_load(path: *const c_char, flags: u32, out: *mut *mut MwMesh) -> MwStatus {
+pub unsafe extern "C" fn mw_mesh_load(
+    path: *const c_char,
+    flags: u32,
+    out: *mut *mut MwMesh,
+) -> MwStatus {
     guard(|| {
         // SAFETY: checked by the helpers; contract above.
         let path = unsafe { arg_path(path, "path") }?;
@@ -180,7 +184,10 @@ pub unsafe extern "C" fn mw_mesh_from_buffers(
         let tri = unsafe { arg_slice(tri, tri_len, "tri") }?;
         let out = unsafe { arg_out(out, "out") }?;
         check_flags(flags, MW_BUFFERS_WELD, "mw_mesh_from_buffers")?;
-        give(out, Mesh::from_flat(xyz, tri, flags & MW_BUFFERS_WELD != 0)?);
+        give(
+            out,
+            Mesh::from_flat(xyz, tri, flags & MW_BUFFERS_WELD != 0)?,
+        );
         Ok(())
     })
 }
@@ -219,7 +226,12 @@ pub unsafe extern "C" fn mw_mesh_face_count(mesh: *const MwMesh, out: *mut usize
 ///
 /// # Safety
 /// `buf` must point to `len` writable `T` (or be NULL), `needed` NULL or writable.
-unsafe fn copy_out<T: Copy>(src: &[T], buf: *mut T, len: usize, needed: *mut usize) -> Result<(), Error> {
+unsafe fn copy_out<T: Copy>(
+    src: &[T],
+    buf: *mut T,
+    len: usize,
+    needed: *mut usize,
+) -> Result<(), Error> {
     if !needed.is_null() {
         // SAFETY: non-null by the test; writable by contract.
         *unsafe { arg_out(needed, "needed") }? = src.len();
@@ -394,7 +406,11 @@ pub unsafe extern "C" fn mw_mesh_measure(mesh: *const MwMesh, out: *mut MwMeasur
 /// `mesh` NULL or a live handle; `path` NULL or a NUL-terminated string.
 #[no_mangle]
 #[must_use]
-pub unsafe extern "C" fn mw_mesh_save(mesh: *const MwMesh, path: *const c_char, format: u32) -> MwStatus {
+pub unsafe extern "C" fn mw_mesh_save(
+    mesh: *const MwMesh,
+    path: *const c_char,
+    format: u32,
+) -> MwStatus {
     guard(|| {
         // SAFETY: checked by the helpers; contract above.
         let m = unsafe { arg_ref(mesh, "mesh") }?;

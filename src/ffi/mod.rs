@@ -95,7 +95,11 @@ pub(crate) unsafe fn arg_out<'a, T>(p: *mut T, what: &'static str) -> Result<&'a
 ///
 /// # Safety
 /// When `len > 0`, `p` must point to `len` readable `T`.
-pub(crate) unsafe fn arg_slice<'a, T>(p: *const T, len: usize, what: &'static str) -> Result<&'a [T], Error> {
+pub(crate) unsafe fn arg_slice<'a, T>(
+    p: *const T,
+    len: usize,
+    what: &'static str,
+) -> Result<&'a [T], Error> {
     if len == 0 {
         return Ok(&[]);
     }
@@ -105,8 +109,13 @@ pub(crate) unsafe fn arg_slice<'a, T>(p: *const T, len: usize, what: &'static st
     if !p.is_aligned() {
         return Err(Error::InvalidArgument(format!("{what} is misaligned")));
     }
-    if len.checked_mul(std::mem::size_of::<T>()).is_none_or(|b| b > isize::MAX as usize) {
-        return Err(Error::InvalidArgument(format!("{what}: length {len} is too large")));
+    if len
+        .checked_mul(std::mem::size_of::<T>())
+        .is_none_or(|b| b > isize::MAX as usize)
+    {
+        return Err(Error::InvalidArgument(format!(
+            "{what}: length {len} is too large"
+        )));
     }
     // SAFETY: checked non-null, aligned, size in range; readability is the
     // caller's contract.
@@ -117,7 +126,10 @@ pub(crate) unsafe fn arg_slice<'a, T>(p: *const T, len: usize, what: &'static st
 ///
 /// # Safety
 /// `p`, when non-null, must point to a NUL-terminated string.
-pub(crate) unsafe fn arg_path(p: *const c_char, what: &'static str) -> Result<std::path::PathBuf, Error> {
+pub(crate) unsafe fn arg_path(
+    p: *const c_char,
+    what: &'static str,
+) -> Result<std::path::PathBuf, Error> {
     if p.is_null() {
         return Err(Error::NullPointer(what));
     }
@@ -142,10 +154,11 @@ pub(crate) unsafe fn arg_path(p: *const c_char, what: &'static str) -> Result<st
 /// The library version, e.g. `"0.1.0"` (a static string; do not free).
 #[no_mangle]
 pub extern "C" fn mw_version() -> *const c_char {
-    static V: &CStr = match CStr::from_bytes_with_nul(concat!(env!("CARGO_PKG_VERSION"), "\0").as_bytes()) {
-        Ok(v) => v,
-        Err(_) => panic!("version has a NUL"),
-    };
+    static V: &CStr =
+        match CStr::from_bytes_with_nul(concat!(env!("CARGO_PKG_VERSION"), "\0").as_bytes()) {
+            Ok(v) => v,
+            Err(_) => panic!("version has a NUL"),
+        };
     V.as_ptr()
 }
 

@@ -16,7 +16,12 @@ use std::f64::consts::PI;
 /// A regular-ish tetrahedron (raw buffers), outward oriented.
 pub fn tetrahedron() -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
     (
-        vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+        ],
         vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
     )
 }
@@ -33,12 +38,18 @@ pub fn cuboid(dims: [f64; 3], center: [f64; 3]) -> Mesh {
         ]);
     }
     let f = vec![
-        [0, 2, 3], [0, 3, 1], // z-
-        [4, 5, 7], [4, 7, 6], // z+
-        [0, 1, 5], [0, 5, 4], // y-
-        [2, 6, 7], [2, 7, 3], // y+
-        [0, 4, 6], [0, 6, 2], // x-
-        [1, 3, 7], [1, 7, 5], // x+
+        [0, 2, 3],
+        [0, 3, 1], // z-
+        [4, 5, 7],
+        [4, 7, 6], // z+
+        [0, 1, 5],
+        [0, 5, 4], // y-
+        [2, 6, 7],
+        [2, 7, 3], // y+
+        [0, 4, 6],
+        [0, 6, 2], // x-
+        [1, 3, 7],
+        [1, 7, 5], // x+
     ];
     Mesh::new(p, f).expect("cuboid is valid")
 }
@@ -52,7 +63,11 @@ pub fn uv_sphere(r: f64, rings: u32, segments: u32) -> Mesh {
         let th = PI * i as f64 / rings as f64;
         for j in 0..segments {
             let ph = 2.0 * PI * j as f64 / segments as f64;
-            p.push([r * th.sin() * ph.cos(), r * th.sin() * ph.sin(), r * th.cos()]);
+            p.push([
+                r * th.sin() * ph.cos(),
+                r * th.sin() * ph.sin(),
+                r * th.cos(),
+            ]);
         }
     }
     p.push([0.0, 0.0, -r]);
@@ -104,12 +119,17 @@ pub fn torus(big_r: f64, small_r: f64, nu: u32, nv: u32) -> Mesh {
 pub fn subdivide(m: &Mesh) -> Mesh {
     let p0 = m.positions();
     let mut p = p0.to_vec();
-    let mut mids: hashbrown::HashMap<(u32, u32), u32> = hashbrown::HashMap::with_capacity(m.face_count() * 3 / 2);
+    let mut mids: hashbrown::HashMap<(u32, u32), u32> =
+        hashbrown::HashMap::with_capacity(m.face_count() * 3 / 2);
     let mut mid = |a: u32, b: u32, p: &mut Vec<[f64; 3]>| -> u32 {
         let key = (a.min(b), a.max(b));
         *mids.entry(key).or_insert_with(|| {
             let (x, y) = (p0[a as usize], p0[b as usize]);
-            p.push([0.5 * (x[0] + y[0]), 0.5 * (x[1] + y[1]), 0.5 * (x[2] + y[2])]);
+            p.push([
+                0.5 * (x[0] + y[0]),
+                0.5 * (x[1] + y[1]),
+                0.5 * (x[2] + y[2]),
+            ]);
             p.len() as u32 - 1
         })
     };

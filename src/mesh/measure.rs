@@ -140,7 +140,10 @@ pub fn face_normals(m: &Mesh) -> Vec<[f64; 3]> {
 }
 
 /// Deterministic parallel sum of a per-face quantity of `N` components.
-fn sum_faces<const N: usize>(faces: &[[u32; 3]], g: impl Fn(&[u32; 3]) -> [f64; N] + Sync) -> [f64; N] {
+fn sum_faces<const N: usize>(
+    faces: &[[u32; 3]],
+    g: impl Fn(&[u32; 3]) -> [f64; N] + Sync,
+) -> [f64; N] {
     let parts: Vec<[f64; N]> = faces
         .par_chunks(BLOCK)
         .map(|c| {
@@ -220,7 +223,11 @@ pub fn measures(m: &Mesh) -> Measures {
     let closed = m.validation().watertight;
     let volumetric = closed && volume.abs() > 1e-12 * box_vol.max(f64::MIN_POSITIVE);
     let centroid = if volumetric {
-        [o[0] + s[2] / volume, o[1] + s[3] / volume, o[2] + s[4] / volume]
+        [
+            o[0] + s[2] / volume,
+            o[1] + s[3] / volume,
+            o[2] + s[4] / volume,
+        ]
     } else if area > 0.0 {
         [o[0] + s[5] / area, o[1] + s[6] / area, o[2] + s[7] / area]
     } else {
@@ -254,7 +261,6 @@ pub fn measures(m: &Mesh) -> Measures {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
     use crate::mesh::generate;
 
     #[test]
@@ -274,8 +280,12 @@ mod tests {
 
     #[test]
     fn volume_does_not_depend_on_where_the_mesh_is() {
-        let a = generate::cuboid([1.0, 1.0, 1.0], [0.0, 0.0, 0.0]).measures().volume;
-        let b = generate::cuboid([1.0, 1.0, 1.0], [1e6, -2e6, 3e6]).measures().volume;
+        let a = generate::cuboid([1.0, 1.0, 1.0], [0.0, 0.0, 0.0])
+            .measures()
+            .volume;
+        let b = generate::cuboid([1.0, 1.0, 1.0], [1e6, -2e6, 3e6])
+            .measures()
+            .volume;
         assert!((a - 1.0).abs() < 1e-12 && (b - 1.0).abs() < 1e-9);
     }
 }

@@ -32,6 +32,9 @@ pub use validate::Validation;
 /// 31-bit indices and an orientation bit into 64 bits).
 pub const MAX_VERTICES: usize = (1 << 31) - 1;
 
+/// Positions and triangles as a reader returns them.
+pub(crate) type Raw = (Vec<[f64; 3]>, Vec<[u32; 3]>);
+
 /// Mesh file formats morphwatt reads and writes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Format {
@@ -215,7 +218,9 @@ impl Mesh {
         reader.rewind().map_err(io_err)?;
         let kind = sniff(&head, len, Format::from_extension(path), &name)?;
         let (positions, faces) = match kind {
-            Sniffed::StlBinary => stl::read_binary(&mut reader, len, &name).map_err(|e| io_to(e, path))?,
+            Sniffed::StlBinary => {
+                stl::read_binary(&mut reader, len, &name).map_err(|e| io_to(e, path))?
+            }
             Sniffed::StlAscii | Sniffed::Obj | Sniffed::Off => {
                 let mut bytes = Vec::with_capacity(len as usize);
                 reader.read_to_end(&mut bytes).map_err(io_err)?;
@@ -230,7 +235,12 @@ impl Mesh {
     /// already hold the file.
     pub fn from_bytes(bytes: &[u8], hint: Option<Format>, opts: LoadOptions) -> Result<Mesh> {
         let name = "<memory>";
-        let kind = sniff(&bytes[..bytes.len().min(512)], bytes.len() as u64, hint, name)?;
+        let kind = sniff(
+            &bytes[..bytes.len().min(512)],
+            bytes.len() as u64,
+            hint,
+            name,
+        )?;
         let (positions, faces) = match kind {
             Sniffed::StlBinary => {
                 let mut cur = std::io::Cursor::new(bytes);
@@ -273,7 +283,8 @@ impl Mesh {
             None => {
                 return Err(Error::UnsupportedFormat {
                     source_name: path.display().to_string(),
-                    reason: "cannot tell the format from the extension (use .stl, .obj or .off)".into(),
+                    reason: "cannot tell the format from the extension (use .stl, .obj or .off)"
+                        .into(),
                 })
             }
         };
@@ -295,8 +306,8 @@ impl Mesh {
             w.get_ref().sync_all()?;
             Ok::<(), std::io::Error>(())
         })();
-        match result {
-            Ok(()) => std::fs::rename(&tmp, path).map_err(io_err),
+        match result.and_then(|()| std::fs::rename(&tmp, path)) {
+            Ok(()) => Ok(()),
             Err(e) => {
                 let _ = std::fs::remove_file(&tmp);
                 Err(io_err(e))
@@ -344,7 +355,10 @@ fn sniff(head: &[u8], len: u64, ext: Option<Format>, name: &str) -> Result<Sniff
         .split(|b| b.is_ascii_whitespace())
         .next()
         .unwrap_or(&[]);
-    if first_token.len() <= 8 && first_token.ends_with(b"OFF") && first_token.iter().all(|b| b.is_ascii_uppercase()) {
+    if first_token.len() <= 8
+        && first_token.ends_with(b"OFF")
+        && first_token.iter().all(|b| b.is_ascii_uppercase())
+    {
         return Ok(Sniffed::Off);
     }
     // Binary STL: 80-byte header, u32 count, 50 bytes per triangle. The size rule
@@ -371,14 +385,7 @@ fn sniff(head: &[u8], len: u64, ext: Option<Format>, name: &str) -> Result<Sniff
         }
         if head.len() >= 84 {
             let n = u32::from_le_bytes([head[80], head[81], head[82], head[83]]) as u64;
-            return Err(Error::parse(
-                name,
-                Location::Byte(80),
-                format!(
-                    "binary STL header says {n} triangles ({} bytes), but the file has {len} bytes",
-                    84 + 50 * n
-                ),
-            ));
+            return Err(stl::count_mismatch(n, len, name));
         }
     }
     let text_like = head.iter().all(|&b| b != 0);
@@ -386,7 +393,11 @@ fn sniff(head: &[u8], len: u64, ext: Option<Format>, name: &str) -> Result<Sniff
         return Ok(Sniffed::Obj);
     }
     if ext == Some(Format::Off) {
-        return Err(Error::parse(name, Location::Line(1), "OFF file does not start with an OFF header"));
+        return Err(Error::parse(
+            name,
+            Location::Line(1),
+            "OFF file does not start with an OFF header",
+        ));
     }
     Err(Error::UnsupportedFormat {
         source_name: name.to_string(),
@@ -395,18 +406,25 @@ fn sniff(head: &[u8], len: u64, ext: Option<Format>, name: &str) -> Result<Sniff
 }
 
 fn trim_start(b: &[u8]) -> &[u8] {
-    let i = b.iter().position(|c| !c.is_ascii_whitespace()).unwrap_or(b.len());
+    let i = b
+        .iter()
+        .position(|c| !c.is_ascii_whitespace())
+        .unwrap_or(b.len());
     &b[i..]
 }
 
 fn looks_like_obj(head: &[u8]) -> bool {
     head.split(|&b| b == b'\n').any(|line| {
         let l = trim_start(line);
-        l.starts_with(b"v ") || l.starts_with(b"v\t") || l.starts_with(b"f ") || l.starts_with(b"vn ") || l.starts_with(b"vt ")
+        l.starts_with(b"v ")
+            || l.starts_with(b"v\t")
+            || l.starts_with(b"f ")
+            || l.starts_with(b"vn ")
+            || l.starts_with(b"vt ")
     })
 }
 
-fn parse_text(kind: Sniffed, bytes: &[u8], name: &str, opts: LoadOptions) -> Result<(Vec<[f64; 3]>, Vec<[u32; 3]>)> {
+fn parse_text(kind: Sniffed, bytes: &[u8], name: &str, opts: LoadOptions) -> Result<Raw> {
     match kind {
         Sniffed::StlAscii => stl::read_ascii(bytes, name),
         Sniffed::Obj => obj::read(bytes, name, opts.weld),
@@ -424,14 +442,27 @@ mod tests {
         let tri = [0u32, 1, 2];
         let xyz = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0];
         assert!(Mesh::from_flat(&xyz, &tri, false).is_ok());
-        assert!(matches!(Mesh::from_flat(&xyz[..8], &tri, false), Err(Error::InvalidArgument(_))));
-        assert!(matches!(Mesh::from_flat(&xyz, &tri[..2], false), Err(Error::InvalidArgument(_))));
+        assert!(matches!(
+            Mesh::from_flat(&xyz[..8], &tri, false),
+            Err(Error::InvalidArgument(_))
+        ));
+        assert!(matches!(
+            Mesh::from_flat(&xyz, &tri[..2], false),
+            Err(Error::InvalidArgument(_))
+        ));
         let mut bad = xyz;
         bad[4] = f64::NAN;
-        assert!(matches!(Mesh::from_flat(&bad, &tri, false), Err(Error::NonFinite { vertex: 1, .. })));
+        assert!(matches!(
+            Mesh::from_flat(&bad, &tri, false),
+            Err(Error::NonFinite { vertex: 1, .. })
+        ));
         assert!(matches!(
             Mesh::from_flat(&xyz, &[0, 1, 3], false),
-            Err(Error::IndexOutOfRange { face: 0, index: 3, .. })
+            Err(Error::IndexOutOfRange {
+                face: 0,
+                index: 3,
+                ..
+            })
         ));
     }
 }

@@ -45,7 +45,11 @@ type V3 = Vector3<f64>;
 /// hull vertices is the hull of all. `None` for degenerate (flat) inputs.
 fn hull_points(points: &[[f64; 3]]) -> Option<(Vec<V3>, Vec<[usize; 3]>)> {
     use parry3d_f64::math::Vector3 as P;
-    let to_p = |ps: &[[f64; 3]]| ps.iter().map(|p| P::new(p[0], p[1], p[2])).collect::<Vec<_>>();
+    let to_p = |ps: &[[f64; 3]]| {
+        ps.iter()
+            .map(|p| P::new(p[0], p[1], p[2]))
+            .collect::<Vec<_>>()
+    };
     const CHUNK: usize = 1 << 16;
     let pts: Vec<P> = if points.len() > 2 * CHUNK {
         points
@@ -67,7 +71,9 @@ fn hull_points(points: &[[f64; 3]]) -> Option<(Vec<V3>, Vec<[usize; 3]>)> {
     }
     Some((
         v.iter().map(|p| V3::new(p.x, p.y, p.z)).collect(),
-        f.iter().map(|t| [t[0] as usize, t[1] as usize, t[2] as usize]).collect(),
+        f.iter()
+            .map(|t| [t[0] as usize, t[1] as usize, t[2] as usize])
+            .collect(),
     ))
 }
 
@@ -142,7 +148,9 @@ fn hull2(mut p: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
     if p.len() < 3 {
         return p;
     }
-    let cr = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
+    let cr = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| {
+        (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+    };
     let mut h: Vec<[f64; 2]> = Vec::with_capacity(2 * p.len());
     // Lower hull, then upper hull; `floor` keeps the upper pass off the lower one.
     for (pass, floor) in [(0, 2usize), (1, 0)] {
@@ -277,7 +285,10 @@ pub fn obb(points: &[[f64; 3]]) -> Obb {
     }
     let (hull, tris) = match hull_points(points) {
         Some(ht) => ht,
-        None => (points.iter().map(|p| V3::new(p[0], p[1], p[2])).collect(), Vec::new()),
+        None => (
+            points.iter().map(|p| V3::new(p[0], p[1], p[2])).collect(),
+            Vec::new(),
+        ),
     };
     // Extents are measured over the hull's corners only.
     let pts = match corners(&hull, &tris) {
@@ -301,7 +312,8 @@ pub fn obb(points: &[[f64; 3]]) -> Obb {
             let ar = 0.5 * (b - a).cross(&(c - a)).norm();
             // Exact second moment of a triangle: (sum of outer products + outer of sum) / 12.
             let s = a + b + c;
-            cov += ar / 12.0 * (a * a.transpose() + b * b.transpose() + c * c.transpose() + s * s.transpose());
+            cov += ar / 12.0
+                * (a * a.transpose() + b * b.transpose() + c * c.transpose() + s * s.transpose());
         }
     } else {
         for p in &hull {
@@ -320,7 +332,9 @@ pub fn obb(points: &[[f64; 3]]) -> Obb {
     // total area (coplanar facets merge), at most MAX_CANDIDATES of them (on the
     // real meshes in the test data 64 already give the same box after refinement).
     const MAX_CANDIDATES: usize = 256;
-    let mut normals: Vec<V3> = (0..3).map(|i| eig.eigenvectors.column(i).clone_owned()).collect();
+    let mut normals: Vec<V3> = (0..3)
+        .map(|i| eig.eigenvectors.column(i).clone_owned())
+        .collect();
     let mut by_dir: hashbrown::HashMap<(i64, i64, i64), (f64, V3)> = hashbrown::HashMap::new();
     for t in &tris {
         let (a, b, c) = (hull[t[0]], hull[t[1]], hull[t[2]]);
@@ -334,11 +348,19 @@ pub fn obb(points: &[[f64; 3]]) -> Obb {
         if n.x < 0.0 || (n.x == 0.0 && (n.y < 0.0 || (n.y == 0.0 && n.z < 0.0))) {
             n = -n;
         }
-        let key = ((n.x * 1e6).round() as i64, (n.y * 1e6).round() as i64, (n.z * 1e6).round() as i64);
+        let key = (
+            (n.x * 1e6).round() as i64,
+            (n.y * 1e6).round() as i64,
+            (n.z * 1e6).round() as i64,
+        );
         by_dir.entry(key).or_insert((0.0, n)).0 += l;
     }
     let mut dirs: Vec<(f64, V3)> = by_dir.into_values().collect();
-    dirs.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.x.total_cmp(&b.1.x)).then(a.1.y.total_cmp(&b.1.y)));
+    dirs.sort_by(|a, b| {
+        b.0.total_cmp(&a.0)
+            .then(a.1.x.total_cmp(&b.1.x))
+            .then(a.1.y.total_cmp(&b.1.y))
+    });
     normals.extend(dirs.iter().take(MAX_CANDIDATES).map(|d| d.1));
     if let Some((v, r)) = normals
         .par_iter()
@@ -376,7 +398,11 @@ pub fn obb(points: &[[f64; 3]]) -> Obb {
     let mut order = [0usize, 1, 2];
     let ext = [hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]];
     order.sort_by(|&a, &b| ext[b].total_cmp(&ext[a]));
-    let mid = V3::new(0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.5 * (lo[2] + hi[2]));
+    let mid = V3::new(
+        0.5 * (lo[0] + hi[0]),
+        0.5 * (lo[1] + hi[1]),
+        0.5 * (lo[2] + hi[2]),
+    );
     let center = best_r.transpose() * mid;
     let mut axes = [[0.0; 3]; 3];
     for (k, &i) in order.iter().enumerate() {
@@ -444,7 +470,12 @@ mod tests {
         let h = hull2(pts);
         let t = min_rect_angle(&h);
         let u = [t.cos(), t.sin()];
-        let (mut lo, mut hi, mut vlo, mut vhi) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+        let (mut lo, mut hi, mut vlo, mut vhi) = (
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        );
         for q in &h {
             let su = q[0] * u[0] + q[1] * u[1];
             let sv = -q[0] * u[1] + q[1] * u[0];
@@ -459,7 +490,14 @@ mod tests {
 
     #[test]
     fn hull2_of_square_with_inner_point() {
-        let h = hull2(vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [0.5, 0.5], [0.5, 0.0]]);
+        let h = hull2(vec![
+            [0.0, 0.0],
+            [1.0, 0.0],
+            [1.0, 1.0],
+            [0.0, 1.0],
+            [0.5, 0.5],
+            [0.5, 0.0],
+        ]);
         assert_eq!(h.len(), 4);
     }
 }

@@ -1,170 +1,177 @@
-//! Wavefront OBJ through `tobj`: positions (`v`) and faces (`f`, polygons
-//! fan-triangulated); texture and normal indices are parsed and ignored, so they
-//! never split a vertex. Groups and objects are merged into one mesh.
+//! Wavefront OBJ: positions (`v x y z [w]`) and faces (`f` with `i`, `i/t`,
+//! `i//n` or `i/t/n` corners, 1-based or negative relative indices; polygons
+//! fan-triangulated). Texture and normal indices are checked for syntax and
+//! ignored, so they never split a vertex. Groups, objects, materials, smoothing
+//! groups, lines and points are skipped. Vertices keep the file's order.
 //!
-//! `tobj` reports what went wrong but not where; when it fails (or a coordinate
-//! is not finite) a small scan of the text finds the first offending line, so
-//! errors name the line.
+//! Why not `tobj`: it renumbers vertices in first-use order per group, so the
+//! file's vertex indices (which users pick morph handles by) are lost and
+//! "keep the file's vertices" cannot be honoured; and its errors carry no line
+//! number. This reader is one pass over the bytes with `str::parse::<f64>`.
 
-use super::weld::Welder;
-use super::Mesh;
+use super::weld::weld_indexed;
+use super::{Mesh, Raw};
 use crate::error::{Error, Location, Result};
 use std::io::Write;
 
-pub(super) fn read(bytes: &[u8], name: &str, weld: bool) -> Result<(Vec<[f64; 3]>, Vec<[u32; 3]>)> {
-    let opts = tobj::LoadOptions {
-        single_index: false,
-        triangulate: true,
-        ignore_points: true,
-        ignore_lines: true,
-    };
-    let mut cursor = std::io::Cursor::new(bytes);
-    let loaded = tobj::load_obj_buf(&mut cursor, &opts, |_| Ok(Default::default()));
-    let models = match loaded {
-        Ok((models, _materials)) => models,
-        Err(e) => return Err(locate(bytes, name, &e.to_string())),
-    };
-    let total_faces: usize = models.iter().map(|m| m.mesh.indices.len() / 3).sum();
-    let total_pos: usize = models.iter().map(|m| m.mesh.positions.len() / 3).sum();
-    if total_faces == 0 {
-        return Err(Error::parse(name, Location::Whole, "OBJ has no faces (`f` lines)"));
-    }
-    let mut faces = Vec::with_capacity(total_faces);
-    let positions = if weld {
-        let mut welder = Welder::with_capacity(total_pos);
-        for m in &models {
-            let p = &m.mesh.positions;
-            let mut local = Vec::with_capacity(p.len() / 3);
-            for c in p.chunks_exact(3) {
-                let q = [c[0], c[1], c[2]];
-                if let Some(bad) = q.iter().find(|x| !x.is_finite()) {
-                    return Err(non_finite(bytes, name, *bad));
+pub(super) fn read(bytes: &[u8], name: &str, weld: bool) -> Result<Raw> {
+    let err = |line: usize, msg: String| Error::parse(name, Location::Line(line), msg);
+    let mut positions: Vec<[f64; 3]> = Vec::with_capacity(bytes.len() / 64);
+    let mut faces: Vec<[u32; 3]> = Vec::with_capacity(bytes.len() / 32);
+    let (mut n_vt, mut n_vn) = (0i64, 0i64);
+    // Positive indices past the vertices read so far (forward references):
+    // checked once the whole file is read. (line, index)
+    let mut forward: Vec<(usize, i64)> = Vec::new();
+    let mut corner: Vec<u32> = Vec::with_capacity(8);
+    for (i, raw) in bytes.split(|&b| b == b'\n').enumerate() {
+        let line = i + 1;
+        let text = match std::str::from_utf8(raw) {
+            Ok(t) => t,
+            // Non-UTF-8 bytes are allowed in comments and names only.
+            Err(_) => {
+                let t = String::from_utf8_lossy(raw);
+                let kw = t.split_whitespace().next().unwrap_or("");
+                if matches!(kw, "v" | "f" | "vt" | "vn") {
+                    return Err(err(line, format!("`{kw}` line is not valid text")));
                 }
-                local.push(welder.insert(q));
+                continue;
             }
-            for t in m.mesh.indices.chunks_exact(3) {
-                faces.push([local[t[0] as usize], local[t[1] as usize], local[t[2] as usize]]);
-            }
-        }
-        welder.into_positions()
-    } else {
-        let mut positions = Vec::with_capacity(total_pos);
-        for m in &models {
-            let base = positions.len() as u32;
-            for c in m.mesh.positions.chunks_exact(3) {
-                let q = [c[0], c[1], c[2]];
-                if let Some(bad) = q.iter().find(|x| !x.is_finite()) {
-                    return Err(non_finite(bytes, name, *bad));
-                }
-                positions.push(q);
-            }
-            for t in m.mesh.indices.chunks_exact(3) {
-                faces.push([base + t[0], base + t[1], base + t[2]]);
-            }
-        }
-        positions
-    };
-    if positions.len() > super::MAX_VERTICES {
-        return Err(Error::InvalidMesh("too many vertices".into()));
-    }
-    Ok((positions, faces))
-}
-
-fn lines(bytes: &[u8]) -> impl Iterator<Item = (usize, &str)> {
-    bytes
-        .split(|&b| b == b'\n')
-        .enumerate()
-        .map(|(i, l)| (i + 1, std::str::from_utf8(l).unwrap_or("\u{fffd}").trim()))
-}
-
-fn non_finite(bytes: &[u8], name: &str, value: f64) -> Error {
-    for (n, l) in lines(bytes) {
-        if let Some(rest) = l.strip_prefix("v ").or_else(|| l.strip_prefix("v\t")) {
-            if rest
-                .split_whitespace()
-                .take(3)
-                .any(|t| t.parse::<f64>().map(|x| !x.is_finite()).unwrap_or(false))
-            {
-                return Error::parse(name, Location::Line(n), format!("non-finite vertex coordinate ({value})"));
-            }
-        }
-    }
-    Error::parse(name, Location::Whole, format!("non-finite vertex coordinate ({value})"))
-}
-
-/// Find the first line that explains tobj's error `what`.
-fn locate(bytes: &[u8], name: &str, what: &str) -> Error {
-    let total_v = lines(bytes).filter(|(_, l)| is_kw(l, "v")).count();
-    let (mut nv, mut nvt, mut nvn) = (0i64, 0i64, 0i64);
-    for (n, l) in lines(bytes) {
-        let mut words = l.split_whitespace();
+        };
+        let text = text.split('#').next().unwrap_or("");
+        let mut words = text.split_ascii_whitespace();
         let Some(kw) = words.next() else { continue };
-        let rest: Vec<&str> = words.collect();
         match kw {
             "v" => {
-                nv += 1;
-                if rest.len() < 3 || rest.iter().take(3).any(|t| t.parse::<f64>().is_err()) {
-                    return Error::parse(name, Location::Line(n), format!("bad vertex `{l}`: {what}"));
+                let mut p = [0.0; 3];
+                for (k, slot) in p.iter_mut().enumerate() {
+                    let Some(tok) = words.next() else {
+                        return Err(err(
+                            line,
+                            format!("bad vertex `{}`: {k} coordinates, 3 needed", text.trim()),
+                        ));
+                    };
+                    *slot = tok.parse::<f64>().map_err(|_| {
+                        err(
+                            line,
+                            format!("bad vertex `{}`: `{tok}` is not a number", text.trim()),
+                        )
+                    })?;
+                    if !slot.is_finite() {
+                        return Err(err(line, format!("non-finite vertex coordinate ({tok})")));
+                    }
                 }
+                positions.push(p);
             }
-            "vt" => nvt += 1,
-            "vn" => {
-                nvn += 1;
-                if rest.len() < 3 || rest.iter().take(3).any(|t| t.parse::<f64>().is_err()) {
-                    return Error::parse(name, Location::Line(n), format!("bad normal `{l}`: {what}"));
-                }
-            }
+            "vt" => n_vt += 1,
+            "vn" => n_vn += 1,
             "f" => {
-                for tok in &rest {
-                    for (k, part) in tok.split('/').enumerate() {
+                corner.clear();
+                let nv = positions.len() as i64;
+                for tok in words {
+                    let mut parts = tok.split('/');
+                    let mut resolved = 0u32;
+                    for k in 0..3 {
+                        let Some(part) = parts.next() else { break };
                         if part.is_empty() {
+                            if k == 0 {
+                                return Err(err(
+                                    line,
+                                    format!("bad face index `{tok}`: no vertex index"),
+                                ));
+                            }
                             continue;
                         }
-                        let Ok(x) = part.parse::<i64>() else {
-                            return Error::parse(name, Location::Line(n), format!("bad face index `{tok}`: {what}"));
-                        };
-                        let (count, limit, kind) = match k {
-                            0 => (nv, total_v as i64, "vertex"),
-                            1 => (nvt, i64::MAX, "texture"),
-                            _ => (nvn, i64::MAX, "normal"),
+                        let x: i64 = part.parse().map_err(|_| {
+                            err(
+                                line,
+                                format!("bad face index `{tok}`: `{part}` is not an integer"),
+                            )
+                        })?;
+                        let (count, kind) = match k {
+                            0 => (nv, "vertex"),
+                            1 => (n_vt, "texture"),
+                            _ => (n_vn, "normal"),
                         };
                         if x == 0 {
-                            return Error::parse(
-                                name,
-                                Location::Line(n),
+                            return Err(err(
+                                line,
                                 format!("face index 0 in `{tok}`: OBJ indices start at 1"),
-                            );
+                            ));
                         }
-                        if (x < 0 && -x > count) || (x > 0 && k == 0 && x > limit) {
-                            return Error::parse(
-                                name,
-                                Location::Line(n),
-                                format!(
-                                    "face {kind} index {x} in `{tok}` is out of range ({} {kind}s defined)",
-                                    if x < 0 { count } else { limit }
-                                ),
-                            );
+                        if x < 0 && -x > count {
+                            return Err(err(
+                                line,
+                                format!("face {kind} index {x} in `{tok}` is out of range ({count} {kind}s defined so far)"),
+                            ));
                         }
-                        if k > 2 {
-                            return Error::parse(name, Location::Line(n), format!("bad face index `{tok}`"));
+                        if k == 0 {
+                            let idx = if x < 0 { count + x } else { x - 1 };
+                            if x > 0 && x > count {
+                                forward.push((line, x));
+                            }
+                            if idx >= super::MAX_VERTICES as i64 {
+                                return Err(err(
+                                    line,
+                                    format!("face index {x} exceeds the vertex limit"),
+                                ));
+                            }
+                            resolved = idx as u32;
                         }
                     }
+                    if parts.next().is_some() {
+                        return Err(err(
+                            line,
+                            format!("bad face index `{tok}`: more than three parts"),
+                        ));
+                    }
+                    corner.push(resolved);
+                }
+                if corner.len() < 3 {
+                    return Err(err(
+                        line,
+                        format!("face with {} corners; at least 3 are needed", corner.len()),
+                    ));
+                }
+                for j in 1..corner.len() - 1 {
+                    faces.push([corner[0], corner[j], corner[j + 1]]);
                 }
             }
             _ => {}
         }
     }
-    Error::parse(name, Location::Whole, what.to_string())
-}
-
-fn is_kw(l: &str, kw: &str) -> bool {
-    l.split_whitespace().next() == Some(kw)
+    let nv = positions.len() as i64;
+    if let Some(&(line, x)) = forward.iter().find(|&&(_, x)| x > nv) {
+        return Err(err(
+            line,
+            format!("face vertex index {x} is out of range ({nv} vertices in the file)"),
+        ));
+    }
+    if faces.is_empty() {
+        return Err(Error::parse(
+            name,
+            Location::Whole,
+            "OBJ has no faces (`f` lines)",
+        ));
+    }
+    if positions.len() > super::MAX_VERTICES {
+        return Err(Error::InvalidMesh("too many vertices".into()));
+    }
+    if weld {
+        Ok(weld_indexed(&positions, &faces))
+    } else {
+        Ok((positions, faces))
+    }
 }
 
 /// Write OBJ: `v x y z` with shortest round-trip decimals, `f a b c` 1-based.
 pub(super) fn write(w: &mut impl Write, m: &Mesh) -> std::io::Result<()> {
     writeln!(w, "# written by morphwatt {}", env!("CARGO_PKG_VERSION"))?;
-    writeln!(w, "# {} vertices, {} triangles", m.vertex_count(), m.face_count())?;
+    writeln!(
+        w,
+        "# {} vertices, {} triangles",
+        m.vertex_count(),
+        m.face_count()
+    )?;
     for p in m.positions() {
         writeln!(w, "v {:?} {:?} {:?}", p[0], p[1], p[2])?;
     }

@@ -4,14 +4,22 @@
 //! (`#` to end of line) are allowed anywhere. Binary OFF is not read.
 
 use super::weld::weld_indexed;
-use super::Mesh;
+use super::{Mesh, Raw};
 use crate::error::{Error, Location, Result};
 use std::io::Write;
 
-pub(super) fn read(bytes: &[u8], name: &str, weld: bool) -> Result<(Vec<[f64; 3]>, Vec<[u32; 3]>)> {
+pub(super) fn read(bytes: &[u8], name: &str, weld: bool) -> Result<Raw> {
     let text = std::str::from_utf8(bytes).map_err(|e| {
-        let line = bytes[..e.valid_up_to()].iter().filter(|&&b| b == b'\n').count() + 1;
-        Error::parse(name, Location::Line(line), "OFF file is not text (binary OFF is not supported)")
+        let line = bytes[..e.valid_up_to()]
+            .iter()
+            .filter(|&&b| b == b'\n')
+            .count()
+            + 1;
+        Error::parse(
+            name,
+            Location::Line(line),
+            "OFF file is not text (binary OFF is not supported)",
+        )
     })?;
     // Logical lines: comments stripped, blank lines skipped, 1-based numbers kept.
     let mut lines = text
@@ -21,7 +29,9 @@ pub(super) fn read(bytes: &[u8], name: &str, weld: bool) -> Result<(Vec<[f64; 3]
         .filter(|(_, l)| !l.is_empty());
     let err = |line: usize, msg: String| Error::parse(name, Location::Line(line), msg);
 
-    let (hline, header) = lines.next().ok_or_else(|| err(1, "empty OFF file".into()))?;
+    let (hline, header) = lines
+        .next()
+        .ok_or_else(|| err(1, "empty OFF file".into()))?;
     let mut words = header.split_whitespace();
     let kw = words.next().unwrap_or("");
     if !kw.ends_with("OFF") {
@@ -36,29 +46,47 @@ pub(super) fn read(bytes: &[u8], name: &str, weld: bool) -> Result<(Vec<[f64; 3]
     // The counts may follow the keyword on the same line.
     let rest: Vec<&str> = words.collect();
     let (cline, counts): (usize, Vec<&str>) = if rest.is_empty() {
-        let (n, l) = lines.next().ok_or_else(|| err(hline, "file ends before the vertex and face counts".into()))?;
+        let (n, l) = lines
+            .next()
+            .ok_or_else(|| err(hline, "file ends before the vertex and face counts".into()))?;
         (n, l.split_whitespace().collect())
     } else {
         (hline, rest)
     };
     if counts.len() < 2 {
-        return Err(err(cline, "expected `vertex_count face_count [edge_count]`".into()));
+        return Err(err(
+            cline,
+            "expected `vertex_count face_count [edge_count]`".into(),
+        ));
     }
     let parse_count = |s: &str, what: &str| -> Result<usize> {
-        s.parse::<usize>()
-            .map_err(|_| err(cline, format!("{what} count `{s}` is not a non-negative integer")))
+        s.parse::<usize>().map_err(|_| {
+            err(
+                cline,
+                format!("{what} count `{s}` is not a non-negative integer"),
+            )
+        })
     };
     let nv = parse_count(counts[0], "vertex")?;
     let nf = parse_count(counts[1], "face")?;
     if nv > super::MAX_VERTICES {
-        return Err(err(cline, format!("vertex count {nv} exceeds the limit {}", super::MAX_VERTICES)));
+        return Err(err(
+            cline,
+            format!(
+                "vertex count {nv} exceeds the limit {}",
+                super::MAX_VERTICES
+            ),
+        ));
     }
     // Each vertex line holds at least 6 bytes ("0 0 0\n"), each face at least 8:
     // counts the file cannot hold are rejected before any allocation.
     if nv.saturating_mul(6).saturating_add(nf.saturating_mul(8)) > bytes.len().saturating_add(16) {
         return Err(err(
             cline,
-            format!("counts say {nv} vertices and {nf} faces, more than a {}-byte file can hold", bytes.len()),
+            format!(
+                "counts say {nv} vertices and {nf} faces, more than a {}-byte file can hold",
+                bytes.len()
+            ),
         ));
     }
 
@@ -80,7 +108,10 @@ pub(super) fn read(bytes: &[u8], name: &str, weld: bool) -> Result<(Vec<[f64; 3]
                 .parse::<f64>()
                 .map_err(|_| err(n, format!("vertex {i}: `{tok}` is not a number")))?;
             if !v.is_finite() {
-                return Err(err(n, format!("vertex {i} has a non-finite coordinate ({tok})")));
+                return Err(err(
+                    n,
+                    format!("vertex {i} has a non-finite coordinate ({tok})"),
+                ));
             }
         }
         positions.push(p);
@@ -95,25 +126,40 @@ pub(super) fn read(bytes: &[u8], name: &str, weld: bool) -> Result<(Vec<[f64; 3]
         })?;
         let mut it = l.split_whitespace();
         let k_tok = it.next().unwrap_or("");
-        let k: usize = k_tok
-            .parse()
-            .map_err(|_| err(n, format!("face {i}: vertex count `{k_tok}` is not an integer")))?;
+        let k: usize = k_tok.parse().map_err(|_| {
+            err(
+                n,
+                format!("face {i}: vertex count `{k_tok}` is not an integer"),
+            )
+        })?;
         if k < 3 {
-            return Err(err(n, format!("face {i} has {k} vertices; at least 3 are needed")));
+            return Err(err(
+                n,
+                format!("face {i} has {k} vertices; at least 3 are needed"),
+            ));
         }
         if k > nv {
-            return Err(err(n, format!("face {i} has {k} vertices but the mesh has only {nv}")));
+            return Err(err(
+                n,
+                format!("face {i} has {k} vertices but the mesh has only {nv}"),
+            ));
         }
         let mut idx = Vec::with_capacity(k);
         for _ in 0..k {
             let tok = it
                 .next()
                 .ok_or_else(|| err(n, format!("face {i} lists fewer than {k} indices")))?;
-            let v: u64 = tok
-                .parse()
-                .map_err(|_| err(n, format!("face {i}: index `{tok}` is not a non-negative integer")))?;
+            let v: u64 = tok.parse().map_err(|_| {
+                err(
+                    n,
+                    format!("face {i}: index `{tok}` is not a non-negative integer"),
+                )
+            })?;
             if v >= nv as u64 {
-                return Err(err(n, format!("face {i}: index {v} out of range ({nv} vertices)")));
+                return Err(err(
+                    n,
+                    format!("face {i}: index {v} out of range ({nv} vertices)"),
+                ));
             }
             idx.push(v as u32);
         }
@@ -124,7 +170,10 @@ pub(super) fn read(bytes: &[u8], name: &str, weld: bool) -> Result<(Vec<[f64; 3]
     if let Some((n, l)) = lines.next() {
         return Err(err(
             n,
-            format!("unexpected data after {nv} vertices and {nf} faces: `{}` (wrong counts?)", trunc(l)),
+            format!(
+                "unexpected data after {nv} vertices and {nf} faces: `{}` (wrong counts?)",
+                trunc(l)
+            ),
         ));
     }
     if faces.is_empty() {

@@ -3,7 +3,7 @@
 //! so memory stays at the welded mesh plus the weld table.
 
 use super::weld::Welder;
-use super::Mesh;
+use super::{Mesh, Raw};
 use crate::error::{Error, Location, Result};
 use std::io::{Read, Write};
 
@@ -12,7 +12,7 @@ const RECORD: u64 = 50;
 
 /// Read a binary STL of `len` bytes. The triangle count in the header must agree
 /// with the size: `84 + 50 n == len`.
-pub(super) fn read_binary(r: &mut impl Read, len: u64, name: &str) -> Result<(Vec<[f64; 3]>, Vec<[u32; 3]>)> {
+pub(super) fn read_binary(r: &mut impl Read, len: u64, name: &str) -> Result<Raw> {
     let io = |e: std::io::Error| Error::Io {
         path: name.into(),
         source: e,
@@ -28,18 +28,7 @@ pub(super) fn read_binary(r: &mut impl Read, len: u64, name: &str) -> Result<(Ve
     r.read_exact(&mut header).map_err(io)?;
     let n = u32::from_le_bytes([header[80], header[81], header[82], header[83]]) as u64;
     if HEADER + RECORD * n != len {
-        let msg = if HEADER + RECORD * n > len {
-            format!(
-                "binary STL truncated: header says {n} triangles ({} bytes), file has {len} bytes",
-                HEADER + RECORD * n
-            )
-        } else {
-            format!(
-                "binary STL header says {n} triangles ({} bytes), but the file has {len} bytes",
-                HEADER + RECORD * n
-            )
-        };
-        return Err(Error::parse(name, Location::Byte(80), msg));
+        return Err(count_mismatch(n, len, name));
     }
     let n = n as usize;
     // A closed triangle mesh has about half as many vertices as triangles.
@@ -84,25 +73,43 @@ pub(super) fn read_binary(r: &mut impl Read, len: u64, name: &str) -> Result<(Ve
     Ok((positions, faces))
 }
 
+/// The error for a binary STL whose triangle count `n` disagrees with its size.
+pub(super) fn count_mismatch(n: u64, len: u64, name: &str) -> Error {
+    let want = HEADER + RECORD * n;
+    let msg = if want > len {
+        format!(
+            "binary STL truncated: header says {n} triangles ({want} bytes), file has {len} bytes"
+        )
+    } else {
+        format!("binary STL header says {n} triangles ({want} bytes), but the file has {len} bytes")
+    };
+    Error::parse(name, Location::Byte(80), msg)
+}
+
 /// Read an ASCII STL (`solid ... facet normal ... outer loop, 3 x vertex, endloop,
 /// endfacet ... endsolid`). Several solids in one file are read as one mesh.
-pub(super) fn read_ascii(bytes: &[u8], name: &str) -> Result<(Vec<[f64; 3]>, Vec<[u32; 3]>)> {
+pub(super) fn read_ascii(bytes: &[u8], name: &str) -> Result<Raw> {
     let mut t = Tokens::new(bytes);
     let mut welder = Welder::with_capacity(bytes.len() / 400 + 16);
     let mut faces = Vec::with_capacity(bytes.len() / 250);
     let err = |line: usize, msg: String| Error::parse(name, Location::Line(line), msg);
     let mut solids = 0usize;
-    loop {
-        let Some((tok, line)) = t.next() else { break };
+    while let Some((tok, line)) = t.next() {
         if tok != b"solid" {
-            return Err(err(line, format!("expected `solid`, found `{}`", show(tok))));
+            return Err(err(
+                line,
+                format!("expected `solid`, found `{}`", show(tok)),
+            ));
         }
         solids += 1;
         // The solid's name runs to the end of the line.
         t.skip_line();
         loop {
             let Some((tok, line)) = t.next() else {
-                return Err(err(t.line, "file ends inside a solid (no `endsolid`)".into()));
+                return Err(err(
+                    t.last,
+                    "file ends inside a solid (no `endsolid`)".into(),
+                ));
             };
             match tok {
                 b"endsolid" => {
@@ -122,7 +129,10 @@ pub(super) fn read_ascii(bytes: &[u8], name: &str) -> Result<(Vec<[f64; 3]>, Vec
                         let vline = t.line;
                         let p = [t.number(name)?, t.number(name)?, t.number(name)?];
                         if let Some(bad) = p.iter().find(|x| !x.is_finite()) {
-                            return Err(err(vline, format!("non-finite vertex coordinate ({bad})")));
+                            return Err(err(
+                                vline,
+                                format!("non-finite vertex coordinate ({bad})"),
+                            ));
                         }
                         *slot = welder.insert(p);
                     }
@@ -140,7 +150,11 @@ pub(super) fn read_ascii(bytes: &[u8], name: &str) -> Result<(Vec<[f64; 3]>, Vec
         }
     }
     if solids == 0 {
-        return Err(Error::parse(name, Location::Whole, "no `solid` in ASCII STL"));
+        return Err(Error::parse(
+            name,
+            Location::Whole,
+            "no `solid` in ASCII STL",
+        ));
     }
     Ok((welder.into_positions(), faces))
 }
@@ -158,12 +172,20 @@ fn show(tok: &[u8]) -> String {
 struct Tokens<'a> {
     b: &'a [u8],
     i: usize,
+    /// Line of the read position.
     line: usize,
+    /// Line of the last token returned (where an "ends inside" error points).
+    last: usize,
 }
 
 impl<'a> Tokens<'a> {
     fn new(b: &'a [u8]) -> Self {
-        Tokens { b, i: 0, line: 1 }
+        Tokens {
+            b,
+            i: 0,
+            line: 1,
+            last: 1,
+        }
     }
 
     fn next(&mut self) -> Option<(&'a [u8], usize)> {
@@ -180,6 +202,7 @@ impl<'a> Tokens<'a> {
         while self.i < self.b.len() && !self.b[self.i].is_ascii_whitespace() {
             self.i += 1;
         }
+        self.last = self.line;
         Some((&self.b[s..self.i], self.line))
     }
 
@@ -195,11 +218,15 @@ impl<'a> Tokens<'a> {
             Some((tok, line)) => Err(Error::parse(
                 name,
                 Location::Line(line),
-                format!("broken facet: expected `{}`, found `{}`", show(want), show(tok)),
+                format!(
+                    "broken facet: expected `{}`, found `{}`",
+                    show(want),
+                    show(tok)
+                ),
             )),
             None => Err(Error::parse(
                 name,
-                Location::Line(self.line),
+                Location::Line(self.last),
                 format!("file ends inside a facet (expected `{}`)", show(want)),
             )),
         }
@@ -219,7 +246,7 @@ impl<'a> Tokens<'a> {
                 }),
             None => Err(Error::parse(
                 name,
-                Location::Line(self.line),
+                Location::Line(self.last),
                 "file ends inside a facet (expected a number)",
             )),
         }
@@ -234,11 +261,17 @@ fn normal_f32(m: &Mesh, f: &[u32; 3]) -> [f32; 3] {
 /// Write binary STL (coordinates rounded to f32, unit face normals).
 pub(super) fn write_binary(w: &mut impl Write, m: &Mesh) -> std::io::Result<()> {
     let mut header = [b' '; 80];
-    let tag = format!("binary STL written by morphwatt {}", env!("CARGO_PKG_VERSION"));
+    let tag = format!(
+        "binary STL written by morphwatt {}",
+        env!("CARGO_PKG_VERSION")
+    );
     header[..tag.len()].copy_from_slice(tag.as_bytes());
     w.write_all(&header)?;
     let n = u32::try_from(m.face_count()).map_err(|_| {
-        std::io::Error::new(std::io::ErrorKind::InvalidInput, "too many triangles for binary STL (u32 count)")
+        std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "too many triangles for binary STL (u32 count)",
+        )
     })?;
     w.write_all(&n.to_le_bytes())?;
     let p = m.positions();
@@ -248,11 +281,10 @@ pub(super) fn write_binary(w: &mut impl Write, m: &Mesh) -> std::io::Result<()> 
         for (a, v) in nrm.iter().enumerate() {
             rec[4 * a..4 * a + 4].copy_from_slice(&v.to_le_bytes());
         }
-        for c in 0..3 {
-            let q = p[f[c] as usize];
-            for a in 0..3 {
+        for (c, &i) in f.iter().enumerate() {
+            for (a, &x) in p[i as usize].iter().enumerate() {
                 let o = 12 + 12 * c + 4 * a;
-                rec[o..o + 4].copy_from_slice(&(q[a] as f32).to_le_bytes());
+                rec[o..o + 4].copy_from_slice(&(x as f32).to_le_bytes());
             }
         }
         w.write_all(&rec)?;

@@ -104,13 +104,22 @@ impl Validation {
                 out.push(format!("{n} {what}"));
             }
         };
-        add(self.non_finite_vertices, "vertices with non-finite coordinates");
+        add(
+            self.non_finite_vertices,
+            "vertices with non-finite coordinates",
+        );
         add(self.out_of_range_indices, "face indices out of range");
         add(self.degenerate_faces, "degenerate (zero-area) faces");
         add(self.boundary_edges, "boundary edges (the mesh is open)");
-        add(self.non_manifold_edges, "non-manifold edges (three or more faces)");
+        add(
+            self.non_manifold_edges,
+            "non-manifold edges (three or more faces)",
+        );
         add(self.non_manifold_vertices, "non-manifold vertices");
-        add(self.inconsistent_edges, "edges with inconsistent orientation");
+        add(
+            self.inconsistent_edges,
+            "edges with inconsistent orientation",
+        );
         if self.faces == 0 {
             out.push("no faces".into());
         }
@@ -240,7 +249,13 @@ fn vertex_pass(v: usize, inc: &Incidence, faces: &[[u32; 3]], s: &mut Scratch) -
     let vv = v as u32;
     for &fi in fs {
         let f = faces[fi as usize];
-        let k = if f[0] == vv { 0 } else if f[1] == vv { 1 } else { 2 };
+        let k = if f[0] == vv {
+            0
+        } else if f[1] == vv {
+            1
+        } else {
+            2
+        };
         let next = f[(k + 1) % 3];
         let prev = f[(k + 2) % 3];
         s.uses.push((next, 1));
@@ -420,7 +435,13 @@ mod tests {
     #[test]
     fn open_patch_boundary_and_bowtie() {
         // Two triangles sharing only vertex 0: a bow-tie.
-        let p = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]];
+        let p = vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [-1.0, 0.0, 0.0],
+            [0.0, -1.0, 0.0],
+        ];
         let f = vec![[0, 1, 2], [0, 3, 4]];
         let v = validate(&p, &f);
         assert_eq!(v.boundary_edges, 6);
@@ -431,7 +452,13 @@ mod tests {
 
     #[test]
     fn three_faces_on_an_edge_is_non_manifold() {
-        let p = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]];
+        let p = vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, -1.0, 0.0],
+            [0.0, 0.0, 1.0],
+        ];
         let f = vec![[0, 1, 2], [1, 0, 3], [0, 1, 4]];
         let v = validate(&p, &f);
         assert_eq!(v.non_manifold_edges, 1);

@@ -89,24 +89,32 @@ impl Welder {
     }
 }
 
-/// Weld an indexed mesh: returns new positions and faces. Vertices no face refers
-/// to are dropped; the first-seen order of referenced positions is kept.
+/// Weld an indexed mesh: returns new positions and faces. Vertices keep their
+/// order (a welded vertex sits where its first copy was); vertices no face
+/// refers to are dropped.
 pub fn weld_indexed(positions: &[[f64; 3]], faces: &[[u32; 3]]) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
-    let mut welder = Welder::with_capacity(positions.len());
-    // Per input vertex: its welded index (u32::MAX = not yet seen).
-    let mut remap = vec![u32::MAX; positions.len()];
-    let mut out = Vec::with_capacity(faces.len());
+    let mut used = vec![false; positions.len()];
     for f in faces {
-        let mut g = [0u32; 3];
-        for k in 0..3 {
-            let i = f[k] as usize;
-            if remap[i] == u32::MAX {
-                remap[i] = welder.insert(positions[i]);
-            }
-            g[k] = remap[i];
+        for &i in f {
+            used[i as usize] = true;
         }
-        out.push(g);
     }
+    let mut welder = Welder::with_capacity(positions.len());
+    let remap: Vec<u32> = positions
+        .iter()
+        .zip(&used)
+        .map(|(p, &u)| if u { welder.insert(*p) } else { u32::MAX })
+        .collect();
+    let out = faces
+        .iter()
+        .map(|f| {
+            [
+                remap[f[0] as usize],
+                remap[f[1] as usize],
+                remap[f[2] as usize],
+            ]
+        })
+        .collect();
     let mut pos = welder.into_positions();
     pos.shrink_to_fit();
     (pos, out)
@@ -129,10 +137,17 @@ mod tests {
 
     #[test]
     fn weld_indexed_drops_unreferenced_and_merges_duplicates() {
-        let p = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [9.0, 9.0, 9.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]];
-        let f = [[0, 1, 3], [3, 4, 0]];
+        let p = [
+            [0.0, 1.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [9.0, 9.0, 9.0],
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+        ];
+        let f = [[3, 1, 0], [0, 4, 3]];
         let (q, g) = weld_indexed(&p, &f);
-        assert_eq!(q.len(), 3);
-        assert_eq!(g, vec![[0, 1, 2], [2, 1, 0]]);
+        // Order of first copies kept: (0,1,0), (1,0,0), (0,0,0).
+        assert_eq!(q, vec![[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]]);
+        assert_eq!(g, vec![[2, 1, 0], [0, 1, 2]]);
     }
 }

@@ -1,0 +1,326 @@
+//! Every malformed input named in the Foundation issue gives a clear error that
+//! names the file and the line or byte offset, never a panic.
+
+use morphwatt::error::{Error, Location};
+use morphwatt::mesh::{generate, Format, LoadOptions, Mesh};
+use std::path::{Path, PathBuf};
+
+fn write(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, bytes).unwrap();
+    p
+}
+
+fn load(p: &Path) -> Error {
+    match Mesh::load(p, LoadOptions::default()) {
+        Ok(m) => panic!(
+            "{} loaded ({} faces) but should fail",
+            p.display(),
+            m.face_count()
+        ),
+        Err(e) => e,
+    }
+}
+
+/// The error is a parse error at `want`, and its message names the file.
+fn assert_parse_at(e: &Error, p: &Path, want: Location, needle: &str) {
+    let msg = e.to_string();
+    match e {
+        Error::Parse { location, .. } => assert_eq!(*location, want, "{msg}"),
+        other => panic!("expected a parse error, got {other:?}"),
+    }
+    assert!(
+        msg.contains(&p.display().to_string()),
+        "message does not name the file: {msg}"
+    );
+    assert!(msg.contains(needle), "message lacks `{needle}`: {msg}");
+}
+
+fn binary_stl(tris: &[[[f32; 3]; 3]], claimed: Option<u32>) -> Vec<u8> {
+    let mut b = vec![0u8; 80];
+    b.extend_from_slice(&claimed.unwrap_or(tris.len() as u32).to_le_bytes());
+    for t in tris {
+        b.extend_from_slice(&[0u8; 12]);
+        for v in t {
+            for x in v {
+                b.extend_from_slice(&x.to_le_bytes());
+            }
+        }
+        b.extend_from_slice(&[0u8; 2]);
+    }
+    b
+}
+
+const TRI: [[f32; 3]; 3] = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+
+#[test]
+fn empty_file() {
+    let d = tempfile::tempdir().unwrap();
+    for name in ["empty.stl", "empty.obj", "empty.off", "empty"] {
+        let p = write(d.path(), name, b"");
+        assert_parse_at(&load(&p), &p, Location::Whole, "empty");
+    }
+}
+
+#[test]
+fn directory_and_missing_paths_are_io_errors() {
+    let d = tempfile::tempdir().unwrap();
+    let e = load(d.path());
+    assert!(matches!(e, Error::Io { .. }), "{e:?}");
+    assert!(e.to_string().contains("directory"), "{e}");
+    let missing = d.path().join("nope.stl");
+    let e = load(&missing);
+    assert!(
+        matches!(e, Error::Io { .. }) && e.to_string().contains("nope.stl"),
+        "{e}"
+    );
+}
+
+#[test]
+fn truncated_binary_stl() {
+    let d = tempfile::tempdir().unwrap();
+    let full = binary_stl(&[TRI, TRI], None);
+    // Cut in the middle of the second record: the header promises 2 triangles.
+    let p = write(d.path(), "cut.stl", &full[..full.len() - 20]);
+    assert_parse_at(&load(&p), &p, Location::Byte(80), "truncated");
+    // Shorter than the header.
+    let p = write(d.path(), "tiny.stl", &full[..40]);
+    assert_parse_at(&load(&p), &p, Location::Byte(40), "84-byte header");
+}
+
+#[test]
+fn binary_stl_count_disagrees_with_size() {
+    let d = tempfile::tempdir().unwrap();
+    // Claims 1 triangle but holds 3 records.
+    let p = write(
+        d.path(),
+        "count.stl",
+        &binary_stl(&[TRI, TRI, TRI], Some(1)),
+    );
+    assert_parse_at(&load(&p), &p, Location::Byte(80), "1 triangles");
+}
+
+#[test]
+fn binary_stl_with_solid_header_is_still_binary() {
+    // Many exporters start the binary header with "solid": the size rule wins.
+    let d = tempfile::tempdir().unwrap();
+    let mut b = binary_stl(&[TRI], None);
+    b[..11].copy_from_slice(b"solid fake ");
+    let p = write(d.path(), "solid.stl", &b);
+    let m = Mesh::load(&p, LoadOptions::default()).unwrap();
+    assert_eq!((m.vertex_count(), m.face_count()), (3, 1));
+}
+
+#[test]
+fn non_finite_coordinates_in_every_format() {
+    let d = tempfile::tempdir().unwrap();
+    let mut t = TRI;
+    t[1][2] = f32::NAN;
+    let p = write(d.path(), "nan.stl", &binary_stl(&[TRI, t], None));
+    // Record 1 starts at 84 + 50; its second vertex's z is at +12 +12 +8.
+    assert_parse_at(
+        &load(&p),
+        &p,
+        Location::Byte(84 + 50 + 12 + 12 + 8),
+        "non-finite",
+    );
+
+    let ascii = "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 inf\nvertex 0 1 0\nendloop\nendfacet\nendsolid t\n";
+    let p = write(d.path(), "inf.stl", ascii.as_bytes());
+    assert_parse_at(&load(&p), &p, Location::Line(5), "non-finite");
+
+    let obj = "v 0 0 0\nv 1 0 0\nv 0 NaN 0\nf 1 2 3\n";
+    let p = write(d.path(), "nan.obj", obj.as_bytes());
+    assert_parse_at(&load(&p), &p, Location::Line(3), "non-finite");
+
+    let off = "OFF\n3 1 0\n0 0 0\n1 0 0\n0 -inf 0\n3 0 1 2\n";
+    let p = write(d.path(), "inf.off", off.as_bytes());
+    assert_parse_at(&load(&p), &p, Location::Line(5), "non-finite");
+}
+
+#[test]
+fn ascii_stl_broken_facet() {
+    let d = tempfile::tempdir().unwrap();
+    let cases = [
+        // missing `outer`
+        ("solid t\nfacet normal 0 0 1\n loop\n", 3, "expected `outer`"),
+        // only two vertices before endloop
+        ("solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nendloop\n", 6, "expected `vertex`"),
+        // a coordinate that is not a number
+        ("solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 zero\n", 4, "expected a number"),
+        // file ends inside a facet
+        ("solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\n", 4, "file ends inside a facet"),
+        // no endsolid
+        ("solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\n", 8, "endsolid"),
+    ];
+    for (i, (text, line, needle)) in cases.iter().enumerate() {
+        let p = write(d.path(), &format!("broken{i}.stl"), text.as_bytes());
+        assert_parse_at(&load(&p), &p, Location::Line(*line), needle);
+    }
+}
+
+#[test]
+fn obj_out_of_range_and_zero_index() {
+    let d = tempfile::tempdir().unwrap();
+    let p = write(
+        d.path(),
+        "range.obj",
+        b"v 0 0 0\nv 1 0 0\nv 0 1 0\n\nf 1 2 4\n",
+    );
+    assert_parse_at(&load(&p), &p, Location::Line(5), "out of range");
+    let p = write(
+        d.path(),
+        "zero.obj",
+        b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n",
+    );
+    assert_parse_at(&load(&p), &p, Location::Line(4), "index 0");
+    let p = write(
+        d.path(),
+        "neg.obj",
+        b"v 0 0 0\nv 1 0 0\nf -1 -2 -3\nv 0 1 0\n",
+    );
+    assert_parse_at(&load(&p), &p, Location::Line(3), "out of range");
+    let p = write(
+        d.path(),
+        "word.obj",
+        b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 x\n",
+    );
+    assert_parse_at(&load(&p), &p, Location::Line(4), "bad face index");
+    let p = write(d.path(), "short.obj", b"v 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+    assert_parse_at(&load(&p), &p, Location::Line(1), "bad vertex");
+}
+
+#[test]
+fn obj_negative_indices_and_uv_seams_are_fine() {
+    let d = tempfile::tempdir().unwrap();
+    // A quad with texture and normal indices, given twice with different UVs:
+    // positions are shared, so welding and keeping both give 4 vertices.
+    let obj = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvn 0 0 1\n\
+               f 1/1/1 2/2/1 3/3/1\nf -4/1/1 -2/3/1 -1/2/1\n";
+    let p = write(d.path(), "quad.obj", obj.as_bytes());
+    for weld in [true, false] {
+        let m = Mesh::load(&p, LoadOptions { weld }).unwrap();
+        assert_eq!((m.vertex_count(), m.face_count()), (4, 2));
+        assert!((m.measures().area - 1.0).abs() < 1e-15);
+    }
+}
+
+#[test]
+fn off_wrong_counts() {
+    let d = tempfile::tempdir().unwrap();
+    // Header says 4 vertices, file has 3 and a face.
+    let p = write(
+        d.path(),
+        "few.off",
+        b"OFF\n4 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n",
+    );
+    assert_parse_at(&load(&p), &p, Location::Line(6), "header says 1");
+    // Header says 1 face, file has 2.
+    let p = write(
+        d.path(),
+        "more.off",
+        b"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n3 0 2 1\n",
+    );
+    assert_parse_at(&load(&p), &p, Location::Line(7), "wrong counts");
+    // Header says 2 faces, file ends after 1.
+    let p = write(
+        d.path(),
+        "end.off",
+        b"OFF\n3 2 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n",
+    );
+    assert_parse_at(&load(&p), &p, Location::Line(6), "header says 2");
+    // Counts that no file of this size could hold (no huge allocation).
+    let p = write(d.path(), "huge.off", b"OFF\n99999999999 1 0\n0 0 0\n");
+    assert_parse_at(&load(&p), &p, Location::Line(2), "vertex count");
+    // Index out of range.
+    let p = write(
+        d.path(),
+        "idx.off",
+        b"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n",
+    );
+    assert_parse_at(&load(&p), &p, Location::Line(6), "out of range");
+    // Counts on the header line, comments and a polygon are fine.
+    let p = write(
+        d.path(),
+        "ok.off",
+        b"OFF 4 1 0 # square\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3 255 0 0\n",
+    );
+    let m = Mesh::load(&p, LoadOptions::default()).unwrap();
+    assert_eq!(m.face_count(), 2);
+}
+
+#[test]
+fn unknown_content_is_unsupported() {
+    let d = tempfile::tempdir().unwrap();
+    let p = write(d.path(), "x.bin", &[1, 2, 3, 0, 5, 6, 7]);
+    assert!(matches!(load(&p), Error::UnsupportedFormat { .. }));
+}
+
+#[test]
+fn a_failed_save_leaves_the_old_file_alone() {
+    let d = tempfile::tempdir().unwrap();
+    let target = d.path().join("keep.obj");
+    let m = generate::cuboid([1.0, 2.0, 3.0], [0.0; 3]);
+    m.save(&target, None).unwrap();
+    let before = std::fs::read(&target).unwrap();
+    // Unknown extension: refused before anything is written.
+    assert!(matches!(
+        m.save(d.path().join("x.xyz"), None),
+        Err(Error::UnsupportedFormat { .. })
+    ));
+    // Saving onto a directory fails and leaves no temporary file behind.
+    let sub = d.path().join("sub.stl");
+    std::fs::create_dir(&sub).unwrap();
+    assert!(matches!(
+        m.save(&sub, Some(Format::Stl)),
+        Err(Error::Io { .. })
+    ));
+    let names: Vec<_> = std::fs::read_dir(d.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(names.len(), 2, "{names:?}");
+    assert_eq!(std::fs::read(&target).unwrap(), before);
+}
+
+#[test]
+fn round_trips_keep_the_mesh() {
+    let d = tempfile::tempdir().unwrap();
+    let m = generate::torus(30.0, 10.0, 48, 24);
+    // OBJ and OFF keep the vertex array itself; STL has no shared vertices, so
+    // its welded vertices come in first-use order: compare corner positions.
+    for (name, fmt, indexed, exact) in [
+        ("t.obj", Format::Obj, true, true),
+        ("t.off", Format::Off, true, true),
+        ("t_ascii.stl", Format::StlAscii, false, true),
+        ("t.stl", Format::Stl, false, false),
+    ] {
+        let p = d.path().join(name);
+        m.save(&p, Some(fmt)).unwrap();
+        let r = Mesh::load(&p, LoadOptions::default()).unwrap();
+        assert_eq!(
+            (r.vertex_count(), r.face_count()),
+            (m.vertex_count(), m.face_count()),
+            "{name}"
+        );
+        if indexed {
+            assert!(
+                r.faces() == m.faces(),
+                "{name}: faces, vertex order and orientation kept"
+            );
+            assert!(
+                r.positions() == m.positions(),
+                "{name}: shortest round-trip decimals"
+            );
+        }
+        for (fr, fm) in r.faces().iter().zip(m.faces()) {
+            for k in 0..3 {
+                let (a, b) = (r.positions()[fr[k] as usize], m.positions()[fm[k] as usize]);
+                for c in 0..3 {
+                    let want = if exact { b[c] } else { b[c] as f32 as f64 };
+                    assert_eq!(a[c], want, "{name}: corner position");
+                }
+            }
+        }
+    }
+}
