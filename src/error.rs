@@ -24,7 +24,7 @@ impl fmt::Display for Location {
         match self {
             Location::Line(n) => write!(f, "line {n}"),
             Location::Byte(b) => write!(f, "byte {b}"),
-            Location::Whole => write!(f, "file"),
+            Location::Whole => write!(f, "whole input"),
         }
     }
 }
@@ -42,7 +42,7 @@ pub enum Error {
         source: std::io::Error,
     },
     /// A mesh file is malformed.
-    #[error("{source_name}: {location}: {message}")]
+    #[error("{source_name}: {}{message}", at(location))]
     Parse {
         /// File name (or `<memory>` for buffers).
         source_name: String,
@@ -97,6 +97,14 @@ pub enum Error {
     /// A bug in morphwatt: a panic caught at the C boundary.
     #[error("internal error (please report): {0}")]
     Internal(String),
+}
+
+/// "line 3: " / "byte 80: " / "" (for the whole input) before a message.
+fn at(l: &Location) -> String {
+    match l {
+        Location::Whole => String::new(),
+        other => format!("{other}: "),
+    }
 }
 
 /// `std::result::Result` with [`Error`].

@@ -1,0 +1,147 @@
+# tests/c: the C ABI test and header checks (added by the top-level
+# CMakeLists.txt when MORPHWATT_BUILD_TESTS is ON).
+#
+#   c_abi              test_abi (C99) against the shared library
+#   c_abi_valgrind     the same under valgrind; definite/indirect leaks fail (if valgrind is found)
+#   c_abi_asan         test_abi built with ASan + UBSan against the static library
+#                      (if the compiler can; LeakSanitizer only where it works)
+#   c_header_cxx17     morphwatt.h compiled on its own as C++17 with -Werror -pedantic
+#   c_header_c11       morphwatt.h compiled on its own as C11 with -Werror -pedantic
+#   c_header_cxx_run   the C++ translation unit linked against the library and run
+#
+#   ctest --test-dir build -L c --output-on-failure
+
+set(MORPHWATT_TEST_DATA "${CMAKE_SOURCE_DIR}/../shared/data/meshes" CACHE PATH
+    "Directory of the shared test meshes (softfinger_cable.stl, torus.obj, ...)")
+get_filename_component(MW_TEST_DATA "${MORPHWATT_TEST_DATA}" ABSOLUTE)
+if(NOT EXISTS "${MW_TEST_DATA}/softfinger_cable.stl" OR NOT EXISTS "${MW_TEST_DATA}/torus.obj")
+  message(WARNING "tests/c: no softfinger_cable.stl / torus.obj in MORPHWATT_TEST_DATA=${MW_TEST_DATA}; "
+                  "the c_abi tests will fail. Pass -DMORPHWATT_TEST_DATA=<dir>.")
+endif()
+
+find_package(Threads REQUIRED)
+
+if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
+  set(MW_C_WARNINGS -Wall -Wextra -Werror -pedantic)
+endif()
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  set(MW_CXX_WARNINGS -Wall -Wextra -Werror -pedantic)
+endif()
+
+# Scratch files (mkdtemp under $TMPDIR) stay inside the build tree.
+set(MW_TEST_TMP "${CMAKE_CURRENT_BINARY_DIR}/tmp")
+file(MAKE_DIRECTORY "${MW_TEST_TMP}")
+
+function(mw_c_test_target name lib)
+  add_executable(${name} test_abi.c)
+  set_target_properties(${name} PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
+  target_compile_options(${name} PRIVATE ${MW_C_WARNINGS})
+  target_link_libraries(${name} PRIVATE ${lib} Threads::Threads m)
+endfunction()
+
+# ---- plain run against the shared library ----
+mw_c_test_target(test_abi morphwatt::morphwatt)
+add_test(NAME c_abi COMMAND test_abi "${MW_TEST_DATA}")
+set_tests_properties(c_abi PROPERTIES LABELS c TIMEOUT 300 ENVIRONMENT "TMPDIR=${MW_TEST_TMP}")
+
+# ---- under valgrind ----
+find_program(VALGRIND_EXECUTABLE valgrind)
+if(VALGRIND_EXECUTABLE)
+  add_test(NAME c_abi_valgrind
+           COMMAND "${VALGRIND_EXECUTABLE}" --error-exitcode=1 --leak-check=full
+                   --errors-for-leak-kinds=definite,indirect --show-leak-kinds=definite,indirect
+                   $<TARGET_FILE:test_abi> "${MW_TEST_DATA}")
+  set_tests_properties(c_abi_valgrind PROPERTIES LABELS "c;valgrind" TIMEOUT 900
+                       ENVIRONMENT "TMPDIR=${MW_TEST_TMP}")
+else()
+  message(STATUS "tests/c: valgrind not found, c_abi_valgrind not registered")
+endif()
+
+# ---- AddressSanitizer + UndefinedBehaviorSanitizer, static library ----
+# gcc's ASan runtime intercepts malloc/free for the Rust code too, so heap
+# errors at the boundary (both sides) are caught. UBSan only instruments the C
+# side; -fno-sanitize-recover makes any report fail the test.
+set(MW_SAN_FLAGS -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+include(CheckCSourceCompiles)
+include(CMakePushCheckState)
+cmake_push_check_state(RESET)
+set(CMAKE_REQUIRED_FLAGS "-fsanitize=address,undefined -fno-omit-frame-pointer")
+set(CMAKE_REQUIRED_LINK_OPTIONS -fsanitize=address,undefined)
+set(CMAKE_REQUIRED_QUIET ON)
+check_c_source_compiles("int main(void) { return 0; }" MORPHWATT_HAVE_ASAN_UBSAN)
+cmake_pop_check_state()
+
+if(MORPHWATT_HAVE_ASAN_UBSAN)
+  # LeakSanitizer stops the world with ptrace at exit; sandboxes that forbid
+  # ptrace (containers without CAP_SYS_PTRACE, gVisor, a tracer already
+  # attached) make it die with "LeakSanitizer has encountered a fatal error"
+  # even when nothing leaked. Probe a program that leaks nothing: if it fails
+  # with leak detection on, run the ASan test with detect_leaks=0 (leaks are
+  # still covered by c_abi_valgrind). The result is cached: delete
+  # MORPHWATT_LSAN_WORKS from the cache to probe again.
+  if(NOT DEFINED MORPHWATT_LSAN_WORKS)
+    set(_probe "${CMAKE_CURRENT_BINARY_DIR}/lsan_probe.c")
+    file(WRITE "${_probe}" [=[
+#include <stdlib.h>
+const char *__asan_default_options(void) { return "detect_leaks=1"; }
+int main(void) { void *volatile p = malloc(64); free(p); return 0; }
+]=])
+    try_run(_lsan_run _lsan_compile "${CMAKE_CURRENT_BINARY_DIR}/lsan_probe" "${_probe}"
+            COMPILE_DEFINITIONS -fsanitize=address -fno-omit-frame-pointer
+            LINK_OPTIONS -fsanitize=address
+            RUN_OUTPUT_VARIABLE _lsan_out)
+    if(_lsan_compile AND "${_lsan_run}" STREQUAL "0" AND NOT _lsan_out MATCHES "LeakSanitizer")
+      set(_works ON)
+    else()
+      set(_works OFF)
+      string(STRIP "${_lsan_out}" _lsan_out)
+      string(REPLACE "\n" " " _lsan_out "${_lsan_out}")
+      message(STATUS "tests/c: LeakSanitizer unusable here (probe exit ${_lsan_run}: ${_lsan_out})")
+    endif()
+    set(MORPHWATT_LSAN_WORKS ${_works} CACHE BOOL "LeakSanitizer works in this environment (probed)")
+  endif()
+  if(MORPHWATT_LSAN_WORKS)
+    set(MW_ASAN_OPTIONS "detect_leaks=1:check_initialization_order=1:strict_string_checks=1")
+  else()
+    # Fallback: LSan cannot run here (see above); valgrind checks leaks instead.
+    set(MW_ASAN_OPTIONS "detect_leaks=0:check_initialization_order=1:strict_string_checks=1")
+  endif()
+
+  mw_c_test_target(test_abi_asan morphwatt::morphwatt_static)
+  target_compile_options(test_abi_asan PRIVATE ${MW_SAN_FLAGS})
+  target_link_options(test_abi_asan PRIVATE -fsanitize=address,undefined)
+  add_test(NAME c_abi_asan COMMAND test_abi_asan "${MW_TEST_DATA}")
+  set_tests_properties(c_abi_asan PROPERTIES LABELS "c;asan" TIMEOUT 600
+    ENVIRONMENT "ASAN_OPTIONS=${MW_ASAN_OPTIONS};UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1;TMPDIR=${MW_TEST_TMP}")
+  message(STATUS "tests/c: c_abi_asan with ASAN_OPTIONS=${MW_ASAN_OPTIONS}")
+else()
+  message(STATUS "tests/c: the C compiler cannot build with -fsanitize=address,undefined; c_abi_asan not registered")
+endif()
+
+# ---- the header on its own: C++17 and C11 ----
+get_target_property(MW_INCLUDE_DIRS morphwatt::morphwatt INTERFACE_INCLUDE_DIRECTORIES)
+set(MW_INCLUDE_FLAGS)
+foreach(dir IN LISTS MW_INCLUDE_DIRS)
+  list(APPEND MW_INCLUDE_FLAGS "-I${dir}")
+endforeach()
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  add_test(NAME c_header_cxx17
+           COMMAND "${CMAKE_CXX_COMPILER}" -std=c++17 ${MW_CXX_WARNINGS} -fsyntax-only ${MW_INCLUDE_FLAGS}
+                   "${CMAKE_CURRENT_SOURCE_DIR}/header_cxx.cpp")
+  set_tests_properties(c_header_cxx17 PROPERTIES LABELS "c;header")
+endif()
+if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
+  file(WRITE "${CMAKE_CURRENT_BINARY_DIR}/header_c11.c"
+       "#include \"morphwatt.h\"\n#include \"morphwatt.h\"\nint main(void) { return mw_abi_version() == MW_ABI_VERSION ? 0 : 1; }\n")
+  add_test(NAME c_header_c11
+           COMMAND "${CMAKE_C_COMPILER}" -std=c11 ${MW_C_WARNINGS} -fsyntax-only ${MW_INCLUDE_FLAGS}
+                   "${CMAKE_CURRENT_BINARY_DIR}/header_c11.c")
+  set_tests_properties(c_header_c11 PROPERTIES LABELS "c;header")
+endif()
+
+add_executable(test_header_cxx header_cxx.cpp)
+set_target_properties(test_header_cxx PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON CXX_EXTENSIONS OFF)
+target_compile_options(test_header_cxx PRIVATE ${MW_CXX_WARNINGS})
+target_link_libraries(test_header_cxx PRIVATE morphwatt::morphwatt)
+add_test(NAME c_header_cxx_run COMMAND test_header_cxx)
+set_tests_properties(c_header_cxx_run PROPERTIES LABELS "c;header")

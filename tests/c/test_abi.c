@@ -1,0 +1,1409 @@
+/*
+ * test_abi.c: exercises the whole C ABI of morphwatt (include/morphwatt.h)
+ * from plain C99, success paths and every documented error path.
+ *
+ *     test_abi DATA_DIR
+ *
+ * DATA_DIR holds the shared test meshes (softfinger_cable.stl, torus.obj);
+ * CMake passes MORPHWATT_TEST_DATA. The program prints one line per failed
+ * check and a summary, and exits 0 only when every check passed (2 on a usage
+ * error). With MW_TEST_VERBOSE set in the environment it also prints each
+ * expected error with its message. Every handle it makes is freed, so valgrind
+ * and LeakSanitizer must report no leaks. Scratch files go to a mkdtemp
+ * directory under $TMPDIR (or /tmp) that is removed at the end.
+ */
+#define _POSIX_C_SOURCE 200809L
+
+#include <dirent.h>
+#include <float.h>
+#include <math.h>
+#include <pthread.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "morphwatt.h"
+#include "morphwatt.h" /* twice on purpose: the include guard must make this a no-op */
+
+/* Compile-time checks of the ABI's basic types (C99 has no _Static_assert). */
+typedef char mw_assert_status_is_u32[(sizeof(MwStatus) == sizeof(uint32_t)) ? 1 : -1];
+typedef char mw_assert_format_is_u32[(sizeof(MwFormat) == sizeof(uint32_t)) ? 1 : -1];
+typedef char mw_assert_ok_is_zero[(MW_OK == 0) ? 1 : -1];
+typedef char mw_assert_flags_disjoint[((MW_LOAD_KEEP_VERTICES & MW_BUFFERS_WELD) == 0) ? 1 : -1];
+
+/* ------------------------------------------------------------------------ */
+/* The check machinery: count checks and failures, never stop early.        */
+
+static int g_checks;
+static int g_failures;
+static int g_verbose; /* MW_TEST_VERBOSE set: print every expected error message */
+static pthread_mutex_t g_lock = PTHREAD_MUTEX_INITIALIZER;
+
+static void fail_at(const char *file, int line, const char *fmt, const char *a, const char *b)
+{
+    pthread_mutex_lock(&g_lock);
+    ++g_failures;
+    fprintf(stderr, "%s:%d: FAILED: ", file, line);
+    fprintf(stderr, fmt, a, b);
+    fputc('\n', stderr);
+    pthread_mutex_unlock(&g_lock);
+}
+
+static void count_check(void)
+{
+    pthread_mutex_lock(&g_lock);
+    ++g_checks;
+    pthread_mutex_unlock(&g_lock);
+}
+
+static int check_at(int ok, const char *file, int line, const char *what)
+{
+    count_check();
+    if (!ok)
+        fail_at(file, line, "%s%s", what, "");
+    return ok;
+}
+
+#define CHECK(cond) check_at((cond) ? 1 : 0, __FILE__, __LINE__, #cond)
+
+static const char *status_name(MwStatus s)
+{
+    switch (s) {
+    case MW_OK: return "MW_OK";
+    case MW_ERR_NULL_POINTER: return "MW_ERR_NULL_POINTER";
+    case MW_ERR_INVALID_ARGUMENT: return "MW_ERR_INVALID_ARGUMENT";
+    case MW_ERR_BUFFER_TOO_SMALL: return "MW_ERR_BUFFER_TOO_SMALL";
+    case MW_ERR_IO: return "MW_ERR_IO";
+    case MW_ERR_PARSE: return "MW_ERR_PARSE";
+    case MW_ERR_UNSUPPORTED_FORMAT: return "MW_ERR_UNSUPPORTED_FORMAT";
+    case MW_ERR_NON_FINITE: return "MW_ERR_NON_FINITE";
+    case MW_ERR_INDEX_OUT_OF_RANGE: return "MW_ERR_INDEX_OUT_OF_RANGE";
+    case MW_ERR_INVALID_MESH: return "MW_ERR_INVALID_MESH";
+    case MW_ERR_INTERNAL: return "MW_ERR_INTERNAL";
+    default: return "(unknown status)";
+    }
+}
+
+/*
+ * `got` must be `want` (or `want2` when that is not MW_OK). For MW_OK the
+ * thread's mw_last_error() must be ""; for an error it must be non-empty and,
+ * when `needle` is not NULL, contain it. The status is evaluated (the call is
+ * made) before mw_last_error() is read, as function arguments are.
+ */
+static int expect_status_at(MwStatus got, MwStatus want, MwStatus want2, const char *needle,
+                            const char *file, int line, const char *expr)
+{
+    const char *msg = mw_last_error();
+    char detail[1024];
+    int ok;
+
+    count_check();
+    if (msg == NULL) {
+        fail_at(file, line, "%s: mw_last_error() returned NULL%s", expr, "");
+        return 0;
+    }
+    if (got != want && (want2 == MW_OK || got != want2))
+        ok = 0;
+    else if (got == MW_OK)
+        ok = msg[0] == '\0';
+    else
+        ok = msg[0] != '\0' && (needle == NULL || strstr(msg, needle) != NULL);
+    if (!ok) {
+        snprintf(detail, sizeof detail, "expected %s%s%s%s%s%s, got %s, mw_last_error() = \"%s\"",
+                 status_name(want), want2 != MW_OK ? " or " : "", want2 != MW_OK ? status_name(want2) : "",
+                 needle ? " with a message containing \"" : "", needle ? needle : "", needle ? "\"" : "",
+                 status_name(got), msg);
+        fail_at(file, line, "%s\n    %s", expr, detail);
+    } else if (g_verbose && got != MW_OK) {
+        pthread_mutex_lock(&g_lock);
+        printf("%s:%d: %s -> %s \"%s\"\n", file, line, expr, status_name(got), msg);
+        pthread_mutex_unlock(&g_lock);
+    }
+    return ok;
+}
+
+#define EXPECT_OK(call) expect_status_at((call), MW_OK, MW_OK, NULL, __FILE__, __LINE__, #call)
+#define EXPECT_ERR(call, code, needle) \
+    expect_status_at((call), (code), MW_OK, (needle), __FILE__, __LINE__, #call)
+#define EXPECT_ERR2(call, code, code2, needle) \
+    expect_status_at((call), (code), (code2), (needle), __FILE__, __LINE__, #call)
+
+static int check_near_at(double got, double want, double tol, const char *file, int line, const char *expr)
+{
+    char detail[256];
+    count_check();
+    if (fabs(got - want) <= tol) /* false for NaN */
+        return 1;
+    snprintf(detail, sizeof detail, "got %.17g, want %.17g (tolerance %.3g)", got, want, tol);
+    fail_at(file, line, "%s: %s", expr, detail);
+    return 0;
+}
+
+#define CHECK_NEAR(got, want, tol) check_near_at((got), (want), (tol), __FILE__, __LINE__, #got)
+#define CHECK_REL(got, want, rel) check_near_at((got), (want), (rel) * fabs(want), __FILE__, __LINE__, #got)
+
+static int check_size_at(size_t got, size_t want, const char *file, int line, const char *expr)
+{
+    char detail[128];
+    count_check();
+    if (got == want)
+        return 1;
+    snprintf(detail, sizeof detail, "got %zu, want %zu", got, want);
+    fail_at(file, line, "%s: %s", expr, detail);
+    return 0;
+}
+
+#define CHECK_SIZE(got, want) check_size_at((size_t)(got), (size_t)(want), __FILE__, __LINE__, #got)
+
+/* ------------------------------------------------------------------------ */
+/* Test data.                                                                */
+
+/* Vertex i of the unit cube is (i & 1, (i >> 1) & 1, (i >> 2) & 1). */
+static const double CUBE_XYZ[24] = {
+    0, 0, 0, 1, 0, 0, 0, 1, 0, 1, 1, 0,
+    0, 0, 1, 1, 0, 1, 0, 1, 1, 1, 1, 1,
+};
+/* Counter-clockwise seen from outside (right-hand normals point outward). */
+static const uint32_t CUBE_TRI[36] = {
+    0, 2, 1, 1, 2, 3, /* z = 0, normal -z */
+    4, 5, 6, 5, 7, 6, /* z = 1, normal +z */
+    0, 1, 5, 0, 5, 4, /* y = 0, normal -y */
+    2, 6, 7, 2, 7, 3, /* y = 1, normal +y */
+    0, 4, 6, 0, 6, 2, /* x = 0, normal -x */
+    1, 3, 7, 1, 7, 5, /* x = 1, normal +x */
+};
+static const double CUBE_NORMALS[36] = {
+    0, 0, -1, 0, 0, -1, 0, 0, 1, 0, 0, 1,
+    0, -1, 0, 0, -1, 0, 0, 1, 0, 0, 1, 0,
+    -1, 0, 0, -1, 0, 0, 1, 0, 0, 1, 0, 0,
+};
+
+/* Where an output handle must still point after a failed call. */
+static union {
+    long double ld;
+    void *p;
+    long long ll;
+} g_sentinel_storage;
+#define SENTINEL_MESH ((MwMesh *)(void *)&g_sentinel_storage)
+#define SENTINEL_SIZE ((size_t)0x5EA5EA5Eu)
+#define SENTINEL_DOUBLE (-777.25)
+#define SENTINEL_U32 0xDEADBEEFu
+
+static MwMesh *make_mesh_at(const double *xyz, size_t xyz_len, const uint32_t *tri, size_t tri_len,
+                            uint32_t flags, const char *file, int line)
+{
+    MwMesh *m = NULL;
+    if (!expect_status_at(mw_mesh_from_buffers(xyz, xyz_len, tri, tri_len, flags, &m), MW_OK, MW_OK, NULL,
+                          file, line, "mw_mesh_from_buffers"))
+        return NULL;
+    check_at(m != NULL, file, line, "mw_mesh_from_buffers gave a non-NULL handle");
+    return m;
+}
+
+#define MAKE_MESH(xyz, nx, tri, nt, flags) make_mesh_at((xyz), (nx), (tri), (nt), (flags), __FILE__, __LINE__)
+
+static MwMesh *load_at(const char *path, uint32_t flags, const char *file, int line)
+{
+    MwMesh *m = NULL;
+    if (!expect_status_at(mw_mesh_load(path, flags, &m), MW_OK, MW_OK, NULL, file, line, path))
+        return NULL;
+    check_at(m != NULL, file, line, "mw_mesh_load gave a non-NULL handle");
+    return m;
+}
+
+#define LOAD(path, flags) load_at((path), (flags), __FILE__, __LINE__)
+
+static size_t vertex_count(const MwMesh *m)
+{
+    size_t n = SENTINEL_SIZE;
+    if (!EXPECT_OK(mw_mesh_vertex_count(m, &n)))
+        return SENTINEL_SIZE;
+    return n;
+}
+
+static size_t face_count(const MwMesh *m)
+{
+    size_t n = SENTINEL_SIZE;
+    if (!EXPECT_OK(mw_mesh_face_count(m, &n)))
+        return SENTINEL_SIZE;
+    return n;
+}
+
+/* The vertices (3 * vertex_count doubles) by the size-query idiom; free() it. */
+static double *copy_vertices(const MwMesh *m, size_t *len)
+{
+    size_t needed = SENTINEL_SIZE;
+    double *buf;
+    MwStatus st = mw_mesh_copy_vertices(m, NULL, 0, &needed);
+    *len = 0;
+    if (st != MW_ERR_BUFFER_TOO_SMALL && !EXPECT_OK(st)) /* OK: an empty mesh */
+        return NULL;
+    buf = malloc((needed ? needed : 1) * sizeof *buf);
+    if (!CHECK(buf != NULL) || !EXPECT_OK(mw_mesh_copy_vertices(m, buf, needed, NULL))) {
+        free(buf);
+        return NULL;
+    }
+    *len = needed;
+    return buf;
+}
+
+static uint32_t *copy_faces(const MwMesh *m, size_t *len)
+{
+    size_t needed = SENTINEL_SIZE;
+    uint32_t *buf;
+    MwStatus st = mw_mesh_copy_faces(m, NULL, 0, &needed);
+    *len = 0;
+    if (st != MW_ERR_BUFFER_TOO_SMALL && !EXPECT_OK(st)) /* OK: an empty mesh */
+        return NULL;
+    buf = malloc((needed ? needed : 1) * sizeof *buf);
+    if (!CHECK(buf != NULL) || !EXPECT_OK(mw_mesh_copy_faces(m, buf, needed, NULL))) {
+        free(buf);
+        return NULL;
+    }
+    *len = needed;
+    return buf;
+}
+
+static int file_exists(const char *path)
+{
+    struct stat st;
+    return stat(path, &st) == 0;
+}
+
+static long file_size(const char *path)
+{
+    struct stat st;
+    return stat(path, &st) == 0 ? (long)st.st_size : -1;
+}
+
+static int write_file(const char *path, const void *data, size_t len)
+{
+    FILE *f = fopen(path, "wb");
+    size_t n;
+    if (f == NULL)
+        return 0;
+    n = len ? fwrite(data, 1, len, f) : 0;
+    return (fclose(f) == 0) && n == len;
+}
+
+static void join(char *out, size_t cap, const char *dir, const char *name)
+{
+    int n = snprintf(out, cap, "%s/%s", dir, name);
+    if (n < 0 || (size_t)n >= cap) {
+        fprintf(stderr, "path too long: %s/%s\n", dir, name);
+        exit(2);
+    }
+}
+
+/* ------------------------------------------------------------------------ */
+/* Success paths.                                                            */
+
+static void test_versions(void)
+{
+    const char *v = mw_version();
+    unsigned major = 0, minor = 0, patch = 0;
+    CHECK(v != NULL);
+    if (v != NULL) {
+        CHECK(v[0] != '\0');
+        CHECK(sscanf(v, "%u.%u.%u", &major, &minor, &patch) == 3);
+        CHECK(mw_version() == v); /* a static string */
+    }
+    CHECK(mw_abi_version() == MW_ABI_VERSION);
+    CHECK(mw_last_error() != NULL);
+    printf("morphwatt %s, ABI %u\n", v ? v : "(null)", (unsigned)mw_abi_version());
+}
+
+/* Every field of the report of a closed, manifold, consistently oriented mesh. */
+static void check_closed_validation(const MwValidation *v, size_t nv, size_t nf, size_t ne, long euler,
+                                    double volume, int inward)
+{
+    CHECK_SIZE(v->vertices, nv);
+    CHECK_SIZE(v->faces, nf);
+    CHECK_SIZE(v->non_finite_vertices, 0);
+    CHECK_SIZE(v->out_of_range_indices, 0);
+    CHECK_SIZE(v->repeated_index_faces, 0);
+    CHECK_SIZE(v->degenerate_faces, 0);
+    CHECK_SIZE(v->unreferenced_vertices, 0);
+    CHECK_SIZE(v->edges, ne);
+    CHECK_SIZE(v->boundary_edges, 0);
+    CHECK_SIZE(v->non_manifold_edges, 0);
+    CHECK_SIZE(v->non_manifold_vertices, 0);
+    CHECK_SIZE(v->inconsistent_edges, 0);
+    CHECK_SIZE(v->components, 1);
+    CHECK(v->euler_characteristic == (int64_t)euler);
+    CHECK_NEAR(v->signed_volume, volume, 1e-12);
+    CHECK(v->watertight);
+    CHECK(v->manifold);
+    CHECK(v->consistently_oriented);
+    CHECK(v->inward == (inward != 0));
+}
+
+/* Measures of the unit cube [0,1]^3, either orientation. */
+static void check_cube_measures(const MwMeasures *m, double volume)
+{
+    int i;
+    CHECK_NEAR(m->area, 6.0, 1e-12);
+    CHECK_NEAR(m->volume, volume, 1e-12);
+    CHECK(m->centroid_is_volumetric);
+    for (i = 0; i < 3; ++i) {
+        CHECK_NEAR(m->centroid[i], 0.5, 1e-12);
+        CHECK(m->aabb_min[i] == 0.0);
+        CHECK(m->aabb_max[i] == 1.0);
+        CHECK_NEAR(m->obb_center[i], 0.5, 1e-9);
+        CHECK_NEAR(m->obb_extents[i], 1.0, 1e-9);
+        CHECK_NEAR(m->cog_ratio[i], 0.5, 1e-12);
+        CHECK_NEAR(m->extent_ratio[i], 1.0, 1e-12);
+    }
+    CHECK_NEAR(m->diagonal, sqrt(3.0), 1e-12);
+    CHECK_NEAR(m->obb_volume, 1.0, 1e-9);
+    /* The OBB axes are orthonormal and right-handed (axis 0 x axis 1 = axis 2). */
+    {
+        const double *a = m->obb_axes;
+        double c[3];
+        int j;
+        for (i = 0; i < 3; ++i)
+            for (j = 0; j < 3; ++j)
+                CHECK_NEAR(a[3 * i] * a[3 * j] + a[3 * i + 1] * a[3 * j + 1] + a[3 * i + 2] * a[3 * j + 2],
+                           i == j ? 1.0 : 0.0, 1e-9);
+        c[0] = a[1] * a[5] - a[2] * a[4];
+        c[1] = a[2] * a[3] - a[0] * a[5];
+        c[2] = a[0] * a[4] - a[1] * a[3];
+        for (i = 0; i < 3; ++i)
+            CHECK_NEAR(c[i], a[6 + i], 1e-9);
+    }
+}
+
+static void test_cube(void)
+{
+    MwMesh *m = MAKE_MESH(CUBE_XYZ, 24, CUBE_TRI, 36, 0);
+    double v[24], n[36];
+    uint32_t f[36];
+    size_t needed = SENTINEL_SIZE;
+    MwValidation val, val2;
+    MwMeasures meas;
+    int i;
+
+    if (m == NULL)
+        return;
+    CHECK_SIZE(vertex_count(m), 8);
+    CHECK_SIZE(face_count(m), 12);
+
+    /* Copies with exactly the needed capacity: verbatim input (no weld asked). */
+    if (EXPECT_OK(mw_mesh_copy_vertices(m, v, 24, &needed))) {
+        CHECK_SIZE(needed, 24);
+        CHECK(memcmp(v, CUBE_XYZ, sizeof v) == 0);
+    }
+    needed = SENTINEL_SIZE;
+    if (EXPECT_OK(mw_mesh_copy_faces(m, f, 36, &needed))) {
+        CHECK_SIZE(needed, 36);
+        CHECK(memcmp(f, CUBE_TRI, sizeof f) == 0);
+    }
+    needed = SENTINEL_SIZE;
+    if (EXPECT_OK(mw_mesh_copy_face_normals(m, n, 36, &needed))) {
+        CHECK_SIZE(needed, 36);
+        for (i = 0; i < 36; ++i)
+            CHECK_NEAR(n[i], CUBE_NORMALS[i], 1e-15);
+    }
+    /* `needed` is optional. */
+    CHECK(EXPECT_OK(mw_mesh_copy_vertices(m, v, 24, NULL)));
+    CHECK(EXPECT_OK(mw_mesh_copy_faces(m, f, 36, NULL)));
+    CHECK(EXPECT_OK(mw_mesh_copy_face_normals(m, n, 36, NULL)));
+
+    /* A larger buffer: the tail is not touched. */
+    {
+        double big[30];
+        for (i = 0; i < 30; ++i)
+            big[i] = SENTINEL_DOUBLE;
+        needed = SENTINEL_SIZE;
+        if (EXPECT_OK(mw_mesh_copy_vertices(m, big, 30, &needed))) {
+            CHECK_SIZE(needed, 24);
+            CHECK(memcmp(big, CUBE_XYZ, sizeof CUBE_XYZ) == 0);
+            for (i = 24; i < 30; ++i)
+                CHECK(big[i] == SENTINEL_DOUBLE);
+        }
+    }
+
+    if (EXPECT_OK(mw_mesh_validate(m, &val))) {
+        check_closed_validation(&val, 8, 12, 18, 2, 1.0, 0);
+        /* Computed once per handle: a second call gives the same report. */
+        if (EXPECT_OK(mw_mesh_validate(m, &val2)))
+            CHECK(memcmp(&val, &val2, offsetof(MwValidation, watertight)) == 0 &&
+                  val.watertight == val2.watertight && val.inward == val2.inward);
+    }
+    if (EXPECT_OK(mw_mesh_measure(m, &meas)))
+        check_cube_measures(&meas, 1.0);
+    mw_mesh_free(m);
+}
+
+static void test_flipped_cube(void)
+{
+    uint32_t tri[36];
+    double n[36];
+    MwMesh *m;
+    MwValidation val;
+    MwMeasures meas;
+    int i;
+
+    for (i = 0; i < 12; ++i) {
+        tri[3 * i] = CUBE_TRI[3 * i];
+        tri[3 * i + 1] = CUBE_TRI[3 * i + 2];
+        tri[3 * i + 2] = CUBE_TRI[3 * i + 1];
+    }
+    m = MAKE_MESH(CUBE_XYZ, 24, tri, 36, 0);
+    if (m == NULL)
+        return;
+    if (EXPECT_OK(mw_mesh_validate(m, &val)))
+        check_closed_validation(&val, 8, 12, 18, 2, -1.0, 1);
+    if (EXPECT_OK(mw_mesh_measure(m, &meas)))
+        check_cube_measures(&meas, -1.0);
+    if (EXPECT_OK(mw_mesh_copy_face_normals(m, n, 36, NULL)))
+        for (i = 0; i < 36; ++i)
+            CHECK_NEAR(n[i], -CUBE_NORMALS[i], 1e-15);
+    mw_mesh_free(m);
+}
+
+/* The cube as a triangle soup: 36 vertices, triangle k uses 3k, 3k+1, 3k+2. */
+static void make_soup(double xyz[108], uint32_t tri[36])
+{
+    int k, c;
+    for (k = 0; k < 36; ++k) {
+        for (c = 0; c < 3; ++c)
+            xyz[3 * k + c] = CUBE_XYZ[3 * CUBE_TRI[k] + c];
+        tri[k] = (uint32_t)k;
+    }
+}
+
+static void test_weld(void)
+{
+    double xyz[111];
+    uint32_t tri[36];
+    MwMesh *m;
+    MwValidation val;
+    MwMeasures meas;
+
+    make_soup(xyz, tri);
+
+    /* Without the flag the soup stays a soup: 12 separate triangles. */
+    m = MAKE_MESH(xyz, 108, tri, 36, 0);
+    if (m != NULL) {
+        CHECK_SIZE(vertex_count(m), 36);
+        CHECK_SIZE(face_count(m), 12);
+        if (EXPECT_OK(mw_mesh_validate(m, &val))) {
+            CHECK(!val.watertight);
+            CHECK(!val.inward);
+            CHECK_SIZE(val.boundary_edges, 36);
+            CHECK_SIZE(val.edges, 36);
+            CHECK_SIZE(val.components, 12);
+        }
+        mw_mesh_free(m);
+    }
+
+    /* Welded: the 8 corners, and every triangle keeps its corner positions. */
+    m = MAKE_MESH(xyz, 108, tri, 36, MW_BUFFERS_WELD);
+    if (m != NULL) {
+        size_t nv = 0, nf = 0;
+        double *v;
+        uint32_t *f;
+        CHECK_SIZE(vertex_count(m), 8);
+        CHECK_SIZE(face_count(m), 12);
+        v = copy_vertices(m, &nv);
+        f = copy_faces(m, &nf);
+        if (v && f && CHECK_SIZE(nv, 24) && CHECK_SIZE(nf, 36)) {
+            int k, c, same = 1;
+            for (k = 0; k < 36; ++k) {
+                if (f[k] >= 8) {
+                    same = 0;
+                    break;
+                }
+                for (c = 0; c < 3; ++c)
+                    same &= v[3 * f[k] + c] == CUBE_XYZ[3 * CUBE_TRI[k] + c];
+            }
+            CHECK(same);
+        }
+        free(v);
+        free(f);
+        if (EXPECT_OK(mw_mesh_validate(m, &val)))
+            check_closed_validation(&val, 8, 12, 18, 2, 1.0, 0);
+        if (EXPECT_OK(mw_mesh_measure(m, &meas)))
+            check_cube_measures(&meas, 1.0);
+        mw_mesh_free(m);
+    }
+
+    /* -0.0 welds with +0.0, and an unused vertex is dropped by the weld. */
+    xyz[0] = -0.0; /* corner 0 of triangle 0 is the origin */
+    xyz[108] = 5.0;
+    xyz[109] = 5.0;
+    xyz[110] = 5.0;
+    m = MAKE_MESH(xyz, 111, tri, 36, 0);
+    if (m != NULL) {
+        CHECK_SIZE(vertex_count(m), 37);
+        if (EXPECT_OK(mw_mesh_validate(m, &val)))
+            CHECK_SIZE(val.unreferenced_vertices, 1);
+        mw_mesh_free(m);
+    }
+    m = MAKE_MESH(xyz, 111, tri, 36, MW_BUFFERS_WELD);
+    if (m != NULL) {
+        CHECK_SIZE(vertex_count(m), 8);
+        if (EXPECT_OK(mw_mesh_validate(m, &val))) {
+            CHECK_SIZE(val.unreferenced_vertices, 0);
+            CHECK(val.watertight);
+        }
+        mw_mesh_free(m);
+    }
+}
+
+/* Degenerate but valid inputs: an empty mesh and a single open triangle. */
+static void test_small_meshes(void)
+{
+    static const double tri_xyz[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+    static const uint32_t tri_idx[3] = {0, 1, 2};
+    MwMesh *m;
+    MwValidation val;
+    MwMeasures meas;
+    size_t needed;
+    MwStatus st;
+
+    m = MAKE_MESH(NULL, 0, NULL, 0, 0);
+    if (m != NULL) {
+        CHECK_SIZE(vertex_count(m), 0);
+        CHECK_SIZE(face_count(m), 0);
+        needed = SENTINEL_SIZE;
+        CHECK(EXPECT_OK(mw_mesh_copy_vertices(m, NULL, 0, &needed)) && needed == 0);
+        needed = SENTINEL_SIZE;
+        CHECK(EXPECT_OK(mw_mesh_copy_faces(m, NULL, 0, &needed)) && needed == 0);
+        needed = SENTINEL_SIZE;
+        CHECK(EXPECT_OK(mw_mesh_copy_face_normals(m, NULL, 0, &needed)) && needed == 0);
+        st = mw_mesh_validate(m, &val);
+        if (EXPECT_ERR2(st, MW_OK, MW_ERR_INVALID_MESH, NULL) && st == MW_OK) {
+            CHECK_SIZE(val.vertices, 0);
+            CHECK_SIZE(val.faces, 0);
+        }
+        /* "An empty mesh gives zeros" (measure.rs); certainly no panic. */
+        st = mw_mesh_measure(m, &meas);
+        if (EXPECT_ERR2(st, MW_OK, MW_ERR_INVALID_MESH, NULL) && st == MW_OK) {
+            CHECK(meas.area == 0.0);
+            CHECK(meas.volume == 0.0);
+            CHECK(meas.diagonal == 0.0);
+        }
+        mw_mesh_free(m);
+    }
+
+    /* Vertices without triangles are a valid (unreferenced) point set. */
+    m = MAKE_MESH(tri_xyz, 9, NULL, 0, 0);
+    if (m != NULL) {
+        CHECK_SIZE(vertex_count(m), 3);
+        CHECK_SIZE(face_count(m), 0);
+        if (EXPECT_OK(mw_mesh_validate(m, &val)))
+            CHECK_SIZE(val.unreferenced_vertices, 3);
+        mw_mesh_free(m);
+    }
+
+    m = MAKE_MESH(tri_xyz, 9, tri_idx, 3, 0);
+    if (m != NULL) {
+        double n[3];
+        if (EXPECT_OK(mw_mesh_validate(m, &val))) {
+            CHECK(!val.watertight);
+            CHECK(!val.inward);
+            CHECK_SIZE(val.edges, 3);
+            CHECK_SIZE(val.boundary_edges, 3);
+            CHECK(val.euler_characteristic == 1);
+        }
+        st = mw_mesh_measure(m, &meas);
+        if (EXPECT_OK(st)) {
+            CHECK_NEAR(meas.area, 0.5, 1e-15);
+            CHECK(!meas.centroid_is_volumetric);
+            CHECK_NEAR(meas.centroid[0], 1.0 / 3.0, 1e-15);
+            CHECK_NEAR(meas.centroid[1], 1.0 / 3.0, 1e-15);
+            CHECK_NEAR(meas.centroid[2], 0.0, 1e-15);
+            CHECK_NEAR(meas.obb_volume, 0.0, 1e-12);
+            CHECK_NEAR(meas.diagonal, sqrt(2.0), 1e-15);
+        }
+        if (EXPECT_OK(mw_mesh_copy_face_normals(m, n, 3, NULL))) {
+            CHECK(n[0] == 0.0 && n[1] == 0.0);
+            CHECK_NEAR(n[2], 1.0, 1e-15);
+        }
+        mw_mesh_free(m);
+    }
+}
+
+/* ------------------------------------------------------------------------ */
+/* Saving and reloading.                                                     */
+
+struct save_case {
+    const char *name;
+    uint32_t format;
+    int stl_binary; /* coordinates rounded to f32 */
+    int indexed;    /* OFF: vertex array and faces come back as saved (MW_LOAD_KEEP_VERTICES) */
+};
+
+/* OBJ is not `indexed` here: its reader renumbers vertices (see test_keep_vertices). */
+
+static const struct save_case SAVE_CASES[] = {
+    {"cube.stl", MW_FORMAT_AUTO, 1, 0},
+    {"cube.obj", MW_FORMAT_AUTO, 0, 0},
+    {"cube.off", MW_FORMAT_AUTO, 0, 1},
+    {"CUBE.OFF", MW_FORMAT_AUTO, 0, 1}, /* extensions are case-insensitive */
+    {"cube_binary.stl", MW_FORMAT_STL, 1, 0},
+    {"cube_ascii.stl", MW_FORMAT_STL_ASCII, 0, 0},
+    {"cube_obj.obj", MW_FORMAT_OBJ, 0, 0},
+    {"cube_off.off", MW_FORMAT_OFF, 0, 1},
+    {"cube_binary.dat", MW_FORMAT_STL, 1, 0}, /* an explicit format needs no extension */
+    {"cube_off.txt", MW_FORMAT_OFF, 0, 1},
+    {"cube_stl.obj", MW_FORMAT_STL, 1, 0}, /* an explicit format wins over the extension */
+};
+
+/* `m` reloaded from `path` has the same triangles, corner by corner. */
+static void check_same_geometry(const MwMesh *orig, const MwMesh *back, int rounded_f32, int indexed)
+{
+    size_t nv0 = 0, nf0 = 0, nv1 = 0, nf1 = 0, k;
+    double *v0 = copy_vertices(orig, &nv0), *v1 = copy_vertices(back, &nv1);
+    uint32_t *f0 = copy_faces(orig, &nf0), *f1 = copy_faces(back, &nf1);
+    int same = 1, c;
+
+    if (v0 && v1 && f0 && f1 && CHECK_SIZE(nf1, nf0)) {
+        if (indexed) {
+            CHECK(nv1 == nv0 && memcmp(v0, v1, nv0 * sizeof *v0) == 0);
+            CHECK(memcmp(f0, f1, nf0 * sizeof *f0) == 0);
+        }
+        for (k = 0; k < nf0 && same; ++k) {
+            if ((size_t)f1[k] * 3 >= nv1) {
+                same = 0;
+                break;
+            }
+            for (c = 0; c < 3; ++c) {
+                double want = v0[3 * (size_t)f0[k] + c];
+                if (rounded_f32)
+                    want = (double)(float)want;
+                same &= v1[3 * (size_t)f1[k] + c] == want;
+            }
+        }
+        CHECK(same);
+    }
+    free(v0);
+    free(v1);
+    free(f0);
+    free(f1);
+}
+
+static void test_save_reload(const char *dir)
+{
+    /* A box with coordinates that have no short decimal form, so that OBJ, OFF
+       and ASCII STL must write every digit to read back bit for bit. */
+    static const double scale[3] = {0.1, 1.0 / 3.0, 2.0 / 7.0};
+    static const double offset[3] = {-1000.0 / 7.0, 1.0 / 9.0, 12345.678};
+    double odd[24];
+    char path[4096];
+    MwMesh *cube = MAKE_MESH(CUBE_XYZ, 24, CUBE_TRI, 36, 0);
+    MwMesh *box;
+    double volume_f32 = 1.0;
+    size_t i;
+    int c;
+
+    for (i = 0; i < 8; ++i)
+        for (c = 0; c < 3; ++c)
+            odd[3 * i + c] = CUBE_XYZ[3 * i + c] * scale[c] + offset[c];
+    /* Binary STL rounds every coordinate to f32 (at z = 12345.678 that moves
+       the corners by up to 5e-4), so its volume is that of the rounded box. */
+    for (c = 0; c < 3; ++c)
+        volume_f32 *= (double)(float)odd[21 + c] - (double)(float)odd[c];
+    box = MAKE_MESH(odd, 24, CUBE_TRI, 36, 0);
+    if (cube == NULL || box == NULL) {
+        mw_mesh_free(cube);
+        mw_mesh_free(box);
+        return;
+    }
+
+    for (i = 0; i < sizeof SAVE_CASES / sizeof SAVE_CASES[0]; ++i) {
+        const struct save_case *sc = &SAVE_CASES[i];
+        MwMesh *back;
+        MwValidation val;
+        MwMeasures meas;
+
+        join(path, sizeof path, dir, sc->name);
+        if (!EXPECT_OK(mw_mesh_save(cube, path, sc->format)))
+            continue;
+        CHECK(file_exists(path));
+        if (sc->stl_binary)
+            CHECK(file_size(path) == 84 + 50 * 12);
+
+        /* Default load: welded (STL has no shared vertices, the others share them). */
+        back = LOAD(path, 0);
+        if (back != NULL) {
+            CHECK_SIZE(vertex_count(back), 8);
+            CHECK_SIZE(face_count(back), 12);
+            if (EXPECT_OK(mw_mesh_validate(back, &val)))
+                check_closed_validation(&val, 8, 12, 18, 2, 1.0, 0);
+            if (EXPECT_OK(mw_mesh_measure(back, &meas))) {
+                CHECK_NEAR(meas.volume, 1.0, sc->stl_binary ? 1e-6 : 1e-12);
+                CHECK_NEAR(meas.area, 6.0, sc->stl_binary ? 1e-6 : 1e-12);
+            }
+            check_same_geometry(cube, back, 0, 0);
+            mw_mesh_free(back);
+        }
+
+        /* The odd box, overwriting the cube file (rename over an existing file). */
+        if (!EXPECT_OK(mw_mesh_save(box, path, sc->format)))
+            continue;
+        back = LOAD(path, MW_LOAD_KEEP_VERTICES);
+        if (back != NULL) {
+            CHECK_SIZE(face_count(back), 12);
+            check_same_geometry(box, back, sc->stl_binary, sc->indexed);
+            if (EXPECT_OK(mw_mesh_measure(back, &meas)))
+                CHECK_REL(meas.volume, sc->stl_binary ? volume_f32 : scale[0] * scale[1] * scale[2], 1e-9);
+            mw_mesh_free(back);
+        }
+    }
+
+    /* A failed save leaves an existing file alone. */
+    join(path, sizeof path, dir, "cube.obj");
+    if (EXPECT_OK(mw_mesh_save(cube, path, MW_FORMAT_OBJ))) {
+        long before = file_size(path);
+        MwMesh *back;
+        CHECK(EXPECT_ERR(mw_mesh_save(box, path, 99), MW_ERR_UNSUPPORTED_FORMAT, "99"));
+        CHECK(file_size(path) == before);
+        back = LOAD(path, 0);
+        if (back != NULL) {
+            MwMeasures meas;
+            if (EXPECT_OK(mw_mesh_measure(back, &meas)))
+                CHECK_NEAR(meas.volume, 1.0, 1e-12);
+            mw_mesh_free(back);
+        }
+    }
+    mw_mesh_free(cube);
+    mw_mesh_free(box);
+}
+
+static void test_save_errors(const char *dir)
+{
+    MwMesh *cube = MAKE_MESH(CUBE_XYZ, 24, CUBE_TRI, 36, 0);
+    char path[4096], sub[4096];
+
+    if (cube == NULL)
+        return;
+    join(path, sizeof path, dir, "never.stl");
+    CHECK(EXPECT_ERR(mw_mesh_save(NULL, path, MW_FORMAT_AUTO), MW_ERR_NULL_POINTER, "mesh"));
+    CHECK(!file_exists(path));
+    CHECK(EXPECT_ERR(mw_mesh_save(cube, NULL, MW_FORMAT_AUTO), MW_ERR_NULL_POINTER, "path"));
+    CHECK(EXPECT_ERR(mw_mesh_save(cube, "", MW_FORMAT_STL), MW_ERR_INVALID_ARGUMENT, "path"));
+
+    /* Unknown or missing extension with MW_FORMAT_AUTO. */
+    join(path, sizeof path, dir, "cube.xyz");
+    CHECK(EXPECT_ERR(mw_mesh_save(cube, path, MW_FORMAT_AUTO), MW_ERR_UNSUPPORTED_FORMAT, "cube.xyz"));
+    CHECK(!file_exists(path));
+    join(path, sizeof path, dir, "cube");
+    CHECK(EXPECT_ERR(mw_mesh_save(cube, path, MW_FORMAT_AUTO), MW_ERR_UNSUPPORTED_FORMAT, NULL));
+    CHECK(!file_exists(path));
+
+    /* Format values that are not an MwFormat. */
+    join(path, sizeof path, dir, "never.stl");
+    CHECK(EXPECT_ERR(mw_mesh_save(cube, path, 99), MW_ERR_UNSUPPORTED_FORMAT, "99"));
+    CHECK(EXPECT_ERR(mw_mesh_save(cube, path, MW_FORMAT_OFF + 1), MW_ERR_UNSUPPORTED_FORMAT, "5"));
+    CHECK(EXPECT_ERR(mw_mesh_save(cube, path, UINT32_MAX), MW_ERR_UNSUPPORTED_FORMAT, NULL));
+    CHECK(!file_exists(path));
+
+    /* A directory that does not exist. */
+    join(path, sizeof path, dir, "no/such/dir/cube.stl");
+    CHECK(EXPECT_ERR(mw_mesh_save(cube, path, MW_FORMAT_AUTO), MW_ERR_IO, "no/such/dir"));
+
+    /* The target is a directory: the rename fails, and no temporary is left. */
+    join(sub, sizeof sub, dir, "sub.stl");
+    if (CHECK(mkdir(sub, 0700) == 0)) {
+        join(path, sizeof path, dir, ".sub.stl.morphwatt-tmp");
+        CHECK(EXPECT_ERR(mw_mesh_save(cube, sub, MW_FORMAT_AUTO), MW_ERR_IO, "sub.stl"));
+        if (!CHECK(!file_exists(path)))
+            fprintf(stderr, "    (failed save left its temporary file %s behind)\n", path);
+    }
+    mw_mesh_free(cube);
+}
+
+/*
+ * MW_LOAD_KEEP_VERTICES: "keep the file's vertices as they are". The same
+ * 5-vertex file as OBJ and as OFF: an unused vertex first, and two records of
+ * the position (1,0,0). Kept, both must give the file's 5 vertices in the
+ * file's order and the file's indices; welded (default), both give 3.
+ */
+static void test_keep_vertices(const char *dir)
+{
+    static const char OBJ[] = "v 9 9 9\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 0 0\nf 2 5 4\nf 2 3 4\n";
+    static const char OFF[] = "OFF\n5 2 0\n9 9 9\n0 0 0\n1 0 0\n0 1 0\n1 0 0\n3 1 4 3\n3 1 2 3\n";
+    static const double want_xyz[15] = {9, 9, 9, 0, 0, 0, 1, 0, 0, 0, 1, 0, 1, 0, 0};
+    static const uint32_t want_tri[6] = {1, 4, 3, 1, 2, 3};
+    const char *names[2] = {"keep.obj", "keep.off"};
+    const char *texts[2] = {OBJ, OFF};
+    size_t lens[2] = {sizeof OBJ - 1, sizeof OFF - 1};
+    char path[4096];
+    int i;
+
+    for (i = 0; i < 2; ++i) {
+        MwMesh *m;
+        join(path, sizeof path, dir, names[i]);
+        if (!CHECK(write_file(path, texts[i], lens[i])))
+            continue;
+        m = LOAD(path, MW_LOAD_KEEP_VERTICES);
+        if (m != NULL) {
+            size_t nv = 0, nf = 0;
+            double *v = copy_vertices(m, &nv);
+            uint32_t *f = copy_faces(m, &nf);
+            if (!CHECK_SIZE(nv, 15) || !CHECK(memcmp(v, want_xyz, sizeof want_xyz) == 0) ||
+                !CHECK_SIZE(nf, 6) || !CHECK(memcmp(f, want_tri, sizeof want_tri) == 0)) {
+                size_t k;
+                fprintf(stderr, "    %s loaded with MW_LOAD_KEEP_VERTICES: %zu vertices:", names[i], nv / 3);
+                for (k = 0; v != NULL && k + 2 < nv; k += 3)
+                    fprintf(stderr, " (%g %g %g)", v[k], v[k + 1], v[k + 2]);
+                fprintf(stderr, "; faces:");
+                for (k = 0; f != NULL && k < nf; ++k)
+                    fprintf(stderr, " %u", (unsigned)f[k]);
+                fprintf(stderr, "\n    want the file's 5 vertices in file order and faces 1 4 3 1 2 3\n");
+            }
+            free(v);
+            free(f);
+            mw_mesh_free(m);
+        }
+        m = LOAD(path, 0);
+        if (m != NULL) {
+            CHECK_SIZE(vertex_count(m), 3);
+            CHECK_SIZE(face_count(m), 2);
+            mw_mesh_free(m);
+        }
+    }
+}
+
+/* ------------------------------------------------------------------------ */
+/* Error paths.                                                              */
+
+static void test_null_handles(void)
+{
+    MwMesh *cube = MAKE_MESH(CUBE_XYZ, 24, CUBE_TRI, 36, 0);
+    size_t n = SENTINEL_SIZE, needed = SENTINEL_SIZE;
+    double d[36];
+    uint32_t u[36];
+    MwValidation val, val0;
+    MwMeasures meas, meas0;
+    int i;
+
+    for (i = 0; i < 36; ++i) {
+        d[i] = SENTINEL_DOUBLE;
+        u[i] = SENTINEL_U32;
+    }
+    memset(&val, 0xA5, sizeof val);
+    memset(&meas, 0xA5, sizeof meas);
+    val0 = val;
+    meas0 = meas;
+
+    CHECK(EXPECT_ERR(mw_mesh_vertex_count(NULL, &n), MW_ERR_NULL_POINTER, "mesh"));
+    CHECK(EXPECT_ERR(mw_mesh_face_count(NULL, &n), MW_ERR_NULL_POINTER, "mesh"));
+    CHECK(n == SENTINEL_SIZE);
+    CHECK(EXPECT_ERR(mw_mesh_copy_vertices(NULL, d, 36, &needed), MW_ERR_NULL_POINTER, "mesh"));
+    CHECK(EXPECT_ERR(mw_mesh_copy_faces(NULL, u, 36, &needed), MW_ERR_NULL_POINTER, "mesh"));
+    CHECK(EXPECT_ERR(mw_mesh_copy_face_normals(NULL, d, 36, &needed), MW_ERR_NULL_POINTER, "mesh"));
+    CHECK(needed == SENTINEL_SIZE);
+    CHECK(EXPECT_ERR(mw_mesh_copy_vertices(NULL, NULL, 0, NULL), MW_ERR_NULL_POINTER, "mesh"));
+    CHECK(EXPECT_ERR(mw_mesh_validate(NULL, &val), MW_ERR_NULL_POINTER, "mesh"));
+    CHECK(EXPECT_ERR(mw_mesh_measure(NULL, &meas), MW_ERR_NULL_POINTER, "mesh"));
+    CHECK(EXPECT_ERR(mw_mesh_save(NULL, "x.stl", MW_FORMAT_AUTO), MW_ERR_NULL_POINTER, "mesh"));
+    for (i = 0; i < 36; ++i)
+        CHECK(d[i] == SENTINEL_DOUBLE && u[i] == SENTINEL_U32);
+    CHECK(memcmp(&val, &val0, sizeof val) == 0);
+    CHECK(memcmp(&meas, &meas0, sizeof meas) == 0);
+
+    mw_mesh_free(NULL); /* harmless */
+
+    if (cube != NULL) {
+        CHECK(EXPECT_ERR(mw_mesh_vertex_count(cube, NULL), MW_ERR_NULL_POINTER, "out"));
+        CHECK(EXPECT_ERR(mw_mesh_face_count(cube, NULL), MW_ERR_NULL_POINTER, "out"));
+        CHECK(EXPECT_ERR(mw_mesh_validate(cube, NULL), MW_ERR_NULL_POINTER, "out"));
+        CHECK(EXPECT_ERR(mw_mesh_measure(cube, NULL), MW_ERR_NULL_POINTER, "out"));
+        /* A NULL buffer with a capacity that would be enough. */
+        CHECK(EXPECT_ERR(mw_mesh_copy_vertices(cube, NULL, 24, NULL), MW_ERR_NULL_POINTER, "buf"));
+        CHECK(EXPECT_ERR(mw_mesh_copy_faces(cube, NULL, 36, NULL), MW_ERR_NULL_POINTER, "buf"));
+        CHECK(EXPECT_ERR(mw_mesh_copy_face_normals(cube, NULL, 36, NULL), MW_ERR_NULL_POINTER, "buf"));
+        /* After a successful call the message is cleared. */
+        CHECK(EXPECT_OK(mw_mesh_vertex_count(cube, &n)) && n == 8);
+        CHECK(mw_last_error()[0] == '\0');
+        mw_mesh_free(cube);
+    }
+}
+
+static void test_buffer_too_small(void)
+{
+    MwMesh *cube = MAKE_MESH(CUBE_XYZ, 24, CUBE_TRI, 36, 0);
+    double d[36];
+    uint32_t u[36];
+    size_t needed;
+    int i, untouched;
+
+    if (cube == NULL)
+        return;
+
+    /* One element short: the error, *needed, and the buffer unchanged. */
+    for (i = 0; i < 36; ++i)
+        d[i] = SENTINEL_DOUBLE;
+    needed = SENTINEL_SIZE;
+    CHECK(EXPECT_ERR(mw_mesh_copy_vertices(cube, d, 23, &needed), MW_ERR_BUFFER_TOO_SMALL, "24"));
+    CHECK_SIZE(needed, 24);
+    for (i = 0, untouched = 1; i < 36; ++i)
+        untouched &= d[i] == SENTINEL_DOUBLE;
+    CHECK(untouched);
+    CHECK(EXPECT_ERR(mw_mesh_copy_vertices(cube, d, 1, NULL), MW_ERR_BUFFER_TOO_SMALL, NULL));
+    for (i = 0, untouched = 1; i < 36; ++i)
+        untouched &= d[i] == SENTINEL_DOUBLE;
+    CHECK(untouched);
+
+    for (i = 0; i < 36; ++i)
+        u[i] = SENTINEL_U32;
+    needed = SENTINEL_SIZE;
+    CHECK(EXPECT_ERR(mw_mesh_copy_faces(cube, u, 35, &needed), MW_ERR_BUFFER_TOO_SMALL, "36"));
+    CHECK_SIZE(needed, 36);
+    for (i = 0, untouched = 1; i < 36; ++i)
+        untouched &= u[i] == SENTINEL_U32;
+    CHECK(untouched);
+
+    needed = SENTINEL_SIZE;
+    CHECK(EXPECT_ERR(mw_mesh_copy_face_normals(cube, d, 35, &needed), MW_ERR_BUFFER_TOO_SMALL, "36"));
+    CHECK_SIZE(needed, 36);
+    for (i = 0, untouched = 1; i < 36; ++i)
+        untouched &= d[i] == SENTINEL_DOUBLE;
+    CHECK(untouched);
+    /* A non-NULL buffer of capacity 0. */
+    CHECK(EXPECT_ERR(mw_mesh_copy_face_normals(cube, d, 0, NULL), MW_ERR_BUFFER_TOO_SMALL, NULL));
+    CHECK(d[0] == SENTINEL_DOUBLE);
+
+    /* The size query: buf NULL, len 0. */
+    needed = SENTINEL_SIZE;
+    CHECK(EXPECT_ERR(mw_mesh_copy_vertices(cube, NULL, 0, &needed), MW_ERR_BUFFER_TOO_SMALL, NULL));
+    CHECK_SIZE(needed, 24);
+    needed = SENTINEL_SIZE;
+    CHECK(EXPECT_ERR(mw_mesh_copy_faces(cube, NULL, 0, &needed), MW_ERR_BUFFER_TOO_SMALL, NULL));
+    CHECK_SIZE(needed, 36);
+    needed = SENTINEL_SIZE;
+    CHECK(EXPECT_ERR(mw_mesh_copy_face_normals(cube, NULL, 0, &needed), MW_ERR_BUFFER_TOO_SMALL, NULL));
+    CHECK_SIZE(needed, 36);
+    /* ... then the copy with what it asked for. */
+    {
+        size_t nv = 0;
+        double *v = copy_vertices(cube, &nv);
+        CHECK(v != NULL && nv == 24 && memcmp(v, CUBE_XYZ, sizeof CUBE_XYZ) == 0);
+        free(v);
+    }
+
+    /* A misaligned buffer (the pointer is never dereferenced by this program). */
+    {
+        static union {
+            double d[40];
+            unsigned char b[40 * sizeof(double)];
+        } raw;
+        double *mis = (double *)(void *)(raw.b + 1);
+        CHECK(EXPECT_ERR(mw_mesh_copy_vertices(cube, mis, 24, NULL), MW_ERR_INVALID_ARGUMENT, "misaligned"));
+        for (i = 0, untouched = 1; i < 40; ++i)
+            untouched &= raw.d[i] == 0.0;
+        CHECK(untouched);
+    }
+    mw_mesh_free(cube);
+}
+
+static void test_from_buffers_errors(void)
+{
+    double xyz[24];
+    uint32_t tri[36];
+    MwMesh *out;
+    int i;
+
+#define EXPECT_FB_ERR(x, nx, t, nt, flags, code, needle)                                        \
+    do {                                                                                      \
+        out = SENTINEL_MESH;                                                                  \
+        CHECK(EXPECT_ERR(mw_mesh_from_buffers((x), (nx), (t), (nt), (flags), &out), (code), (needle))); \
+        CHECK(out == SENTINEL_MESH);                                                          \
+    } while (0)
+
+    memcpy(xyz, CUBE_XYZ, sizeof xyz);
+    memcpy(tri, CUBE_TRI, sizeof tri);
+
+    CHECK(EXPECT_ERR(mw_mesh_from_buffers(xyz, 24, tri, 36, 0, NULL), MW_ERR_NULL_POINTER, "out"));
+    EXPECT_FB_ERR(NULL, 24, tri, 36, 0, MW_ERR_NULL_POINTER, "xyz");
+    EXPECT_FB_ERR(xyz, 24, NULL, 36, 0, MW_ERR_NULL_POINTER, "tri");
+
+    /* Lengths not a multiple of 3. */
+    EXPECT_FB_ERR(xyz, 23, tri, 36, 0, MW_ERR_INVALID_ARGUMENT, "23");
+    EXPECT_FB_ERR(xyz, 1, NULL, 0, 0, MW_ERR_INVALID_ARGUMENT, "multiple of 3");
+    EXPECT_FB_ERR(xyz, 24, tri, 35, 0, MW_ERR_INVALID_ARGUMENT, "35");
+    EXPECT_FB_ERR(xyz, 24, tri, 1, 0, MW_ERR_INVALID_ARGUMENT, "multiple of 3");
+
+    /* Unknown flag bits (MW_LOAD_KEEP_VERTICES is not a buffers flag). */
+    EXPECT_FB_ERR(xyz, 24, tri, 36, MW_LOAD_KEEP_VERTICES, MW_ERR_INVALID_ARGUMENT, "flag");
+    EXPECT_FB_ERR(xyz, 24, tri, 36, 4, MW_ERR_INVALID_ARGUMENT, "flag");
+    EXPECT_FB_ERR(xyz, 24, tri, 36, UINT32_MAX, MW_ERR_INVALID_ARGUMENT, "flag");
+
+    /* Non-finite coordinates: NaN in vertex 1, +inf in vertex 7, -inf in vertex 3. */
+    xyz[4] = NAN;
+    EXPECT_FB_ERR(xyz, 24, tri, 36, 0, MW_ERR_NON_FINITE, "vertex 1");
+    EXPECT_FB_ERR(xyz, 24, tri, 36, MW_BUFFERS_WELD, MW_ERR_NON_FINITE, "vertex 1");
+    xyz[4] = CUBE_XYZ[4];
+    xyz[23] = INFINITY;
+    EXPECT_FB_ERR(xyz, 24, tri, 36, 0, MW_ERR_NON_FINITE, "vertex 7");
+    xyz[23] = CUBE_XYZ[23];
+    xyz[9] = -INFINITY;
+    EXPECT_FB_ERR(xyz, 24, tri, 36, 0, MW_ERR_NON_FINITE, "vertex 3");
+    xyz[9] = CUBE_XYZ[9];
+    /* Even an unreferenced vertex must be finite. */
+    xyz[21] = NAN;
+    EXPECT_FB_ERR(xyz, 24, NULL, 0, 0, MW_ERR_NON_FINITE, "vertex 7");
+    xyz[21] = CUBE_XYZ[21];
+
+    /* Indices out of range. */
+    tri[35] = 8;
+    EXPECT_FB_ERR(xyz, 24, tri, 36, 0, MW_ERR_INDEX_OUT_OF_RANGE, "vertex 8");
+    EXPECT_FB_ERR(xyz, 24, tri, 36, MW_BUFFERS_WELD, MW_ERR_INDEX_OUT_OF_RANGE, "face 11");
+    tri[35] = UINT32_MAX;
+    EXPECT_FB_ERR(xyz, 24, tri, 36, 0, MW_ERR_INDEX_OUT_OF_RANGE, "4294967295");
+    tri[35] = CUBE_TRI[35];
+    EXPECT_FB_ERR(NULL, 0, tri, 36, 0, MW_ERR_INDEX_OUT_OF_RANGE, NULL);
+
+    /* Misaligned buffers. */
+    {
+        static union {
+            double d[30];
+            uint32_t u[40];
+            unsigned char b[30 * sizeof(double)];
+        } raw;
+        const double *mx = (const double *)(const void *)(raw.b + 1);
+        const uint32_t *mt = (const uint32_t *)(const void *)(raw.b + 1);
+        EXPECT_FB_ERR(mx, 24, tri, 36, 0, MW_ERR_INVALID_ARGUMENT, "misaligned");
+        EXPECT_FB_ERR(xyz, 24, mt, 36, 0, MW_ERR_INVALID_ARGUMENT, "misaligned");
+    }
+
+    /* After all that, a good call still works and clears the message. */
+    out = MAKE_MESH(xyz, 24, tri, 36, 0);
+    CHECK(mw_last_error()[0] == '\0');
+    mw_mesh_free(out);
+    for (i = 0; i < 24; ++i)
+        CHECK(xyz[i] == CUBE_XYZ[i]); /* the input is not modified */
+#undef EXPECT_FB_ERR
+}
+
+static void test_load_errors(const char *dir, const char *data_dir)
+{
+    static const char OBJ_BAD_INDEX[] = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n";
+    static const char OBJ_NAN[] = "v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n";
+    static const char OFF_BAD_INDEX[] = "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n";
+    static const char OFF_INF[] = "OFF\n3 1 0\n0 0 0\ninf 0 0\n0 1 0\n3 0 1 2\n";
+    unsigned char garbage[200];
+    char path[4096], good[4096];
+    MwMesh *out;
+    size_t i;
+
+#define EXPECT_LOAD_ERR(p, flags, code, code2, needle)                                      \
+    do {                                                                                  \
+        out = SENTINEL_MESH;                                                              \
+        CHECK(EXPECT_ERR2(mw_mesh_load((p), (flags), &out), (code), (code2), (needle)));  \
+        CHECK(out == SENTINEL_MESH);                                                      \
+        if (out != SENTINEL_MESH)                                                         \
+            mw_mesh_free(out);                                                            \
+    } while (0)
+
+    join(good, sizeof good, data_dir, "torus.obj");
+
+    EXPECT_LOAD_ERR(NULL, 0, MW_ERR_NULL_POINTER, MW_OK, "path");
+    CHECK(EXPECT_ERR(mw_mesh_load(good, 0, NULL), MW_ERR_NULL_POINTER, "out"));
+    EXPECT_LOAD_ERR("", 0, MW_ERR_INVALID_ARGUMENT, MW_OK, "path");
+
+    /* Unknown flag bits (MW_BUFFERS_WELD is not a load flag), on a good file. */
+    EXPECT_LOAD_ERR(good, MW_BUFFERS_WELD, MW_ERR_INVALID_ARGUMENT, MW_OK, "flag");
+    EXPECT_LOAD_ERR(good, 0x80000000u, MW_ERR_INVALID_ARGUMENT, MW_OK, "flag");
+
+    /* A file that does not exist, and a directory. */
+    join(path, sizeof path, dir, "missing.stl");
+    EXPECT_LOAD_ERR(path, 0, MW_ERR_IO, MW_OK, "missing.stl");
+    EXPECT_LOAD_ERR(dir, 0, MW_ERR_IO, MW_OK, NULL);
+    EXPECT_LOAD_ERR(data_dir, MW_LOAD_KEEP_VERTICES, MW_ERR_IO, MW_OK, NULL);
+
+    /* Empty files, whatever their extension. */
+    join(path, sizeof path, dir, "empty.stl");
+    if (CHECK(write_file(path, "", 0)))
+        EXPECT_LOAD_ERR(path, 0, MW_ERR_PARSE, MW_OK, "empty");
+    join(path, sizeof path, dir, "empty");
+    if (CHECK(write_file(path, "", 0)))
+        EXPECT_LOAD_ERR(path, 0, MW_ERR_PARSE, MW_OK, "empty");
+
+    /* Garbage (binary, with NUL bytes, no valid STL size). */
+    for (i = 0; i < sizeof garbage; ++i)
+        garbage[i] = (unsigned char)((i * 37u + 11u) % 251u);
+    garbage[3] = 0;
+    join(path, sizeof path, dir, "garbage.bin");
+    if (CHECK(write_file(path, garbage, sizeof garbage)))
+        EXPECT_LOAD_ERR(path, 0, MW_ERR_UNSUPPORTED_FORMAT, MW_ERR_PARSE, NULL);
+    join(path, sizeof path, dir, "garbage.stl");
+    if (CHECK(write_file(path, garbage, sizeof garbage)))
+        EXPECT_LOAD_ERR(path, 0, MW_ERR_UNSUPPORTED_FORMAT, MW_ERR_PARSE, NULL);
+    join(path, sizeof path, dir, "garbage.off");
+    if (CHECK(write_file(path, garbage, sizeof garbage)))
+        EXPECT_LOAD_ERR(path, 0, MW_ERR_UNSUPPORTED_FORMAT, MW_ERR_PARSE, NULL);
+    join(path, sizeof path, dir, "text.txt");
+    if (CHECK(write_file(path, "hello, world\n", 13)))
+        EXPECT_LOAD_ERR(path, 0, MW_ERR_UNSUPPORTED_FORMAT, MW_ERR_PARSE, NULL);
+
+    /* Malformed files of a known format: PARSE with the line. */
+    join(path, sizeof path, dir, "bad_index.obj");
+    if (CHECK(write_file(path, OBJ_BAD_INDEX, sizeof OBJ_BAD_INDEX - 1))) {
+        EXPECT_LOAD_ERR(path, 0, MW_ERR_PARSE, MW_OK, "line 4");
+        EXPECT_LOAD_ERR(path, MW_LOAD_KEEP_VERTICES, MW_ERR_PARSE, MW_OK, "line 4");
+    }
+    join(path, sizeof path, dir, "nan.obj");
+    if (CHECK(write_file(path, OBJ_NAN, sizeof OBJ_NAN - 1)))
+        EXPECT_LOAD_ERR(path, 0, MW_ERR_PARSE, MW_OK, "line 2");
+    join(path, sizeof path, dir, "bad_index.off");
+    if (CHECK(write_file(path, OFF_BAD_INDEX, sizeof OFF_BAD_INDEX - 1))) {
+        EXPECT_LOAD_ERR(path, 0, MW_ERR_PARSE, MW_OK, "line 6");
+        EXPECT_LOAD_ERR(path, MW_LOAD_KEEP_VERTICES, MW_ERR_PARSE, MW_OK, "line 6");
+    }
+    join(path, sizeof path, dir, "inf.off");
+    if (CHECK(write_file(path, OFF_INF, sizeof OFF_INF - 1)))
+        EXPECT_LOAD_ERR(path, 0, MW_ERR_PARSE, MW_OK, "line 4");
+
+    /* A binary STL cut short by one byte. */
+    {
+        MwMesh *cube = MAKE_MESH(CUBE_XYZ, 24, CUBE_TRI, 36, 0);
+        join(path, sizeof path, dir, "truncated.stl");
+        if (cube != NULL && EXPECT_OK(mw_mesh_save(cube, path, MW_FORMAT_STL)))
+            CHECK(truncate(path, 84 + 50 * 12 - 1) == 0);
+        EXPECT_LOAD_ERR(path, 0, MW_ERR_PARSE, MW_OK, "byte");
+        mw_mesh_free(cube);
+    }
+#undef EXPECT_LOAD_ERR
+}
+
+/* ------------------------------------------------------------------------ */
+/* mw_last_error is per thread; a handle may be read by several threads.     */
+
+struct thread_arg {
+    const MwMesh *cube;
+    int index;
+    int ok;
+};
+
+static void *thread_main(void *p)
+{
+    struct thread_arg *a = p;
+    int i;
+    a->ok = 1;
+    /* A fresh thread starts with an empty message. */
+    a->ok &= CHECK(mw_last_error()[0] == '\0');
+    for (i = 0; i < 20; ++i) {
+        MwMeasures meas;
+        MwValidation val;
+        size_t n = 0;
+        a->ok &= EXPECT_OK(mw_mesh_measure(a->cube, &meas));
+        a->ok &= CHECK_NEAR(meas.volume, 1.0, 1e-12);
+        a->ok &= EXPECT_OK(mw_mesh_validate(a->cube, &val));
+        a->ok &= CHECK(val.watertight && val.edges == 18);
+        if (a->index % 2) {
+            a->ok &= EXPECT_ERR(mw_mesh_vertex_count(a->cube, NULL), MW_ERR_NULL_POINTER, "out");
+        } else {
+            size_t needed = 0;
+            a->ok &= EXPECT_ERR(mw_mesh_copy_faces(a->cube, NULL, 0, &needed), MW_ERR_BUFFER_TOO_SMALL, "36");
+        }
+        a->ok &= EXPECT_OK(mw_mesh_face_count(a->cube, &n));
+        a->ok &= CHECK(n == 12);
+    }
+    /* Leave this thread's message set: it must not leak into other threads. */
+    a->ok &= EXPECT_ERR(mw_mesh_face_count(NULL, NULL), MW_ERR_NULL_POINTER, "mesh");
+    return NULL;
+}
+
+static void test_threads(void)
+{
+    enum { N = 4 };
+    pthread_t t[N];
+    struct thread_arg args[N];
+    char before[256];
+    int i, started = 0;
+    MwMesh *cube = MAKE_MESH(CUBE_XYZ, 24, CUBE_TRI, 36, 0);
+
+    if (cube == NULL)
+        return;
+    /* The main thread's message, set before the threads run ... */
+    CHECK(EXPECT_ERR(mw_mesh_save(cube, NULL, 0), MW_ERR_NULL_POINTER, "path"));
+    snprintf(before, sizeof before, "%s", mw_last_error());
+    for (i = 0; i < N; ++i) {
+        args[i].cube = cube;
+        args[i].index = i;
+        args[i].ok = 0;
+        if (CHECK(pthread_create(&t[i], NULL, thread_main, &args[i]) == 0))
+            ++started;
+        else
+            break;
+    }
+    for (i = 0; i < started; ++i) {
+        CHECK(pthread_join(t[i], NULL) == 0);
+        CHECK(args[i].ok);
+    }
+    /* ... is still there after they ran (no morphwatt call in between). */
+    CHECK(strcmp(mw_last_error(), before) == 0);
+    mw_mesh_free(cube);
+}
+
+/* ------------------------------------------------------------------------ */
+/* The shared real meshes (figures from the data README, computed by trimesh). */
+
+static void check_real_mesh(const char *dir, const char *name, size_t nv, size_t nf, long euler, double volume,
+                            double area, const double lo[3], const double hi[3], double box_tol)
+{
+    char path[4096];
+    MwMesh *m;
+    MwValidation val;
+    MwMeasures meas;
+    int i;
+
+    join(path, sizeof path, dir, name);
+    m = LOAD(path, 0);
+    if (m == NULL) {
+        fprintf(stderr, "    (could not load %s; is MORPHWATT_TEST_DATA right?)\n", path);
+        return;
+    }
+    CHECK_SIZE(vertex_count(m), nv);
+    CHECK_SIZE(face_count(m), nf);
+    if (EXPECT_OK(mw_mesh_validate(m, &val))) {
+        CHECK(val.watertight);
+        CHECK(val.manifold);
+        CHECK(val.consistently_oriented);
+        CHECK(!val.inward);
+        CHECK_SIZE(val.boundary_edges, 0);
+        CHECK_SIZE(val.components, 1);
+        CHECK(val.euler_characteristic == (int64_t)euler);
+        CHECK_REL(val.signed_volume, volume, 1e-3);
+    }
+    if (EXPECT_OK(mw_mesh_measure(m, &meas))) {
+        CHECK_REL(meas.volume, volume, 1e-3);
+        CHECK_REL(meas.area, area, 1e-3);
+        CHECK(meas.centroid_is_volumetric);
+        CHECK(meas.obb_volume >= fabs(meas.volume) * (1.0 - 1e-9));
+        for (i = 0; i < 3; ++i) {
+            CHECK_NEAR(meas.aabb_min[i], lo[i], box_tol);
+            CHECK_NEAR(meas.aabb_max[i], hi[i], box_tol);
+            CHECK(meas.aabb_min[i] <= meas.centroid[i] && meas.centroid[i] <= meas.aabb_max[i]);
+        }
+    }
+    mw_mesh_free(m);
+
+    /* STL is always welded; this OBJ has no duplicate vertices: same counts. */
+    m = LOAD(path, MW_LOAD_KEEP_VERTICES);
+    if (m != NULL) {
+        CHECK_SIZE(vertex_count(m), nv);
+        CHECK_SIZE(face_count(m), nf);
+        mw_mesh_free(m);
+    }
+}
+
+static void test_real_meshes(const char *data_dir, const char *tmp_dir)
+{
+    static const double finger_lo[3] = {-103.4, 0, 0}, finger_hi[3] = {0, 15, 15};
+    static const double torus_lo[3] = {-1.25, -0.25, -1.25}, torus_hi[3] = {1.25, 0.25, 1.25};
+    char path[4096], out[4096];
+    static const char *const exts[] = {"stl", "obj", "off"};
+    MwMesh *m;
+    size_t i;
+
+    check_real_mesh(data_dir, "softfinger_cable.stl", 155, 306, 2, 1.851e4, 6163, finger_lo, finger_hi, 0.05);
+    check_real_mesh(data_dir, "torus.obj", 2304, 4608, 0, 1.219, 9.837, torus_lo, torus_hi, 1e-3);
+
+    /* The finger through every format: its coordinates are f32 already, so even
+       binary STL keeps the volume exactly. */
+    join(path, sizeof path, data_dir, "softfinger_cable.stl");
+    m = LOAD(path, 0);
+    if (m == NULL)
+        return;
+    for (i = 0; i < sizeof exts / sizeof exts[0]; ++i) {
+        MwMeasures a, b;
+        MwMesh *back;
+        char name[32];
+        snprintf(name, sizeof name, "finger.%s", exts[i]);
+        join(out, sizeof out, tmp_dir, name);
+        if (!EXPECT_OK(mw_mesh_save(m, out, MW_FORMAT_AUTO)))
+            continue;
+        back = LOAD(out, 0);
+        if (back == NULL)
+            continue;
+        CHECK_SIZE(vertex_count(back), 155);
+        CHECK_SIZE(face_count(back), 306);
+        if (EXPECT_OK(mw_mesh_measure(m, &a)) && EXPECT_OK(mw_mesh_measure(back, &b))) {
+            CHECK_REL(b.volume, a.volume, 1e-12);
+            CHECK_REL(b.area, a.area, 1e-12);
+        }
+        mw_mesh_free(back);
+    }
+    mw_mesh_free(m);
+}
+
+/* ------------------------------------------------------------------------ */
+
+/* Remove the scratch directory; a left-over save temporary is a failure. */
+static void remove_tree(const char *dir)
+{
+    DIR *d = opendir(dir);
+    struct dirent *e;
+    char path[4096];
+
+    if (!CHECK(d != NULL))
+        return;
+    while ((e = readdir(d)) != NULL) {
+        size_t len = strlen(e->d_name);
+        struct stat st;
+        if (strcmp(e->d_name, ".") == 0 || strcmp(e->d_name, "..") == 0)
+            continue;
+        if (len > 14 && strcmp(e->d_name + len - 14, ".morphwatt-tmp") == 0)
+            fail_at(__FILE__, __LINE__, "temporary file %s left in %s", e->d_name, dir);
+        join(path, sizeof path, dir, e->d_name);
+        if (lstat(path, &st) == 0 && S_ISDIR(st.st_mode))
+            remove_tree(path);
+        else
+            CHECK(unlink(path) == 0);
+    }
+    closedir(d);
+    CHECK(rmdir(dir) == 0);
+}
+
+int main(int argc, char **argv)
+{
+    const char *tmp = getenv("TMPDIR");
+    char dir[4096];
+    struct stat st;
+
+    if (argc != 2) {
+        fprintf(stderr, "usage: %s DATA_DIR  (the directory holding softfinger_cable.stl and torus.obj)\n",
+                argc > 0 ? argv[0] : "test_abi");
+        return 2;
+    }
+    if (stat(argv[1], &st) != 0 || !S_ISDIR(st.st_mode)) {
+        fprintf(stderr, "test_abi: data directory %s does not exist\n", argv[1]);
+        return 2;
+    }
+    g_verbose = getenv("MW_TEST_VERBOSE") != NULL;
+    if (tmp == NULL || tmp[0] == '\0')
+        tmp = "/tmp";
+    join(dir, sizeof dir, tmp, "morphwatt-test-abi-XXXXXX");
+    if (mkdtemp(dir) == NULL) {
+        perror("mkdtemp");
+        return 2;
+    }
+
+    test_versions();
+    test_cube();
+    test_flipped_cube();
+    test_weld();
+    test_small_meshes();
+    test_save_reload(dir);
+    test_save_errors(dir);
+    test_keep_vertices(dir);
+    test_null_handles();
+    test_buffer_too_small();
+    test_from_buffers_errors();
+    test_load_errors(dir, argv[1]);
+    test_threads();
+    test_real_meshes(argv[1], dir);
+    remove_tree(dir);
+
+    printf("%d checks, %d failed\n", g_checks, g_failures);
+    return g_failures == 0 ? 0 : 1;
+}
