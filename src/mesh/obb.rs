@@ -52,8 +52,8 @@ fn hull_points(points: &[[f64; 3]]) -> Option<(Vec<V3>, Vec<[usize; 3]>)> {
     };
     const CHUNK: usize = 1 << 16;
     let pts: Vec<P> = if points.len() > 2 * CHUNK {
-        points
-            .par_chunks(CHUNK)
+        let kept = prefilter(points);
+        kept.par_chunks(CHUNK)
             .flat_map_iter(|c| {
                 let ps = to_p(c);
                 match parry3d_f64::transformation::try_convex_hull(&ps) {
@@ -79,6 +79,73 @@ fn hull_points(points: &[[f64; 3]]) -> Option<(Vec<V3>, Vec<[usize; 3]>)> {
 
 /// Normals closer than this (unit vectors) count as one plane in [`corners`].
 const CORNER_TOLERANCE: f64 = 1e-5;
+
+/// Akl-Toussaint filter: the points extreme along 26 directions span a polytope
+/// inside the hull; a point strictly inside it (by more than a relative 1e-9)
+/// cannot be a hull vertex and is dropped. Exact: only interior points go.
+fn prefilter(points: &[[f64; 3]]) -> Vec<[f64; 3]> {
+    let mut dirs = Vec::with_capacity(26);
+    for x in -1i32..=1 {
+        for y in -1i32..=1 {
+            for z in -1i32..=1 {
+                if (x, y, z) != (0, 0, 0) {
+                    dirs.push(V3::new(x as f64, y as f64, z as f64).normalize());
+                }
+            }
+        }
+    }
+    let extreme: Vec<V3> = dirs
+        .iter()
+        .map(|d| {
+            let p = points
+                .par_iter()
+                .max_by(|a, b| {
+                    let da = d.x * a[0] + d.y * a[1] + d.z * a[2];
+                    let db = d.x * b[0] + d.y * b[1] + d.z * b[2];
+                    da.total_cmp(&db)
+                })
+                .expect("points is not empty");
+            V3::new(p[0], p[1], p[2])
+        })
+        .collect();
+    use parry3d_f64::math::Vector3 as P;
+    let ep: Vec<P> = extreme.iter().map(|p| P::new(p.x, p.y, p.z)).collect();
+    let Ok((hv, hf)) = parry3d_f64::transformation::try_convex_hull(&ep) else {
+        return points.to_vec();
+    };
+    let scale = extreme
+        .iter()
+        .map(|p| p.amax())
+        .fold(0.0, f64::max)
+        .max(f64::MIN_POSITIVE);
+    // Outward planes n . x <= c of the polytope, with a safety margin.
+    let planes: Vec<(V3, f64)> = hf
+        .iter()
+        .filter_map(|t| {
+            let (a, b, c) = (hv[t[0] as usize], hv[t[1] as usize], hv[t[2] as usize]);
+            let (a, b, c) = (
+                V3::new(a.x, a.y, a.z),
+                V3::new(b.x, b.y, b.z),
+                V3::new(c.x, c.y, c.z),
+            );
+            let n = (b - a).cross(&(c - a));
+            let l = n.norm();
+            (l > 0.0).then(|| (n / l, (n / l).dot(&a) - 1e-9 * scale))
+        })
+        .collect();
+    if planes.len() < 4 {
+        return points.to_vec();
+    }
+    points
+        .par_iter()
+        .filter(|p| {
+            planes
+                .iter()
+                .any(|(n, c)| n.x * p[0] + n.y * p[1] + n.z * p[2] > *c)
+        })
+        .copied()
+        .collect()
+}
 
 /// Hull vertices that are corners: a vertex inside a flat region of the hull
 /// (all its faces share one normal, to [`CORNER_TOLERANCE`]) cannot touch a box
@@ -486,6 +553,31 @@ mod tests {
         }
         let area = (hi - lo) * (vhi - vlo);
         assert!((area - min_rect_area_brute(&h)).abs() < 1e-9 * area);
+    }
+
+    #[test]
+    fn large_inputs_take_the_filtered_chunked_path_and_stay_exact() {
+        // 300k points inside a rotated 4 x 2 x 1 box plus its corners: well past
+        // the size where the Akl-Toussaint filter and block hulls kick in.
+        let r = rot(2, -0.4) * rot(1, 0.9) * rot(0, 0.25);
+        let t = V3::new(-5.0, 7.0, 1.0);
+        let mut pts = rotated_box([4.0, 2.0, 1.0], r, t);
+        let mut state = 0x2545F4914F6CDD1Du64;
+        let mut unit = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for _ in 0..300_000 {
+            let q = r * V3::new(4.0 * unit(), 2.0 * unit(), unit()) + t;
+            pts.push([q.x, q.y, q.z]);
+        }
+        let b = obb(&pts);
+        assert!((b.volume - 8.0).abs() < 1e-9, "{b:?}");
+        for (e, w) in b.extents.iter().zip([4.0, 2.0, 1.0]) {
+            assert!((e - w).abs() < 1e-9);
+        }
     }
 
     #[test]
