@@ -193,10 +193,10 @@ fn trunc(s: &str) -> &str {
     }
 }
 
-/// Write OFF with shortest round-trip decimals.
+/// Write OFF with shortest round-trip decimals. No comment line: OpenMesh 9
+/// reads an OFF file with a comment after the header as an empty mesh.
 pub(super) fn write(w: &mut impl Write, m: &Mesh) -> std::io::Result<()> {
     writeln!(w, "OFF")?;
-    writeln!(w, "# written by morphwatt {}", env!("CARGO_PKG_VERSION"))?;
     writeln!(w, "{} {} 0", m.vertex_count(), m.face_count())?;
     for p in m.positions() {
         writeln!(w, "{:?} {:?} {:?}", p[0], p[1], p[2])?;

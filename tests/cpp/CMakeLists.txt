@@ -1,0 +1,97 @@
+# tests/cpp: the C++ peer harness. `harness MESH` loads MESH with morphwatt (C ABI),
+# OpenMesh 9 and CGAL 5.5 and compares counts, closedness, area, volume, AABB and
+# face normals (see harness.cpp). One ctest test per mesh file:
+#
+#   ctest --test-dir build -R peer_ --output-on-failure
+#
+# Generated shapes (box, sphere, torus as binary STL, ASCII STL, OBJ and OFF) are
+# written at test time by the `morphwatt` CLI through the fixture test
+# `generate_peer_meshes`; real meshes come from MORPHWATT_TEST_DATA.
+
+# CGAL warns (at the end of configuration, top-level scope) when CMAKE_BUILD_TYPE
+# is empty; the harness is built with -O2 whatever the build type.
+set(CGAL_DO_NOT_WARN_ABOUT_CMAKE_BUILD_TYPE TRUE CACHE INTERNAL "")
+find_package(CGAL 5.5 REQUIRED)               # header-only; CGAL::CGAL brings GMP/MPFR/Boost
+find_package(OpenMesh REQUIRED CONFIG)        # CONFIG: CGAL ships a broken FindOpenMesh
+
+set(MORPHWATT_TEST_DATA "${CMAKE_SOURCE_DIR}/../shared/data/meshes" CACHE PATH
+    "Directory of the real test meshes (see its README.md)")
+if(NOT IS_DIRECTORY "${MORPHWATT_TEST_DATA}")
+  message(WARNING "MORPHWATT_TEST_DATA=${MORPHWATT_TEST_DATA} does not exist: the peer_ tests of real meshes will fail")
+endif()
+
+# ---- the harness: ONE translation unit (CGAL TUs take ~15-20 s and 1-2 GB each)
+add_executable(morphwatt_peer_harness harness.cpp)
+set_target_properties(morphwatt_peer_harness PROPERTIES OUTPUT_NAME harness)
+target_compile_features(morphwatt_peer_harness PRIVATE cxx_std_17)
+target_compile_options(morphwatt_peer_harness PRIVATE -O2)
+target_link_libraries(morphwatt_peer_harness PRIVATE CGAL::CGAL OpenMeshCore OpenMeshTools morphwatt::morphwatt)
+
+# ---- the morphwatt CLI, used to generate the analytic shapes. The top-level build
+# only asks cargo for the library; build the binary into the same target dir,
+# after the library (one cargo at a time on the shared target dir).
+set(MW_CLI "${MORPHWATT_CARGO_TARGET_DIR}/release/morphwatt${CMAKE_EXECUTABLE_SUFFIX}")
+file(GLOB_RECURSE MW_CPP_RUST_SOURCES CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/src/*.rs")
+add_custom_command(
+  OUTPUT "${MW_CLI}"
+  COMMAND "${CARGO}" build --release --bin morphwatt --locked
+          --manifest-path "${PROJECT_SOURCE_DIR}/Cargo.toml"
+          --target-dir "${MORPHWATT_CARGO_TARGET_DIR}"
+  DEPENDS ${MW_CPP_RUST_SOURCES} "${PROJECT_SOURCE_DIR}/Cargo.toml" "${PROJECT_SOURCE_DIR}/Cargo.lock"
+  WORKING_DIRECTORY "${PROJECT_SOURCE_DIR}"
+  COMMENT "cargo build --release --bin morphwatt (CLI for the generated peer meshes)"
+  USES_TERMINAL)
+add_custom_target(morphwatt_cli ALL DEPENDS "${MW_CLI}")
+add_dependencies(morphwatt_cli morphwatt_cargo)
+
+# ---- fixture: generate the analytic shapes at test time
+set(PEER_GEN_DIR "${CMAKE_CURRENT_BINARY_DIR}/generated")
+add_test(NAME generate_peer_meshes
+         COMMAND "${CMAKE_COMMAND}" -DMW_CLI=${MW_CLI} -DOUT_DIR=${PEER_GEN_DIR}
+                 -P "${CMAKE_CURRENT_SOURCE_DIR}/generate_meshes.cmake")
+set_tests_properties(generate_peer_meshes PROPERTIES FIXTURES_SETUP peer_meshes LABELS "cpp;peer")
+
+# peer_test(NAME FILE [harness arguments...])
+function(peer_test name file)
+  add_test(NAME peer_${name} COMMAND morphwatt_peer_harness "${file}" ${ARGN})
+  set_tests_properties(peer_${name} PROPERTIES LABELS "cpp;peer" TIMEOUT 600)
+endfunction()
+
+# Box 20 x 30 x 50 (every coordinate is a float32 value, so even binary STL is
+# exact): volume a*b*c = 30000, area 2(ab + bc + ca) = 6200, to 1e-12.
+set(BOX_EXPECT --expect-volume 30000 --expect-area 6200 --expect-rel 1e-12 --expect-closed)
+foreach(shape box sphere torus)
+  foreach(kind stl ascii_stl obj off)
+    if(kind STREQUAL "ascii_stl")
+      set(file "${PEER_GEN_DIR}/gen_${shape}_ascii.stl")
+    else()
+      set(file "${PEER_GEN_DIR}/gen_${shape}.${kind}")
+    endif()
+    set(extra --expect-closed)
+    if(shape STREQUAL "box")
+      set(extra ${BOX_EXPECT})
+    endif()
+    peer_test(gen_${shape}_${kind} "${file}" ${extra})
+    set_tests_properties(peer_gen_${shape}_${kind} PROPERTIES FIXTURES_REQUIRED peer_meshes)
+  endforeach()
+endforeach()
+# Midpoint subdivision keeps the surface: the box subdivided 3 times (768 faces)
+# still has exactly the box's volume and area.
+peer_test(gen_box_sub3_obj "${PEER_GEN_DIR}/gen_box_sub3.obj" ${BOX_EXPECT})
+set_tests_properties(peer_gen_box_sub3_obj PROPERTIES FIXTURES_REQUIRED peer_meshes)
+
+# ---- real meshes (closedness from the data README)
+set(PEER_REAL_CLOSED
+  softfinger_cable.stl softfinger_pneunet_hollow.stl hand_webxr_right.obj hand_smpl_closed.obj
+  torus.obj spot.obj armadillo.obj bunny_closed.obj nefertiti_70k.obj koala_100k.obj)
+set(PEER_REAL_OPEN
+  hand_smpl_lowres_open.obj bunny_stanford_open.obj
+  softhand_pisa_palm_right.stl)  # the dirty one: non-manifold, degenerate faces; must not crash, must be open
+foreach(f IN LISTS PEER_REAL_CLOSED PEER_REAL_OPEN)
+  string(REGEX REPLACE "[^A-Za-z0-9]" "_" name "${f}")
+  if(f IN_LIST PEER_REAL_OPEN)
+    peer_test(${name} "${MORPHWATT_TEST_DATA}/${f}" --expect-open)
+  else()
+    peer_test(${name} "${MORPHWATT_TEST_DATA}/${f}" --expect-closed)
+  endif()
+endforeach()
