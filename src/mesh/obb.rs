@@ -341,15 +341,63 @@ fn rot(axis: usize, a: f64) -> Matrix3<f64> {
 }
 
 /// The oriented bounding box of `points` (see the module docs).
+///
+/// Coordinates of any finite size are handled: when the points' spread is
+/// outside 2^-500 .. 2^500 the search runs on a copy translated to the AABB
+/// centre and scaled by a power of two (exact), so squares and cubes cannot
+/// overflow; the volume itself may still be `inf` for boxes over ~1e308.
 pub fn obb(points: &[[f64; 3]]) -> Obb {
-    if points.is_empty() {
+    let Some(aabb) = super::Aabb::of(points) else {
         return Obb {
             center: [0.0; 3],
             axes: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
             extents: [0.0; 3],
             volume: 0.0,
         };
+    };
+    // Half the largest side, computed without overflow.
+    let c = [
+        0.5 * aabb.min[0] + 0.5 * aabb.max[0],
+        0.5 * aabb.min[1] + 0.5 * aabb.max[1],
+        0.5 * aabb.min[2] + 0.5 * aabb.max[2],
+    ];
+    let m = (0..3)
+        .map(|i| (aabb.max[i] - c[i]).max(c[i] - aabb.min[i]))
+        .fold(0.0f64, f64::max);
+    let (lo, hi) = (2f64.powi(-500), 2f64.powi(500));
+    if m > 0.0 && !(lo..=hi).contains(&m) {
+        let k = m.log2().ceil() as i32;
+        // Two steps so that neither factor over- or underflows.
+        let (s1, s2) = (2f64.powi(-k / 2), 2f64.powi(-(k - k / 2)));
+        let scaled: Vec<[f64; 3]> = points
+            .par_iter()
+            .map(|p| {
+                [
+                    (p[0] - c[0]) * s1 * s2,
+                    (p[1] - c[1]) * s1 * s2,
+                    (p[2] - c[2]) * s1 * s2,
+                ]
+            })
+            .collect();
+        let b = obb_unscaled(&scaled);
+        let unscale = |x: f64| x / s1 / s2;
+        let center = [
+            c[0] + unscale(b.center[0]),
+            c[1] + unscale(b.center[1]),
+            c[2] + unscale(b.center[2]),
+        ];
+        let extents = b.extents.map(unscale);
+        return Obb {
+            center,
+            axes: b.axes,
+            extents,
+            volume: extents[0] * extents[1] * extents[2],
+        };
     }
+    obb_unscaled(points)
+}
+
+fn obb_unscaled(points: &[[f64; 3]]) -> Obb {
     let (hull, tris) = match hull_points(points) {
         Some(ht) => ht,
         None => (
@@ -578,6 +626,28 @@ mod tests {
         for (e, w) in b.extents.iter().zip([4.0, 2.0, 1.0]) {
             assert!((e - w).abs() < 1e-9);
         }
+    }
+
+    #[test]
+    fn huge_and_tiny_coordinates_give_finite_boxes() {
+        for scale in [1e300, 1e-300] {
+            let pts: Vec<[f64; 3]> =
+                rotated_box([4.0, 2.0, 1.0], rot(2, 0.3), V3::new(1.0, 2.0, 3.0))
+                    .iter()
+                    .map(|p| [p[0] * scale, p[1] * scale, p[2] * scale])
+                    .collect();
+            let b = obb(&pts);
+            for (e, w) in b.extents.iter().zip([4.0, 2.0, 1.0]) {
+                assert!((e / scale - w).abs() < 1e-9, "{scale}: {b:?}");
+            }
+            assert!((b.center[2] / scale - 3.0).abs() < 1e-9);
+        }
+        // 1e308 on one axis: extents are finite, the volume may not be.
+        let b = obb(&[[1e308, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0]]);
+        assert!(
+            b.extents.iter().all(|e| e.is_finite() && *e >= 0.0),
+            "{b:?}"
+        );
     }
 
     #[test]

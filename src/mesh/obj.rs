@@ -98,7 +98,7 @@ pub(super) fn read(bytes: &[u8], name: &str, weld: bool) -> Result<Raw> {
                                 format!("face index 0 in `{tok}`: OBJ indices start at 1"),
                             ));
                         }
-                        if x < 0 && -x > count {
+                        if x < 0 && x < -count {
                             return Err(err(
                                 line,
                                 format!("face {kind} index {x} in `{tok}` is out of range ({count} {kind}s defined so far)"),
