@@ -150,7 +150,7 @@ fn prefilter(points: &[[f64; 3]]) -> Vec<[f64; 3]> {
 /// Hull vertices that are corners: a vertex inside a flat region of the hull
 /// (all its faces share one normal, to [`CORNER_TOLERANCE`]) cannot touch a box
 /// without a corner touching too, so the search runs over corners only; the
-/// final extents are measured over every hull vertex, so the box still
+/// final extents are measured over every input point, so the box still
 /// encloses all points exactly.
 fn corners(hull: &[V3], tris: &[[usize; 3]]) -> Vec<V3> {
     let mut first: Vec<Option<V3>> = vec![None; hull.len()];
@@ -509,7 +509,24 @@ fn obb_unscaled(points: &[[f64; 3]]) -> Obb {
             step *= 0.5;
         }
     }
-    let (lo, hi) = span(&hull, &best_r);
+    // The final extents are taken over every input point, not the hull: a hull
+    // that lost a vertex to rounding (needle-like inputs) cannot make the box
+    // miss a point.
+    let (lo, hi) = points
+        .par_chunks(1 << 14)
+        .map(|c| {
+            let v: Vec<V3> = c.iter().map(|p| V3::new(p[0], p[1], p[2])).collect();
+            span(&v, &best_r)
+        })
+        .reduce(
+            || ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]),
+            |(a, b), (c, d)| {
+                (
+                    [a[0].min(c[0]), a[1].min(c[1]), a[2].min(c[2])],
+                    [b[0].max(d[0]), b[1].max(d[1]), b[2].max(d[2])],
+                )
+            },
+        );
     let mut order = [0usize, 1, 2];
     let ext = [hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]];
     order.sort_by(|&a, &b| ext[b].total_cmp(&ext[a]));
