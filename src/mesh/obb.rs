@@ -6,8 +6,8 @@
 //!    whose hulls are computed in parallel, then the hull of the hull vertices);
 //! 2. candidate orientations: the three principal axes of the hull's surface
 //!    (area-weighted covariance, so the sampling density of the mesh does not
-//!    bias it), and the normals of the 256 distinct hull face planes of largest
-//!    area (coplanar facets merge). For a candidate normal the
+//!    bias it), and the normals of the distinct hull face planes of largest
+//!    area (coplanar facets merge; 128 of them). For a candidate normal the
 //!    hull is projected on the orthogonal plane and the minimum-area enclosing
 //!    rectangle is found exactly by rotating calipers over the 2D hull's edges
 //!    (Freeman and Shapira 1975), giving a box with one face flush with that
@@ -52,7 +52,12 @@ fn hull_points(points: &[[f64; 3]]) -> Option<(Vec<V3>, Vec<[usize; 3]>)> {
     };
     const CHUNK: usize = 1 << 16;
     let pts: Vec<P> = if points.len() > 2 * CHUNK {
-        let kept = prefilter(points);
+        // A coarse polytope first (cheap per point), then a finer one on the
+        // survivors.
+        let kept = prefilter(
+            &prefilter(points, &sphere_directions(26)),
+            &sphere_directions(200),
+        );
         kept.par_chunks(CHUNK)
             .flat_map_iter(|c| {
                 let ps = to_p(c);
@@ -80,54 +85,73 @@ fn hull_points(points: &[[f64; 3]]) -> Option<(Vec<V3>, Vec<[usize; 3]>)> {
 /// Normals closer than this (unit vectors) count as one plane in [`corners`].
 const CORNER_TOLERANCE: f64 = 1e-5;
 
-/// Akl-Toussaint filter: the points extreme along 26 directions span a polytope
-/// inside the hull; a point strictly inside it (by more than a relative 1e-9)
-/// cannot be a hull vertex and is dropped. Exact: only interior points go.
-fn prefilter(points: &[[f64; 3]]) -> Vec<[f64; 3]> {
-    let mut dirs = Vec::with_capacity(26);
-    for x in -1i32..=1 {
-        for y in -1i32..=1 {
-            for z in -1i32..=1 {
-                if (x, y, z) != (0, 0, 0) {
-                    dirs.push(V3::new(x as f64, y as f64, z as f64).normalize());
+/// `n` unit directions spread evenly over the sphere (Fibonacci lattice).
+fn sphere_directions(n: usize) -> Vec<V3> {
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    (0..n)
+        .map(|i| {
+            let z = 1.0 - 2.0 * (i as f64 + 0.5) / n as f64;
+            let r = (1.0 - z * z).sqrt();
+            let t = golden * i as f64;
+            V3::new(r * t.cos(), r * t.sin(), z)
+        })
+        .collect()
+}
+
+/// Akl-Toussaint filter: the points extreme along `dirs` span a polytope inside
+/// the hull; a point strictly inside it (by more than a relative 1e-9) cannot
+/// be a hull vertex and is dropped. Exact: only interior points go. One pass
+/// finds all the extremes, a second tests the points against the polytope.
+fn prefilter(points: &[[f64; 3]], dirs: &[V3]) -> Vec<[f64; 3]> {
+    let d = dirs.len();
+    let none = || (vec![f64::NEG_INFINITY; d], vec![0usize; d]);
+    let (_, best) = points
+        .par_chunks(1 << 14)
+        .enumerate()
+        .map(|(k, c)| {
+            let (mut val, mut idx) = none();
+            for (j, p) in c.iter().enumerate() {
+                for (i, u) in dirs.iter().enumerate() {
+                    let s = u.x * p[0] + u.y * p[1] + u.z * p[2];
+                    if s > val[i] {
+                        val[i] = s;
+                        idx[i] = (k << 14) + j;
+                    }
                 }
             }
-        }
-    }
-    let extreme: Vec<V3> = dirs
-        .iter()
-        .map(|d| {
-            let p = points
-                .par_iter()
-                .max_by(|a, b| {
-                    let da = d.x * a[0] + d.y * a[1] + d.z * a[2];
-                    let db = d.x * b[0] + d.y * b[1] + d.z * b[2];
-                    da.total_cmp(&db)
-                })
-                .expect("points is not empty");
-            V3::new(p[0], p[1], p[2])
+            (val, idx)
         })
-        .collect();
+        .reduce(none, |(mut va, mut ia), (vb, ib)| {
+            for i in 0..d {
+                if vb[i] > va[i] {
+                    va[i] = vb[i];
+                    ia[i] = ib[i];
+                }
+            }
+            (va, ia)
+        });
     use parry3d_f64::math::Vector3 as P;
-    let ep: Vec<P> = extreme.iter().map(|p| P::new(p.x, p.y, p.z)).collect();
+    let ep: Vec<P> = best
+        .iter()
+        .map(|&i| P::new(points[i][0], points[i][1], points[i][2]))
+        .collect();
     let Ok((hv, hf)) = parry3d_f64::transformation::try_convex_hull(&ep) else {
         return points.to_vec();
     };
-    let scale = extreme
+    let scale = ep
         .iter()
-        .map(|p| p.amax())
+        .map(|p| p.x.abs().max(p.y.abs()).max(p.z.abs()))
         .fold(0.0, f64::max)
         .max(f64::MIN_POSITIVE);
     // Outward planes n . x <= c of the polytope, with a safety margin.
     let planes: Vec<(V3, f64)> = hf
         .iter()
         .filter_map(|t| {
-            let (a, b, c) = (hv[t[0] as usize], hv[t[1] as usize], hv[t[2] as usize]);
-            let (a, b, c) = (
-                V3::new(a.x, a.y, a.z),
-                V3::new(b.x, b.y, b.z),
-                V3::new(c.x, c.y, c.z),
-            );
+            let v = |k: usize| {
+                let q = hv[t[k] as usize];
+                V3::new(q.x, q.y, q.z)
+            };
+            let (a, b, c) = (v(0), v(1), v(2));
             let n = (b - a).cross(&(c - a));
             let l = n.norm();
             (l > 0.0).then(|| (n / l, (n / l).dot(&a) - 1e-9 * scale))
@@ -446,7 +470,7 @@ fn obb_unscaled(points: &[[f64; 3]]) -> Obb {
     // Candidate normals: PCA axes, then distinct hull face normals by decreasing
     // total area (coplanar facets merge), at most MAX_CANDIDATES of them (on the
     // real meshes in the test data 64 already give the same box after refinement).
-    const MAX_CANDIDATES: usize = 256;
+    const MAX_CANDIDATES: usize = 128;
     let mut normals: Vec<V3> = (0..3)
         .map(|i| eig.eigenvectors.column(i).clone_owned())
         .collect();
