@@ -12,7 +12,9 @@ fn input() -> std::path::PathBuf {
     }
     let p = std::env::temp_dir().join("morphwatt_bench_torus_1600k.stl");
     if !p.exists() {
-        generate::torus(60.0, 20.0, 1000, 800).save(&p, Some(Format::Stl)).expect("write bench mesh");
+        generate::torus(60.0, 20.0, 1000, 800)
+            .save(&p, Some(Format::Stl))
+            .expect("write bench mesh");
     }
     p
 }
@@ -21,15 +23,24 @@ fn bench(c: &mut Criterion) {
     let path = input();
     let mut g = c.benchmark_group("foundation");
     g.sample_size(10).measurement_time(Duration::from_secs(20));
-    g.bench_function("load", |b| b.iter(|| Mesh::load(&path, LoadOptions::default()).unwrap()));
+    g.bench_function("load", |b| {
+        b.iter(|| Mesh::load(&path, LoadOptions::default()).unwrap())
+    });
     let m = Mesh::load(&path, LoadOptions::default()).unwrap();
     g.bench_function("validate", |b| {
         b.iter(|| morphwatt::mesh::validate::validate(m.positions(), m.faces()))
     });
     g.bench_function("measure_no_obb", |b| {
-        b.iter(|| (morphwatt::mesh::measure::area(m.positions(), m.faces()), morphwatt::mesh::measure::signed_volume(m.positions(), m.faces())))
+        b.iter(|| {
+            (
+                morphwatt::mesh::measure::area(m.positions(), m.faces()),
+                morphwatt::mesh::measure::signed_volume(m.positions(), m.faces()),
+            )
+        })
     });
-    g.bench_function("obb", |b| b.iter(|| morphwatt::mesh::obb::obb(m.positions())));
+    g.bench_function("obb", |b| {
+        b.iter(|| morphwatt::mesh::obb::obb(m.positions()))
+    });
     g.bench_function("load_validate_measure", |b| {
         b.iter(|| {
             let m = Mesh::load(&path, LoadOptions::default()).unwrap();
