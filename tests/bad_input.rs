@@ -324,3 +324,36 @@ fn round_trips_keep_the_mesh() {
         }
     }
 }
+
+#[test]
+fn comment_before_off_header_and_utf8_bom_are_accepted() {
+    let d = tempfile::tempdir().unwrap();
+    let p = write(
+        d.path(),
+        "c.off",
+        b"# made by hand\nOFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n",
+    );
+    assert_eq!(
+        Mesh::load(&p, LoadOptions::default()).unwrap().face_count(),
+        1
+    );
+    // With a BOM, the first `v` line must not be lost (negative indices would
+    // then silently pick other vertices).
+    let p = write(
+        d.path(),
+        "bom.obj",
+        "\u{feff}v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf -1 -2 -3\n".as_bytes(),
+    );
+    let m = Mesh::load(&p, LoadOptions::default()).unwrap();
+    assert_eq!(m.vertex_count(), 3);
+    assert_eq!(m.positions()[0], [1.0, 0.0, 0.0]);
+    let p = write(
+        d.path(),
+        "bom.off",
+        "\u{feff}OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n".as_bytes(),
+    );
+    assert_eq!(
+        Mesh::load(&p, LoadOptions::default()).unwrap().face_count(),
+        1
+    );
+}

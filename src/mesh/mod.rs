@@ -349,11 +349,15 @@ fn sniff(head: &[u8], len: u64, ext: Option<Format>, name: &str) -> Result<Sniff
     if len == 0 {
         return Err(Error::parse(name, Location::Whole, "file is empty"));
     }
+    let head = head.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(head);
     let trimmed = trim_start(head);
-    // OFF: the first token is OFF, COFF, NOFF, CNOFF, STOFF ... ending in "OFF".
-    let first_token: &[u8] = trimmed
-        .split(|b| b.is_ascii_whitespace())
-        .next()
+    // OFF: the first token (after comment lines) is OFF, COFF, NOFF, CNOFF,
+    // STOFF ... ending in "OFF".
+    let first_token: &[u8] = head
+        .split(|&b| b == b'\n')
+        .map(trim_start)
+        .find(|l| !l.is_empty() && !l.starts_with(b"#"))
+        .and_then(|l| l.split(|b| b.is_ascii_whitespace()).next())
         .unwrap_or(&[]);
     if first_token.len() <= 8
         && first_token.ends_with(b"OFF")
@@ -425,6 +429,8 @@ fn looks_like_obj(head: &[u8]) -> bool {
 }
 
 fn parse_text(kind: Sniffed, bytes: &[u8], name: &str, opts: LoadOptions) -> Result<Raw> {
+    // A UTF-8 byte-order mark is not part of the first line.
+    let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
     match kind {
         Sniffed::StlAscii => stl::read_ascii(bytes, name),
         Sniffed::Obj => obj::read(bytes, name, opts.weld),

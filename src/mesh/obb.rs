@@ -423,8 +423,10 @@ pub fn obb(points: &[[f64; 3]]) -> Obb {
 
 fn obb_unscaled(points: &[[f64; 3]]) -> Obb {
     let (hull, tris) = match hull_points(points) {
-        Some(ht) => ht,
-        None => (
+        // parry3d can return a hull with fewer than 4 vertices for needle-like
+        // or collinear input; then search over the points themselves.
+        Some(ht) if ht.0.len() >= 4 => ht,
+        _ => (
             points.iter().map(|p| V3::new(p[0], p[1], p[2])).collect(),
             Vec::new(),
         ),

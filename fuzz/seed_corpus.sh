@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# Fill fuzz/corpus/<target>/ (gitignored) from the committed seeds in
+# fuzz/seeds/<target>/, plus the small real meshes of tests/data (<= 64 KiB).
+# fuzz_any gets every seed. Existing corpus files are kept.
+set -euo pipefail
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+data="$here/../tests/data"
+targets=(fuzz_stl_binary fuzz_stl_ascii fuzz_obj fuzz_off fuzz_any)
+for t in "${targets[@]}"; do mkdir -p "$here/corpus/$t"; done
+add() { # add TARGET FILE...
+    local t="$1"; shift
+    local f
+    for f in "$@"; do
+        [ -f "$f" ] || continue
+        cp -n "$f" "$here/corpus/$t/$(basename "$f")"
+        cp -n "$f" "$here/corpus/fuzz_any/$(basename "$f")"
+    done
+}
+for t in fuzz_stl_binary fuzz_stl_ascii fuzz_obj fuzz_off; do
+    add "$t" "$here/seeds/$t"/*
+done
+# Real meshes small enough for -max_len=65536.
+for f in "$data"/*.stl "$data"/*.obj "$data"/*.off; do
+    [ -f "$f" ] && [ "$(stat -c %s "$f")" -le 65536 ] || continue
+    case "$f" in
+        *.obj) add fuzz_obj "$f" ;;
+        *.off) add fuzz_off "$f" ;;
+        *.stl) # ASCII when it starts with "solid" and has no NUL byte early on.
+               if head -c 5 "$f" | grep -q '^solid' && [ "$(head -c 512 "$f" | tr -d '\000' | wc -c)" -eq "$(head -c 512 "$f" | wc -c)" ]; then
+                   add fuzz_stl_ascii "$f"
+               else
+                   add fuzz_stl_binary "$f"
+               fi ;;
+    esac
+done
+for t in "${targets[@]}"; do
+    echo "corpus/$t: $(ls "$here/corpus/$t" | wc -l) files"
+done

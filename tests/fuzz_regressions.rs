@@ -1,0 +1,186 @@
+//! Replays every input saved under `fuzz/regressions/<target>/` (crashes,
+//! panics and time-outs the fuzzers found, minimised) through the same cases and
+//! checks as the fuzz target of that name: `Mesh::from_bytes` with that
+//! target's hint(s), weld on and off, must return `Ok` or `Err` without
+//! panicking; an `Ok` mesh must keep its invariants (indices in range, finite
+//! coordinates) and survive `validation()` and `measures()`, whose oriented
+//! bounding box must have no negative extent and enclose every vertex; an
+//! `Error::Parse` must name a location inside the input.
+//!
+//! The cases and checks are `fuzz/src/lib.rs`, included here as a module, so the
+//! fuzzers and this test cannot drift apart. No libFuzzer is needed: this is a
+//! plain `cargo test` test.
+
+#[allow(dead_code)]
+#[path = "../fuzz/src/lib.rs"]
+mod fuzz_common;
+
+use std::cell::RefCell;
+use std::path::{Path, PathBuf};
+use std::sync::{mpsc, Once};
+use std::time::Duration;
+
+/// A case that takes longer than this (in a debug build) counts as a hang.
+const TIME_LIMIT: Duration = Duration::from_secs(120);
+
+fn regressions_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("fuzz")
+        .join("regressions")
+}
+
+/// The saved inputs of one target, sorted; none when the folder is missing.
+fn saved_inputs(target: &str) -> Vec<PathBuf> {
+    let Ok(dir) = std::fs::read_dir(regressions_root().join(target)) else {
+        return Vec::new();
+    };
+    let mut paths: Vec<PathBuf> = dir
+        .filter_map(|e| e.ok())
+        .map(|e| e.path())
+        .filter(|p| p.is_file())
+        // Notes beside the inputs are not inputs.
+        .filter(|p| p.extension().is_none_or(|e| e != "md"))
+        .collect();
+    paths.sort();
+    paths
+}
+
+thread_local! {
+    /// Where the last panic on this thread happened (set by the hook below).
+    static PANIC_AT: RefCell<Option<String>> = const { RefCell::new(None) };
+}
+
+/// Record each panic's location for the failure list, then print it as usual.
+fn install_panic_hook() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        let default = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            let at = info
+                .location()
+                .map(|l| format!("{}:{}:{}", l.file(), l.line(), l.column()));
+            PANIC_AT.with(|p| *p.borrow_mut() = at);
+            default(info);
+        }));
+    });
+}
+
+fn panic_message(e: Box<dyn std::any::Any + Send>) -> String {
+    let msg = if let Some(s) = e.downcast_ref::<&str>() {
+        (*s).to_string()
+    } else if let Some(s) = e.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "non-string panic payload".to_string()
+    };
+    match PANIC_AT.with(|p| p.borrow_mut().take()) {
+        Some(at) => format!("at {at}: {msg}"),
+        None => msg,
+    }
+}
+
+/// Run every case of `target` on every saved input; panic listing all failures.
+fn replay(target: &str) {
+    install_panic_hook();
+    let inputs = saved_inputs(target);
+    let mut failures = Vec::new();
+    for path in &inputs {
+        let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        for (i, (case, hint)) in fuzz_common::cases(target, &bytes).into_iter().enumerate() {
+            // In a thread, so that a hang is reported instead of blocking the run
+            // (a thread still running at the end does not keep the process alive).
+            let (tx, rx) = mpsc::channel();
+            std::thread::spawn(move || {
+                let r = std::panic::catch_unwind(|| fuzz_common::check(&case, hint));
+                let _ = tx.send(r.map_err(panic_message));
+            });
+            let what = format!("{} (case {i}, hint {hint:?})", path.display());
+            match rx.recv_timeout(TIME_LIMIT) {
+                Ok(Ok(())) => {}
+                Ok(Err(msg)) => failures.push(format!("{what}: panicked: {msg}")),
+                Err(mpsc::RecvTimeoutError::Timeout) => {
+                    failures.push(format!("{what}: still running after {TIME_LIMIT:?}"))
+                }
+                Err(mpsc::RecvTimeoutError::Disconnected) => {
+                    failures.push(format!("{what}: thread died"))
+                }
+            }
+        }
+    }
+    eprintln!("{target}: replayed {} saved input(s)", inputs.len());
+    assert!(
+        failures.is_empty(),
+        "{} of the saved fuzz inputs of {target} fail:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
+}
+
+#[test]
+fn fuzz_stl_binary_regressions() {
+    replay("fuzz_stl_binary");
+}
+
+#[test]
+fn fuzz_stl_ascii_regressions() {
+    replay("fuzz_stl_ascii");
+}
+
+#[test]
+fn fuzz_obj_regressions() {
+    replay("fuzz_obj");
+}
+
+#[test]
+fn fuzz_off_regressions() {
+    replay("fuzz_off");
+}
+
+#[test]
+fn fuzz_any_regressions() {
+    replay("fuzz_any");
+}
+
+/// Every folder under fuzz/regressions/ is a known target (an input saved under
+/// a misspelt name would never be replayed).
+#[test]
+fn regression_folders_are_known_targets() {
+    let Ok(dir) = std::fs::read_dir(regressions_root()) else {
+        return;
+    };
+    for e in dir.filter_map(|e| e.ok()) {
+        if e.path().is_dir() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            assert!(
+                fuzz_common::TARGETS.contains(&name.as_str()),
+                "fuzz/regressions/{name} is not a fuzz target ({:?})",
+                fuzz_common::TARGETS
+            );
+        }
+    }
+}
+
+/// The committed seeds are valid meshes: each loads with its target's hint.
+#[test]
+fn seeds_load() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("fuzz")
+        .join("seeds");
+    for target in fuzz_common::TARGETS {
+        let Ok(dir) = std::fs::read_dir(root.join(target)) else {
+            continue;
+        };
+        for e in dir.filter_map(|e| e.ok()) {
+            let bytes = std::fs::read(e.path()).unwrap();
+            let hint = fuzz_common::hint_of(target);
+            let mesh = morphwatt::Mesh::from_bytes(&bytes, hint, morphwatt::LoadOptions::default())
+                .unwrap_or_else(|err| panic!("seed {}: {err}", e.path().display()));
+            assert!(
+                mesh.face_count() > 0,
+                "seed {} has no faces",
+                e.path().display()
+            );
+            fuzz_common::check_mesh(&mesh);
+        }
+    }
+}
