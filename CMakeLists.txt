@@ -72,6 +72,15 @@ configure_file(cmake/morphwatt.pc.in "${CMAKE_CURRENT_BINARY_DIR}/morphwatt.pc" 
 install(FILES "${CMAKE_CURRENT_BINARY_DIR}/morphwatt.pc" DESTINATION "${CMAKE_INSTALL_LIBDIR}/pkgconfig")
 
 if(MORPHWATT_BUILD_TESTS)
+  # Real meshes: the shared set beside the checkout when present, else the five
+  # small ones kept in tests/data.
+  if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data/meshes/stats.json")
+    set(MW_DEFAULT_DATA "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data/meshes")
+  else()
+    set(MW_DEFAULT_DATA "${CMAKE_CURRENT_SOURCE_DIR}/tests/data")
+  endif()
+  set(MORPHWATT_TEST_DATA "${MW_DEFAULT_DATA}" CACHE PATH "Directory of the real test meshes")
+  message(STATUS "morphwatt: test meshes from ${MORPHWATT_TEST_DATA}")
   enable_testing()
   add_subdirectory(tests/c)
   add_subdirectory(tests/cpp)

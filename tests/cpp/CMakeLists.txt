@@ -89,6 +89,11 @@ set(PEER_REAL_OPEN
   softhand_pisa_palm_right.stl)  # the dirty one: non-manifold, degenerate faces; must not crash, must be open
 foreach(f IN LISTS PEER_REAL_CLOSED PEER_REAL_OPEN)
   string(REGEX REPLACE "[^A-Za-z0-9]" "_" name "${f}")
+  if(NOT EXISTS "${MORPHWATT_TEST_DATA}/${f}")
+    # tests/data (the fallback when ../shared is absent) holds five of them.
+    message(STATUS "tests/cpp: ${f} not in ${MORPHWATT_TEST_DATA}; its peer test is not added")
+    continue()
+  endif()
   if(f IN_LIST PEER_REAL_OPEN)
     peer_test(${name} "${MORPHWATT_TEST_DATA}/${f}" --expect-open)
   else()
