@@ -258,9 +258,11 @@ impl Mesh {
                 positions.len()
             )));
         }
-        // Readers have already checked finiteness and index bounds with file
-        // locations; this is the constructor's guarantee, not a second parse.
-        debug_assert!(validate::check_invariants(&positions, &faces).is_ok());
+        // Readers check finiteness and index bounds with file locations; this
+        // O(n) pass is the constructor's guarantee in release builds too (a
+        // reader bug, like the fuzzer's i64::MIN index, must not yield a mesh
+        // that later indexes out of bounds).
+        validate::check_invariants(&positions, &faces)?;
         Ok(Mesh {
             positions,
             faces,
