@@ -55,6 +55,9 @@
 // (and drop vertices no triangle uses).
 #define MW_BUFFERS_WELD 2
 
+// Largest text (OBJ, OFF, ASCII STL) file read; they are parsed in memory.
+#define MAX_TEXT_BYTES (8 << 30)
+
 // Result code of every fallible morphwatt call. `MW_OK` is 0; every other
 // value is an error whose message `mw_last_error()` returns. The numbers are
 // fixed forever: new codes get new numbers, retired ones stay reserved.
@@ -140,7 +143,7 @@ typedef struct MwValidation {
   size_t repeated_index_faces;
   // Zero-area triangles (repeated index or collinear corners).
   size_t degenerate_faces;
-  // Vertices no triangle uses.
+  // Vertices no proper triangle (three distinct indices) uses.
   size_t unreferenced_vertices;
   // Distinct undirected edges.
   size_t edges;
@@ -255,8 +258,9 @@ MW_MUST_USE MwStatus mw_mesh_face_count(const struct MwMesh *mesh, size_t *out);
 
 // Copy the vertex coordinates (x, y, z per vertex: `3 * vertex_count`
 // doubles) into `buf` of capacity `len` doubles. When `needed` is not NULL it
-// receives the number of doubles required, also on `MW_ERR_BUFFER_TOO_SMALL`
-// (so a first call with `buf = NULL, len = 0` asks for the size).
+// receives the number of doubles required, on success and on
+// `MW_ERR_BUFFER_TOO_SMALL` (so a first call with `buf = NULL, len = 0` asks
+// for the size); on any other error nothing is written.
 //
 // # Safety
 // `mesh` NULL or a live handle; `buf` NULL or `len` writable doubles; `needed`

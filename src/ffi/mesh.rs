@@ -1,6 +1,6 @@
 //! `MwMesh`: load, build, inspect, validate, measure and save meshes from C.
 
-use super::{arg_out, arg_path, arg_ref, arg_slice, guard, MwStatus};
+use super::{arg_out, arg_path, arg_ref, arg_slice, guard, MwStatus, Out};
 use crate::error::Error;
 use crate::mesh::{Format, LoadOptions, Mesh};
 use std::ffi::c_char;
@@ -51,7 +51,7 @@ pub struct MwValidation {
     pub repeated_index_faces: usize,
     /// Zero-area triangles (repeated index or collinear corners).
     pub degenerate_faces: usize,
-    /// Vertices no triangle uses.
+    /// Vertices no proper triangle (three distinct indices) uses.
     pub unreferenced_vertices: usize,
     /// Distinct undirected edges.
     pub edges: usize,
@@ -122,8 +122,8 @@ fn check_flags(flags: u32, allowed: u32, what: &str) -> Result<(), Error> {
     Ok(())
 }
 
-fn give(out: &mut *mut MwMesh, mesh: Mesh) {
-    *out = Box::into_raw(Box::new(MwMesh { mesh }));
+fn give(out: Out<*mut MwMesh>, mesh: Mesh) {
+    out.put(Box::into_raw(Box::new(MwMesh { mesh })));
 }
 
 /// Load a mesh file (STL binary or ASCII, OBJ, OFF; the format is told by
@@ -202,7 +202,7 @@ pub unsafe extern "C" fn mw_mesh_vertex_count(mesh: *const MwMesh, out: *mut usi
     guard(|| {
         // SAFETY: checked by the helpers; contract above.
         let m = unsafe { arg_ref(mesh, "mesh") }?;
-        *unsafe { arg_out(out, "out") }? = m.mesh.vertex_count();
+        unsafe { arg_out(out, "out") }?.put(m.mesh.vertex_count());
         Ok(())
     })
 }
@@ -217,7 +217,7 @@ pub unsafe extern "C" fn mw_mesh_face_count(mesh: *const MwMesh, out: *mut usize
     guard(|| {
         // SAFETY: checked by the helpers; contract above.
         let m = unsafe { arg_ref(mesh, "mesh") }?;
-        *unsafe { arg_out(out, "out") }? = m.mesh.face_count();
+        unsafe { arg_out(out, "out") }?.put(m.mesh.face_count());
         Ok(())
     })
 }
@@ -232,35 +232,44 @@ unsafe fn copy_out<T: Copy>(
     len: usize,
     needed: *mut usize,
 ) -> Result<(), Error> {
-    if !needed.is_null() {
-        // SAFETY: non-null by the test; writable by contract.
-        *unsafe { arg_out(needed, "needed") }? = src.len();
-    }
+    // SAFETY (all three blocks): checked by the helpers; contract above.
+    let needed = if needed.is_null() {
+        None
+    } else {
+        Some(unsafe { arg_out(needed, "needed") }?)
+    };
     if len < src.len() {
+        // The one failure that reports a size.
+        if let Some(n) = needed {
+            n.put(src.len());
+        }
         return Err(Error::BufferTooSmall {
             needed: src.len(),
             given: len,
         });
     }
-    if src.is_empty() {
-        return Ok(());
+    if !src.is_empty() {
+        if buf.is_null() {
+            return Err(Error::NullPointer("buf"));
+        }
+        if !buf.is_aligned() {
+            return Err(Error::InvalidArgument("buf is misaligned".into()));
+        }
+        // SAFETY: buf is non-null, aligned and holds at least src.len() elements
+        // by contract; the regions cannot overlap (src is owned by the handle).
+        unsafe { std::ptr::copy_nonoverlapping(src.as_ptr(), buf, src.len()) };
     }
-    if buf.is_null() {
-        return Err(Error::NullPointer("buf"));
+    if let Some(n) = needed {
+        n.put(src.len());
     }
-    if !buf.is_aligned() {
-        return Err(Error::InvalidArgument("buf is misaligned".into()));
-    }
-    // SAFETY: buf is non-null, aligned and holds at least src.len() elements by
-    // contract; the regions cannot overlap (src is owned by the handle).
-    unsafe { std::ptr::copy_nonoverlapping(src.as_ptr(), buf, src.len()) };
     Ok(())
 }
 
 /// Copy the vertex coordinates (x, y, z per vertex: `3 * vertex_count`
 /// doubles) into `buf` of capacity `len` doubles. When `needed` is not NULL it
-/// receives the number of doubles required, also on `MW_ERR_BUFFER_TOO_SMALL`
-/// (so a first call with `buf = NULL, len = 0` asks for the size).
+/// receives the number of doubles required, on success and on
+/// `MW_ERR_BUFFER_TOO_SMALL` (so a first call with `buf = NULL, len = 0` asks
+/// for the size); on any other error nothing is written.
 ///
 /// # Safety
 /// `mesh` NULL or a live handle; `buf` NULL or `len` writable doubles; `needed`
@@ -338,7 +347,7 @@ pub unsafe extern "C" fn mw_mesh_validate(mesh: *const MwMesh, out: *mut MwValid
         let m = unsafe { arg_ref(mesh, "mesh") }?;
         let out = unsafe { arg_out(out, "out") }?;
         let v = m.mesh.validation();
-        *out = MwValidation {
+        out.put(MwValidation {
             vertices: v.vertices,
             faces: v.faces,
             non_finite_vertices: v.non_finite_vertices,
@@ -358,7 +367,7 @@ pub unsafe extern "C" fn mw_mesh_validate(mesh: *const MwMesh, out: *mut MwValid
             manifold: v.manifold,
             consistently_oriented: v.consistently_oriented,
             inward: v.inward,
-        };
+        });
         Ok(())
     })
 }
@@ -376,7 +385,7 @@ pub unsafe extern "C" fn mw_mesh_measure(mesh: *const MwMesh, out: *mut MwMeasur
         let m = unsafe { arg_ref(mesh, "mesh") }?;
         let out = unsafe { arg_out(out, "out") }?;
         let s = m.mesh.measures();
-        *out = MwMeasures {
+        out.put(MwMeasures {
             area: s.area,
             volume: s.volume,
             centroid: s.centroid,
@@ -390,7 +399,7 @@ pub unsafe extern "C" fn mw_mesh_measure(mesh: *const MwMesh, out: *mut MwMeasur
             obb_volume: s.obb.volume,
             cog_ratio: s.cog_ratio,
             extent_ratio: s.extent_ratio,
-        };
+        });
         Ok(())
     })
 }

@@ -36,7 +36,8 @@ thread_local! {
 
 fn set_last_error(msg: &str) {
     let c = CString::new(msg.replace('\0', "\\0")).unwrap_or_default();
-    LAST_ERROR.with(|e| *e.borrow_mut() = c);
+    // try_with: during thread teardown the slot may be gone; never panic here.
+    let _ = LAST_ERROR.try_with(|e| *e.borrow_mut() = c);
 }
 
 /// Run `f` at the boundary: clear the message, catch panics, map errors.
@@ -76,19 +77,31 @@ pub(crate) unsafe fn arg_ref<'a, T>(p: *const T, what: &'static str) -> Result<&
     Ok(unsafe { &*p })
 }
 
-/// A mutable reference for an output pointer (same checks as [`arg_ref`]).
+/// A checked output pointer: written with [`Out::put`], never read, so the
+/// caller's memory may be uninitialised (no Rust reference is formed to it).
+pub(crate) struct Out<T>(std::ptr::NonNull<T>);
+
+impl<T> Out<T> {
+    /// Store `v` (the old contents are neither read nor dropped).
+    pub(crate) fn put(self, v: T) {
+        // SAFETY: non-null and aligned (checked in `arg_out`); writable by the
+        // caller's contract; `write` does not read or drop the old value.
+        unsafe { self.0.as_ptr().write(v) }
+    }
+}
+
+/// Check an output pointer for NULL and alignment.
 ///
 /// # Safety
 /// `p`, when non-null and aligned, must point to writable memory for a `T`.
-pub(crate) unsafe fn arg_out<'a, T>(p: *mut T, what: &'static str) -> Result<&'a mut T, Error> {
-    if p.is_null() {
+pub(crate) unsafe fn arg_out<T>(p: *mut T, what: &'static str) -> Result<Out<T>, Error> {
+    let Some(nn) = std::ptr::NonNull::new(p) else {
         return Err(Error::NullPointer(what));
-    }
+    };
     if !p.is_aligned() {
         return Err(Error::InvalidArgument(format!("{what} is misaligned")));
     }
-    // SAFETY: non-null and aligned; validity is the caller's contract.
-    Ok(unsafe { &mut *p })
+    Ok(Out(nn))
 }
 
 /// A slice from pointer + length. A NULL pointer is allowed only with length 0.
@@ -174,5 +187,7 @@ pub extern "C" fn mw_abi_version() -> u32 {
 /// thread; copy the text if you need it longer. Never NULL.
 #[no_mangle]
 pub extern "C" fn mw_last_error() -> *const c_char {
-    LAST_ERROR.with(|e| e.borrow().as_ptr())
+    LAST_ERROR
+        .try_with(|e| e.borrow().as_ptr())
+        .unwrap_or(c"".as_ptr())
 }

@@ -6,8 +6,9 @@
 //! * signed volume `V = sum (a - o) . ((b - o) x (c - o)) / 6`, with `o` the AABB
 //!   centre (any `o` gives the same value for a closed mesh; the centre keeps the
 //!   terms small, so rounding error does not grow with the distance to the origin)
-//! * volume centroid `sum V_t (o + a + b + c) / 4 / V`; for open meshes (or a volume
-//!   below 1e-12 of the AABB's) the area-weighted surface centroid is used instead
+//! * volume centroid `sum V_t (o + a + b + c) / 4 / V` for watertight, consistently
+//!   oriented meshes; otherwise (or for a volume below 1e-12 of the AABB's) the
+//!   area-weighted surface centroid
 //! * `cog_ratio[i] = (centroid[i] - aabb.min[i]) / (aabb.max[i] - aabb.min[i])`: the
 //!   paper's "ratio of the centre of gravity to the total length and height"
 //!   (71.87%, 51.21%, 48.22% for its hand)
@@ -220,7 +221,8 @@ pub fn measures(m: &Mesh) -> Measures {
     let (area, volume) = (s[0], s[1]);
     let ext = aabb.extent();
     let box_vol = ext[0] * ext[1] * ext[2];
-    let closed = m.validation().watertight;
+    let v = m.validation();
+    let closed = v.watertight && v.consistently_oriented;
     let volumetric = closed && volume.abs() > 1e-12 * box_vol.max(f64::MIN_POSITIVE);
     let centroid = if volumetric {
         [
@@ -276,6 +278,22 @@ mod tests {
         assert_eq!(s.cog_ratio, [0.5, 0.5, 0.5]);
         assert_eq!(s.extent_ratio, [0.4, 0.6, 1.0]);
         assert!((s.diagonal - (4.0f64 + 9.0 + 25.0).sqrt()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_flipped_face_falls_back_to_the_surface_centroid() {
+        let m = generate::cuboid([1.0, 1.0, 1.0], [0.0; 3]);
+        let (p, mut f) = m.into_parts();
+        f[0].swap(1, 2);
+        let m = crate::Mesh::new(p, f).unwrap();
+        let s = m.measures();
+        assert!(!s.centroid_is_volumetric);
+        // Every face of the cube, flipped or not, is symmetric about the centre.
+        assert!(
+            s.centroid.iter().all(|c| c.abs() < 1e-15),
+            "{:?}",
+            s.centroid
+        );
     }
 
     #[test]

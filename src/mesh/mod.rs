@@ -32,6 +32,12 @@ pub use validate::Validation;
 /// 31-bit indices and an orientation bit into 64 bits).
 pub const MAX_VERTICES: usize = (1 << 31) - 1;
 
+/// Bytes read to tell the format (long comment headers fit).
+const SNIFF: usize = 64 * 1024;
+
+/// Largest text (OBJ, OFF, ASCII STL) file read; they are parsed in memory.
+pub const MAX_TEXT_BYTES: u64 = 8 << 30;
+
 /// Positions and triangles as a reader returns them.
 pub(crate) type Raw = (Vec<[f64; 3]>, Vec<[u32; 3]>);
 
@@ -210,9 +216,9 @@ impl Mesh {
         }
         let len = meta.len();
         let mut reader = BufReader::with_capacity(1 << 20, file);
-        let mut head = Vec::with_capacity(512);
+        let mut head = Vec::with_capacity(SNIFF);
         (&mut reader)
-            .take(512)
+            .take(SNIFF as u64)
             .read_to_end(&mut head)
             .map_err(io_err)?;
         reader.rewind().map_err(io_err)?;
@@ -222,7 +228,15 @@ impl Mesh {
                 stl::read_binary(&mut reader, len, &name).map_err(|e| io_to(e, path))?
             }
             Sniffed::StlAscii | Sniffed::Obj | Sniffed::Off => {
-                let mut bytes = Vec::with_capacity(len as usize);
+                if len > MAX_TEXT_BYTES {
+                    return Err(Error::InvalidMesh(format!(
+                        "{name}: {len} bytes is over the {MAX_TEXT_BYTES}-byte limit for text mesh files"
+                    )));
+                }
+                let mut bytes = Vec::new();
+                bytes.try_reserve(len as usize).map_err(|_| {
+                    Error::InvalidMesh(format!("{name}: out of memory reading {len} bytes"))
+                })?;
                 reader.read_to_end(&mut bytes).map_err(io_err)?;
                 parse_text(kind, &bytes, &name, opts)?
             }

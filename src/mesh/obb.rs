@@ -50,26 +50,43 @@ fn hull_points(points: &[[f64; 3]]) -> Option<(Vec<V3>, Vec<[usize; 3]>)> {
             .map(|p| P::new(p[0], p[1], p[2]))
             .collect::<Vec<_>>()
     };
-    const CHUNK: usize = 1 << 16;
-    let pts: Vec<P> = if points.len() > 2 * CHUNK {
+    // parry's hull costs grow much faster than linearly when most points are
+    // on the hull (a dense sphere: 0.6 s for 80k points, 67 s for 720k), so no
+    // call sees more than CHUNK points. Big inputs are filtered (exact), hulled
+    // in blocks (exact), and only if still too many, evenly strided: then the
+    // hull only steers the search, and the extents still cover every point.
+    const CHUNK: usize = 30_000;
+    let stride = |v: Vec<[f64; 3]>, cap: usize| -> Vec<[f64; 3]> {
+        if v.len() <= cap {
+            return v;
+        }
+        let step = v.len().div_ceil(cap);
+        v.into_iter().step_by(step).collect()
+    };
+    let mut cand: Vec<[f64; 3]> = if points.len() > 2 * CHUNK {
         // A coarse polytope first (cheap per point), then a finer one on the
         // survivors.
-        let kept = prefilter(
+        prefilter(
             &prefilter(points, &sphere_directions(26)),
             &sphere_directions(200),
-        );
-        kept.par_chunks(CHUNK)
+        )
+    } else {
+        points.to_vec()
+    };
+    if cand.len() > CHUNK {
+        cand = stride(cand, 8 * CHUNK)
+            .par_chunks(CHUNK)
             .flat_map_iter(|c| {
                 let ps = to_p(c);
                 match parry3d_f64::transformation::try_convex_hull(&ps) {
-                    Ok((v, _)) => v,
-                    Err(_) => ps,
+                    Ok((v, _)) => v.iter().map(|p| [p.x, p.y, p.z]).collect::<Vec<_>>(),
+                    Err(_) => c.to_vec(),
                 }
             })
-            .collect()
-    } else {
-        to_p(points)
-    };
+            .collect();
+        cand = stride(cand, CHUNK);
+    }
+    let pts = to_p(&cand);
     let (v, f) = parry3d_f64::transformation::try_convex_hull(&pts).ok()?;
     if f.is_empty() {
         return None;
@@ -538,10 +555,18 @@ fn obb_unscaled(points: &[[f64; 3]]) -> Obb {
     // The final extents are taken over every input point, not the hull: a hull
     // that lost a vertex to rounding (needle-like inputs) cannot make the box
     // miss a point.
+    // Projections are taken relative to the AABB centre `o`, so a small mesh far
+    // from the origin keeps its precision.
+    let o = super::Aabb::of(points)
+        .map(|b| b.center())
+        .unwrap_or([0.0; 3]);
     let (lo, hi) = points
         .par_chunks(1 << 14)
         .map(|c| {
-            let v: Vec<V3> = c.iter().map(|p| V3::new(p[0], p[1], p[2])).collect();
+            let v: Vec<V3> = c
+                .iter()
+                .map(|p| V3::new(p[0] - o[0], p[1] - o[1], p[2] - o[2]))
+                .collect();
             span(&v, &best_r)
         })
         .reduce(
@@ -561,7 +586,7 @@ fn obb_unscaled(points: &[[f64; 3]]) -> Obb {
         0.5 * (lo[1] + hi[1]),
         0.5 * (lo[2] + hi[2]),
     );
-    let center = best_r.transpose() * mid;
+    let center = best_r.transpose() * mid + V3::from(o);
     let mut axes = [[0.0; 3]; 3];
     for (k, &i) in order.iter().enumerate() {
         let a = best_r.row(i);
@@ -691,6 +716,36 @@ mod tests {
             b.extents.iter().all(|e| e.is_finite() && *e >= 0.0),
             "{b:?}"
         );
+    }
+
+    #[test]
+    fn a_small_mesh_far_from_the_origin_is_enclosed() {
+        let m = crate::mesh::generate::uv_sphere(3e-3, 12, 24);
+        let pts: Vec<[f64; 3]> = m
+            .positions()
+            .iter()
+            .map(|p| [p[0] + 1e12, p[1] - 1e12, p[2] + 1e12])
+            .collect();
+        let b = obb(&pts);
+        for p in &pts {
+            for (k, a) in b.axes.iter().enumerate() {
+                let d: f64 = (0..3).map(|i| (p[i] - b.center[i]) * a[i]).sum();
+                // The centre itself is only representable to ~1e-4 at 1e12.
+                assert!(
+                    d.abs() <= 0.5 * b.extents[k] + 2e-4,
+                    "{d} vs {}",
+                    b.extents[k]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_dense_convex_mesh_is_fast_and_enclosed() {
+        // 180k vertices, all on the hull: the hull input is capped.
+        let m = crate::mesh::generate::uv_sphere(1.0, 300, 600);
+        let b = obb(m.positions());
+        assert!(b.extents.iter().all(|e| (e - 2.0).abs() < 1e-3), "{b:?}");
     }
 
     #[test]

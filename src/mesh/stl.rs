@@ -31,14 +31,20 @@ pub(super) fn read_binary(r: &mut impl Read, len: u64, name: &str) -> Result<Raw
         return Err(count_mismatch(n, len, name));
     }
     let n = n as usize;
-    // A closed triangle mesh has about half as many vertices as triangles.
-    let mut welder = Welder::with_capacity(n / 2 + 16);
-    let mut faces = Vec::with_capacity(n);
+    // A closed triangle mesh has about half as many vertices as triangles. The
+    // reservations are bounded (a sparse file can claim 4 billion triangles in
+    // a few kilobytes on disk) and the face list grows fallibly per batch, so
+    // an impossible size is an error, not an allocation abort.
+    let mut welder = Welder::with_capacity(n.min(1 << 22) / 2 + 16);
+    let mut faces: Vec<[u32; 3]> = Vec::new();
     const BATCH: usize = 8192;
     let mut buf = vec![0u8; BATCH * RECORD as usize];
     let mut done = 0usize;
     while done < n {
         let k = (n - done).min(BATCH);
+        faces.try_reserve(k).map_err(|_| {
+            Error::InvalidMesh(format!("out of memory reading {n} triangles from {name}"))
+        })?;
         let chunk = &mut buf[..k * RECORD as usize];
         r.read_exact(chunk).map_err(io)?;
         for (j, rec) in chunk.chunks_exact(RECORD as usize).enumerate() {
@@ -275,6 +281,17 @@ pub(super) fn write_binary(w: &mut impl Write, m: &Mesh) -> std::io::Result<()> 
     })?;
     w.write_all(&n.to_le_bytes())?;
     let p = m.positions();
+    if let Some(x) = m
+        .positions()
+        .iter()
+        .flatten()
+        .find(|x| x.abs() > f32::MAX as f64)
+    {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            format!("coordinate {x} is outside the float32 range of binary STL (use OBJ, OFF or ASCII STL)"),
+        ));
+    }
     let mut rec = [0u8; 50];
     for f in m.faces() {
         let nrm = normal_f32(m, f);

@@ -67,7 +67,7 @@ pub struct Validation {
     /// Faces of zero area (repeated index, or collinear corners: twice the area
     /// below 1e-14 times the longest edge squared).
     pub degenerate_faces: usize,
-    /// Vertices no face uses.
+    /// Vertices no proper face (three distinct indices) uses.
     pub unreferenced_vertices: usize,
     /// Distinct undirected edges.
     pub edges: usize,
