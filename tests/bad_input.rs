@@ -357,3 +357,25 @@ fn comment_before_off_header_and_utf8_bom_are_accepted() {
         1
     );
 }
+
+#[test]
+fn binary_stl_refuses_coordinates_float32_cannot_hold() {
+    let d = tempfile::tempdir().unwrap();
+    let m = Mesh::new(
+        vec![[1e39, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        vec![[0, 1, 2]],
+    )
+    .unwrap();
+    let e = m
+        .save(d.path().join("big.stl"), Some(Format::Stl))
+        .unwrap_err();
+    assert!(e.to_string().contains("float32"), "{e}");
+    assert!(
+        std::fs::read_dir(d.path()).unwrap().next().is_none(),
+        "nothing left behind"
+    );
+    // OBJ keeps them exactly.
+    m.save(d.path().join("big.obj"), None).unwrap();
+    let r = Mesh::load(d.path().join("big.obj"), LoadOptions::default()).unwrap();
+    assert_eq!(r.positions()[0][0], 1e39);
+}
