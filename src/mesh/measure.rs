@@ -255,7 +255,7 @@ pub fn measures(m: &Mesh) -> Measures {
         centroid_is_volumetric: volumetric,
         aabb,
         diagonal: aabb.diagonal(),
-        obb: super::obb::obb(p),
+        obb: super::obb::obb_with_aabb(p, &aabb),
         cog_ratio: [frac(0), frac(1), frac(2)],
         extent_ratio,
     }

@@ -388,14 +388,28 @@ fn rot(axis: usize, a: f64) -> Matrix3<f64> {
 /// centre and scaled by a power of two (exact), so squares and cubes cannot
 /// overflow; the volume itself may still be `inf` for boxes over ~1e308.
 pub fn obb(points: &[[f64; 3]]) -> Obb {
-    let Some(aabb) = super::Aabb::of(points) else {
+    match super::Aabb::of(points) {
+        Some(aabb) => obb_with_aabb(points, &aabb),
+        None => obb_with_aabb(
+            points,
+            &super::Aabb {
+                min: [0.0; 3],
+                max: [0.0; 3],
+            },
+        ),
+    }
+}
+
+/// [`obb`] for callers that already hold the points' AABB (saves a pass).
+pub(crate) fn obb_with_aabb(points: &[[f64; 3]], aabb: &super::Aabb) -> Obb {
+    if points.is_empty() {
         return Obb {
             center: [0.0; 3],
             axes: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
             extents: [0.0; 3],
             volume: 0.0,
         };
-    };
+    }
     // Half the largest side, computed without overflow.
     let c = [
         0.5 * aabb.min[0] + 0.5 * aabb.max[0],
@@ -420,7 +434,8 @@ pub fn obb(points: &[[f64; 3]]) -> Obb {
                 ]
             })
             .collect();
-        let b = obb_unscaled(&scaled);
+        // The scaled copy is centred on the origin.
+        let b = obb_unscaled(&scaled, [0.0; 3]);
         let unscale = |x: f64| x / s1 / s2;
         let center = [
             c[0] + unscale(b.center[0]),
@@ -435,10 +450,11 @@ pub fn obb(points: &[[f64; 3]]) -> Obb {
             volume: extents[0] * extents[1] * extents[2],
         };
     }
-    obb_unscaled(points)
+    obb_unscaled(points, c)
 }
 
-fn obb_unscaled(points: &[[f64; 3]]) -> Obb {
+/// The search on points of moderate spread; `o` is their AABB centre.
+fn obb_unscaled(points: &[[f64; 3]], o: [f64; 3]) -> Obb {
     let (hull, tris) = match hull_points(points) {
         // parry3d can return a hull with fewer than 4 vertices for needle-like
         // or collinear input; then search over the points themselves.
@@ -557,9 +573,6 @@ fn obb_unscaled(points: &[[f64; 3]]) -> Obb {
     // miss a point.
     // Projections are taken relative to the AABB centre `o`, so a small mesh far
     // from the origin keeps its precision.
-    let o = super::Aabb::of(points)
-        .map(|b| b.center())
-        .unwrap_or([0.0; 3]);
     let (lo, hi) = points
         .par_chunks(1 << 14)
         .map(|c| {
