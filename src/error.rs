@@ -91,6 +91,10 @@ pub enum Error {
         /// Elements the caller's buffer holds.
         given: usize,
     },
+    /// A linear system has no unique solution (a singular or indefinite matrix,
+    /// or a factorisation that ran out of memory): nothing was written.
+    #[error("singular system: {0}")]
+    Singular(String),
     /// A required pointer was null (C ABI only).
     #[error("null pointer: {0}")]
     NullPointer(&'static str),

@@ -25,6 +25,7 @@ pub mod error;
 #[allow(unsafe_code)]
 pub mod ffi;
 pub mod mesh;
+pub mod morph;
 
 pub use error::{Error, Result};
 pub use mesh::{Format, LoadOptions, Mesh};

@@ -2,6 +2,7 @@
 
 use clap::{Parser, Subcommand, ValueEnum};
 use morphwatt::mesh::{generate, Format, LoadOptions, Mesh};
+use morphwatt::morph::{Constraint, Handles, Method, MorphSettings, Morpher, WeightScheme};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -46,6 +47,41 @@ enum Cmd {
         #[arg(long)]
         keep_vertices: bool,
     },
+    /// Deform a mesh: move handle vertices, keep fixed ones, and let the rest
+    /// follow by Laplacian editing or ARAP (factorised once per handle set).
+    Morph {
+        /// Mesh file. Handle indices are its vertices in file order (OBJ, OFF are
+        /// not welded unless --weld; STL is always welded).
+        mesh: PathBuf,
+        /// Handle file: {"fixed":[i,...], "moved":[{"index":i,"position":[x,y,z]},...],
+        /// "roi":[...]} (roi optional: all vertices).
+        #[arg(long)]
+        handles: PathBuf,
+        /// Output mesh (.stl, .obj, .off); same vertices and faces, moved.
+        #[arg(long)]
+        out: PathBuf,
+        /// Deformation method.
+        #[arg(long, value_enum, default_value = "arap")]
+        method: MethodArg,
+        /// Edge weights (cotan: clamped cotangent; gauss: the paper's Eq 14).
+        #[arg(long, value_enum, default_value = "cotan")]
+        weights: WeightsArg,
+        /// ARAP iterations (most).
+        #[arg(long, default_value_t = 10)]
+        iterations: u32,
+        /// ARAP: stop early when the relative energy change is below this.
+        #[arg(long, default_value_t = 0.0)]
+        tolerance: f64,
+        /// Hold moved handles softly, with this weight (Eq 15), instead of exactly.
+        #[arg(long)]
+        soft: Option<f64>,
+        /// Weld coincident vertices of OBJ/OFF input first (changes the indices).
+        #[arg(long)]
+        weld: bool,
+        /// Print JSON instead of a summary.
+        #[arg(long)]
+        json: bool,
+    },
     /// Write an analytic test shape (known volume and area).
     Generate {
         /// Shape.
@@ -62,6 +98,19 @@ enum Cmd {
         #[arg(long)]
         ascii: bool,
     },
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum MethodArg {
+    Laplacian,
+    Arap,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum WeightsArg {
+    Uniform,
+    Cotan,
+    Gauss,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -91,6 +140,34 @@ fn out_format(path: &std::path::Path, ascii: bool) -> Option<Format> {
 
 fn run(cmd: Cmd) -> morphwatt::Result<()> {
     match cmd {
+        Cmd::Morph {
+            mesh,
+            handles,
+            out,
+            method,
+            weights,
+            iterations,
+            tolerance,
+            soft,
+            weld,
+            json,
+        } => {
+            let settings = MorphSettings {
+                method: match method {
+                    MethodArg::Laplacian => Method::Laplacian,
+                    MethodArg::Arap => Method::Arap,
+                },
+                weights: match weights {
+                    WeightsArg::Uniform => WeightScheme::Uniform,
+                    WeightsArg::Cotan => WeightScheme::Cotangent,
+                    WeightsArg::Gauss => WeightScheme::Gauss,
+                },
+                constraint: soft.map_or(Constraint::Hard, Constraint::Soft),
+                iterations,
+                tolerance,
+            };
+            morph(&mesh, &handles, &out, &settings, weld, json)
+        }
         Cmd::Inspect {
             mesh,
             json,
@@ -248,4 +325,82 @@ fn inspect(path: &std::path::Path, m: &Mesh, json: bool) {
             println!("    - {p}");
         }
     }
+}
+
+fn morph(
+    mesh_path: &std::path::Path,
+    handles_path: &std::path::Path,
+    out: &std::path::Path,
+    settings: &MorphSettings,
+    weld: bool,
+    json: bool,
+) -> morphwatt::Result<()> {
+    let mesh = Mesh::load(mesh_path, LoadOptions { weld })?;
+    let text = std::fs::read_to_string(handles_path).map_err(|e| morphwatt::Error::Io {
+        path: handles_path.to_path_buf(),
+        source: e,
+    })?;
+    let (handles, targets) = Handles::from_json(&text, &handles_path.display().to_string())?;
+    let mut morpher = Morpher::new(&mesh, &handles, settings)?;
+    let outcome = morpher.solve(&targets)?;
+    let volume_before = morphwatt::mesh::measure::signed_volume(mesh.positions(), mesh.faces());
+    let volume_after = morphwatt::mesh::measure::signed_volume(&outcome.positions, mesh.faces());
+    let deformed = Mesh::new(outcome.positions.clone(), mesh.faces().to_vec())?;
+    deformed.save(out, out_format(out, false))?;
+    let setup = morpher.setup();
+    if json {
+        let doc = serde_json::json!({
+            "mesh": mesh_path.display().to_string(),
+            "out": out.display().to_string(),
+            "method": settings.method.name(),
+            "weights": settings.weights.name(),
+            "constraint": match settings.constraint {
+                Constraint::Hard => serde_json::json!("hard"),
+                Constraint::Soft(w) => serde_json::json!({"soft": w}),
+            },
+            "vertices": mesh.vertex_count(),
+            "unknowns": setup.unknowns,
+            "fixed": handles.fixed.len(),
+            "moved": handles.moved.len(),
+            "energy": outcome.energy,
+            "arap_energy": outcome.arap_energy,
+            "iterations": outcome.iterations,
+            "max_displacement": outcome.max_displacement,
+            "volume_before": volume_before,
+            "volume_after": volume_after,
+            "matrix_nnz": setup.matrix_nnz,
+            "factor_nnz": setup.factor_nnz,
+            "timing": {
+                "setup_s": setup.setup_s,
+                "factorize_s": setup.factorize_s,
+                "solve_s": outcome.solve_s,
+            },
+        });
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&doc).expect("JSON of plain values")
+        );
+    } else {
+        println!(
+            "{}: {} vertices, {} unknowns, {} {} ({} iterations)",
+            out.display(),
+            mesh.vertex_count(),
+            setup.unknowns,
+            settings.method.name(),
+            settings.weights.name(),
+            outcome.iterations
+        );
+        println!("energy (Eq 15)     {:.6e}", outcome.energy);
+        if let Some(e) = outcome.arap_energy.last() {
+            println!("ARAP energy        {e:.6e}");
+        }
+        println!("max displacement   {:.6}", outcome.max_displacement);
+        println!("volume before      {volume_before:.6}");
+        println!("volume after       {volume_after:.6}");
+        println!(
+            "time: setup {:.3} s, factorise {:.3} s, solve {:.3} s",
+            setup.setup_s, setup.factorize_s, outcome.solve_s
+        );
+    }
+    Ok(())
 }

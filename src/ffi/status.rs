@@ -34,6 +34,9 @@ pub enum MwStatus {
     /// A bug in morphwatt was caught at the boundary (please report it); no
     /// output was written.
     MW_ERR_INTERNAL = 10,
+    /// A linear system could not be solved: the constraints leave part of the
+    /// mesh free to move, or the factorisation failed. Nothing was written.
+    MW_ERR_SINGULAR = 11,
 }
 
 impl From<&Error> for MwStatus {
@@ -49,6 +52,7 @@ impl From<&Error> for MwStatus {
             Error::BufferTooSmall { .. } => MwStatus::MW_ERR_BUFFER_TOO_SMALL,
             Error::NullPointer(_) => MwStatus::MW_ERR_NULL_POINTER,
             Error::Internal(_) => MwStatus::MW_ERR_INTERNAL,
+            Error::Singular(_) => MwStatus::MW_ERR_SINGULAR,
         }
     }
 }

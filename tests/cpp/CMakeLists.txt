@@ -100,3 +100,39 @@ foreach(f IN LISTS PEER_REAL_CLOSED PEER_REAL_OPEN)
     peer_test(${name} "${MORPHWATT_TEST_DATA}/${f}" --expect-closed)
   endif()
 endforeach()
+
+# ---- ARAP cross-check: morphwatt morph --method arap --weights cotan against CGAL's
+# Surface_mesh_deformation<ORIGINAL_ARAP> on the peerbench constraint set (arap_cgal.cpp:
+# `handles` writes it, `compare` deforms with CGAL and measures the distance to morphwatt's
+# result). One test per mesh, driven by arap_check.cmake:
+#
+#   cmake --build build --target morphwatt_arap_check_deps
+#   ctest --test-dir build -R peer_arap_ --output-on-failure
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)   # Surface_mesh_deformation needs Eigen
+include(CGAL_Eigen3_support)                  # defines CGAL::Eigen3_support
+add_executable(morphwatt_arap_cgal arap_cgal.cpp)
+set_target_properties(morphwatt_arap_cgal PROPERTIES OUTPUT_NAME arap_cgal)
+target_compile_features(morphwatt_arap_cgal PRIVATE cxx_std_17)
+target_compile_options(morphwatt_arap_cgal PRIVATE -O2)
+target_compile_definitions(morphwatt_arap_cgal PRIVATE BOOST_BIND_GLOBAL_PLACEHOLDERS)  # silences a Boost deprecation note
+target_link_libraries(morphwatt_arap_cgal PRIVATE CGAL::CGAL CGAL::Eigen3_support)
+# Everything the peer_arap_ tests run (both are also in ALL).
+add_custom_target(morphwatt_arap_check_deps)
+add_dependencies(morphwatt_arap_check_deps morphwatt_arap_cgal morphwatt_cli)
+
+set(ARAP_ITERATIONS 10)
+set(ARAP_MESHES koala_100k.obj armadillo.obj)   # 50k and 14.6k vertices, closed
+foreach(f IN LISTS ARAP_MESHES)
+  string(REGEX REPLACE "\\.[^.]*$" "" name "${f}")
+  string(REGEX REPLACE "[^A-Za-z0-9]" "_" name "${name}")
+  if(NOT EXISTS "${MORPHWATT_TEST_DATA}/${f}")
+    message(STATUS "tests/cpp: ${f} not in ${MORPHWATT_TEST_DATA}; peer_arap_${name} is not added")
+    continue()
+  endif()
+  add_test(NAME peer_arap_${name}
+           COMMAND "${CMAKE_COMMAND}" -DMW_CLI=${MW_CLI} -DARAP_CGAL=$<TARGET_FILE:morphwatt_arap_cgal>
+                   -DMESH=${MORPHWATT_TEST_DATA}/${f} -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/arap/${name}
+                   -DITER=${ARAP_ITERATIONS}
+                   -P "${CMAKE_CURRENT_SOURCE_DIR}/arap_check.cmake")
+  set_tests_properties(peer_arap_${name} PROPERTIES LABELS "cpp;peer" TIMEOUT 600)
+endforeach()

@@ -1,0 +1,255 @@
+//! Sparse Cholesky factorisation A = L Lᵀ of the symmetric positive definite
+//! systems of the morph (the normal equations of Eq 16, and ARAP's global step),
+//! factorised once and solved for many right-hand sides.
+//!
+//! faer's supernodal Cholesky with an approximate-minimum-degree fill-reducing
+//! ordering. LLᵀ rather than LDLᵀ: every matrix here is SPD once the constraints
+//! are eliminated, and a non-positive pivot (a singular or indefinite system) is
+//! reported as [`Error::Singular`] instead of producing NaNs. Memory is the
+//! factor's non-zeros (plus the matrix while factorising).
+
+use crate::error::{Error, Result};
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, LltRef, SymbolicCholesky, SymmetricOrdering,
+};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+use faer::{Conj, MatMut, Par, Side};
+
+/// A factorised SPD matrix of dimension n.
+pub struct Cholesky {
+    symbolic: SymbolicCholesky<usize>,
+    values: Vec<f64>,
+    scratch: MemBuffer,
+}
+
+impl std::fmt::Debug for Cholesky {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Cholesky")
+            .field("n", &self.symbolic.nrows())
+            .field("factor_nnz", &self.values.len())
+            .finish()
+    }
+}
+
+/// The lower triangle (diagonal included) of a symmetric matrix in compressed
+/// columns, row indices sorted and unique within each column.
+pub struct LowerCsc {
+    /// Dimension.
+    pub n: usize,
+    /// Column j is `row[col_ptr[j]..col_ptr[j + 1]]`.
+    pub col_ptr: Vec<usize>,
+    /// Row indices (each ≥ its column).
+    pub row: Vec<usize>,
+    /// Values.
+    pub val: Vec<f64>,
+}
+
+impl LowerCsc {
+    /// Assemble an n x n lower triangle column by column, in parallel:
+    /// `column(k, push)` calls `push(m, value)` for entries (m, k) with m ≥ k;
+    /// repeated m are summed. O(nnz) memory beyond the result.
+    pub fn from_columns<F>(n: usize, column: F) -> LowerCsc
+    where
+        F: Fn(usize, &mut dyn FnMut(usize, f64)) + Sync,
+    {
+        use rayon::prelude::*;
+        let chunk = n
+            .div_ceil(4 * rayon::current_num_threads().max(1))
+            .max(1024);
+        let parts: Vec<(Vec<usize>, Vec<usize>, Vec<f64>)> = (0..n.div_ceil(chunk))
+            .into_par_iter()
+            .map(|c| {
+                let lo = c * chunk;
+                let hi = ((c + 1) * chunk).min(n);
+                // Dense accumulator over the rows this chunk can reach.
+                let mut acc = vec![0.0f64; n - lo];
+                let mut stamp = vec![usize::MAX; n - lo];
+                let mut touched: Vec<usize> = Vec::new();
+                let mut counts = Vec::with_capacity(hi - lo);
+                let mut rows = Vec::new();
+                let mut vals = Vec::new();
+                for k in lo..hi {
+                    touched.clear();
+                    column(k, &mut |m, v| {
+                        debug_assert!(m >= k && m < n);
+                        let s = m - lo;
+                        if stamp[s] != k {
+                            stamp[s] = k;
+                            acc[s] = 0.0;
+                            touched.push(m);
+                        }
+                        acc[s] += v;
+                    });
+                    touched.sort_unstable();
+                    for &m in &touched {
+                        rows.push(m);
+                        vals.push(acc[m - lo]);
+                    }
+                    counts.push(touched.len());
+                }
+                (counts, rows, vals)
+            })
+            .collect();
+        let nnz: usize = parts.iter().map(|p| p.1.len()).sum();
+        let mut col_ptr = Vec::with_capacity(n + 1);
+        let mut row = Vec::with_capacity(nnz);
+        let mut val = Vec::with_capacity(nnz);
+        col_ptr.push(0);
+        for (counts, r, v) in parts {
+            for c in counts {
+                col_ptr.push(col_ptr.last().unwrap() + c);
+            }
+            row.extend_from_slice(&r);
+            val.extend_from_slice(&v);
+        }
+        LowerCsc {
+            n,
+            col_ptr,
+            row,
+            val,
+        }
+    }
+
+    /// Non-zeros stored (lower triangle).
+    pub fn nnz(&self) -> usize {
+        self.row.len()
+    }
+}
+
+/// Columns used per RHS block in the solve scratch (x, y, z).
+const RHS_COLS: usize = 3;
+
+impl Cholesky {
+    /// Factorise `a` (symbolic analysis with AMD, then numeric LLᵀ). `rhs_cols`
+    /// is the number of right-hand sides solves will use (scratch is sized for it).
+    pub fn factor(a: &LowerCsc) -> Result<Cholesky> {
+        let n = a.n;
+        let sym = SymbolicSparseColMatRef::new_checked(n, n, &a.col_ptr, None, &a.row);
+        let mat = SparseColMatRef::new(sym, &a.val);
+        let symbolic = factorize_symbolic_cholesky(
+            mat.symbolic(),
+            Side::Lower,
+            SymmetricOrdering::Amd,
+            Default::default(),
+        )
+        .map_err(|e| Error::Singular(format!("symbolic factorisation failed: {e:?}")))?;
+        let par = faer::get_global_parallelism();
+        let mut values = Vec::new();
+        values
+            .try_reserve_exact(symbolic.len_val())
+            .map_err(|_| out_of_memory(symbolic.len_val()))?;
+        values.resize(symbolic.len_val(), 0.0);
+        {
+            let req = symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default());
+            let mut buf = MemBuffer::try_new(req).map_err(|_| out_of_memory(0))?;
+            symbolic
+                .factorize_numeric_llt::<f64>(
+                    &mut values,
+                    mat,
+                    Side::Lower,
+                    Default::default(),
+                    par,
+                    MemStack::new(&mut buf),
+                    Default::default(),
+                )
+                .map_err(|e| {
+                    Error::Singular(format!(
+                        "the {n} x {n} system is not positive definite ({e}); \
+                         some vertices are not held by any constraint"
+                    ))
+                })?;
+        }
+        let req = symbolic.solve_in_place_scratch::<f64>(RHS_COLS, Par::Seq);
+        let scratch = MemBuffer::try_new(req).map_err(|_| out_of_memory(0))?;
+        Ok(Cholesky {
+            symbolic,
+            values,
+            scratch,
+        })
+    }
+
+    /// Dimension.
+    pub fn n(&self) -> usize {
+        self.symbolic.nrows()
+    }
+
+    /// Non-zeros of the factor L.
+    pub fn factor_nnz(&self) -> usize {
+        self.values.len()
+    }
+
+    /// Solve A X = B in place for up to three columns of `rhs` (n x k, k ≤ 3).
+    /// Sequential: with 3 right-hand sides faer's parallel triangular solves were
+    /// 8-15x slower here (50k unknowns: 60-120 ms against 8 ms).
+    pub fn solve_in_place(&mut self, rhs: MatMut<'_, f64>) {
+        debug_assert!(rhs.ncols() <= RHS_COLS);
+        let llt = LltRef::new(&self.symbolic, &self.values);
+        llt.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, MemStack::new(&mut self.scratch));
+    }
+}
+
+fn out_of_memory(entries: usize) -> Error {
+    Error::Singular(format!(
+        "out of memory allocating the Cholesky factor ({entries} non-zeros)"
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The 1-D Laplacian tridiag(-1, 2, -1): SPD; its solve against a known x.
+    #[test]
+    fn tridiagonal_solve_matches_known_solution() {
+        let n = 50;
+        let mut col_ptr = vec![0];
+        let mut row = vec![];
+        let mut val = vec![];
+        for j in 0..n {
+            row.push(j);
+            val.push(2.0);
+            if j + 1 < n {
+                row.push(j + 1);
+                val.push(-1.0);
+            }
+            col_ptr.push(row.len());
+        }
+        let a = LowerCsc {
+            n,
+            col_ptr,
+            row,
+            val,
+        };
+        let mut c = Cholesky::factor(&a).unwrap();
+        let x: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
+        let mut b = faer::Mat::<f64>::zeros(n, 1);
+        for i in 0..n {
+            let mut s = 2.0 * x[i];
+            if i > 0 {
+                s -= x[i - 1];
+            }
+            if i + 1 < n {
+                s -= x[i + 1];
+            }
+            b[(i, 0)] = s;
+        }
+        c.solve_in_place(b.as_mut());
+        for i in 0..n {
+            assert!((b[(i, 0)] - x[i]).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn indefinite_matrix_is_an_error_not_nans() {
+        // [[1, 2], [2, 1]] has eigenvalues 3 and -1.
+        let a = LowerCsc {
+            n: 2,
+            col_ptr: vec![0, 2, 3],
+            row: vec![0, 1, 1],
+            val: vec![1.0, 2.0, 1.0],
+        };
+        let e = Cholesky::factor(&a).unwrap_err();
+        assert!(matches!(e, Error::Singular(_)), "{e}");
+    }
+}

@@ -1,0 +1,46 @@
+# Test-time driver of the peer_arap_ tests (tests/cpp/CMakeLists.txt):
+#   cmake -DMW_CLI=morphwatt -DARAP_CGAL=arap_cgal -DMESH=m.obj -DWORK_DIR=dir [-DITER=10]
+#         [-DMAX_REL=1e-3] -P arap_check.cmake
+# 1. arap_cgal handles MESH WORK_DIR/h.json          (the peerbench constraint set)
+# 2. morphwatt morph MESH --handles h.json --method arap --weights cotan --iterations ITER
+#              --out WORK_DIR/mw.off --json          (JSON saved to WORK_DIR/mw.json)
+# 3. arap_cgal compare MESH h.json ITER mw.off       (fails if rms/diagonal > MAX_REL)
+foreach(v MW_CLI ARAP_CGAL MESH WORK_DIR)
+  if(NOT ${v})
+    message(FATAL_ERROR "usage: cmake -DMW_CLI=... -DARAP_CGAL=... -DMESH=... -DWORK_DIR=... [-DITER=10] -P arap_check.cmake (${v} missing)")
+  endif()
+endforeach()
+if(NOT ITER)
+  set(ITER 10)
+endif()
+if(NOT MAX_REL)
+  set(MAX_REL 1e-3)
+endif()
+foreach(f MW_CLI ARAP_CGAL MESH)
+  if(NOT EXISTS "${${f}}")
+    message(FATAL_ERROR "${f}=${${f}} does not exist")
+  endif()
+endforeach()
+file(MAKE_DIRECTORY "${WORK_DIR}")
+file(REMOVE "${WORK_DIR}/h.json" "${WORK_DIR}/mw.off" "${WORK_DIR}/mw.json")
+
+function(step name)
+  execute_process(COMMAND ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  set(step_out "${out}" PARENT_SCOPE)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "${name} failed (${rc}):\n  ${ARGN}\n${out}${err}")
+  endif()
+  if(err)
+    message(STATUS "${name} stderr:\n${err}")
+  endif()
+endfunction()
+
+step("arap_cgal handles" "${ARAP_CGAL}" handles "${MESH}" "${WORK_DIR}/h.json")
+message(STATUS "handles:\n${step_out}")
+step("morphwatt morph" "${MW_CLI}" morph "${MESH}" --handles "${WORK_DIR}/h.json" --method arap
+     --weights cotan --iterations ${ITER} --out "${WORK_DIR}/mw.off" --json)
+file(WRITE "${WORK_DIR}/mw.json" "${step_out}")
+message(STATUS "morphwatt morph --json:\n${step_out}")
+step("arap_cgal compare" "${ARAP_CGAL}" compare "${MESH}" "${WORK_DIR}/h.json" ${ITER} "${WORK_DIR}/mw.off"
+     --max-rel ${MAX_REL})
+message(STATUS "compare:\n${step_out}")
