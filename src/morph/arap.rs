@@ -55,9 +55,12 @@ pub(crate) fn rotation_set(adj: &Adjacency, roles: &Roles) -> Vec<u32> {
         .collect()
 }
 
-/// The global step's right-hand side for the current rotations: unknowns x 3.
-/// `x` holds the known vertices' positions; `soft_target(v)` the target of a soft
-/// handle (its contribution is (soft/2)·c).
+/// The global step's right-hand side for the displacement d = x_U - p_U from the
+/// rest pose, for the current rotations (unknowns x 3):
+/// Σ_j w_ij ((R_i + R_j)/2 - I)(p_i - p_j) + Σ_{j known} w_ij (x_j - p_j)
+/// (+ (soft/2)(c_i - p_i) on a soft handle). With R = I and the handles at rest
+/// it is exactly zero. `x` holds the known vertices' positions; `soft_target(v)`
+/// the target c of a soft handle.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn rhs(
     adj: &Adjacency,
@@ -81,14 +84,13 @@ pub(crate) fn rhs(
                 let j = adj.nbr[e] as usize;
                 let w = adj.w[e];
                 let pij = Vector3::from(sub(p[i], p[j]));
-                s += (ri + rot[j]) * pij * (0.5 * w);
+                s += ((ri + rot[j]) * pij * 0.5 - pij) * w;
                 if uo[j] == KNOWN {
-                    s += Vector3::from(x[j]) * w;
+                    s += Vector3::from(sub(x[j], p[j])) * w;
                 }
             }
             if soft > 0.0 && roles.role[i] == Role::Moved {
-                let c = soft_target(i);
-                s += Vector3::from(c) * (0.5 * soft);
+                s += Vector3::from(sub(soft_target(i), p[i])) * (0.5 * soft);
             }
             [s[0], s[1], s[2]]
         })

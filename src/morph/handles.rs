@@ -141,9 +141,11 @@ impl Roles {
                         "vertex {v} is both fixed and moved (moved[{k}])"
                     )))
                 }
-                Role::Outside => return Err(Error::InvalidArgument(format!(
+                Role::Outside => {
+                    return Err(Error::InvalidArgument(format!(
                     "moved vertex {v} (moved[{k}]) is outside the ROI, where vertices stay fixed"
-                ))),
+                )))
+                }
                 _ => {}
             }
             slot[v as usize] = k as u32;

@@ -131,26 +131,36 @@ impl LaplacianRows {
         })
     }
 
-    /// The right-hand side L_UUᵀ (δ_U - L_UK x_K) (+ soft·c for soft handles is
-    /// added by the caller), written into `b` (unknowns x 3, column-major).
-    /// `x` holds the known vertices' current positions.
-    pub fn rhs(&self, adj: &Adjacency, roles: &Roles, x: &[[f64; 3]], b: &mut faer::Mat<f64>) {
+    /// The right-hand side of the normal equations for the displacement
+    /// d = x_U - p_U of the unknowns from the rest pose: L_UUᵀ g with
+    /// g = δ_U - L_UK x_K - L_UU p_U = Σ_{j known} ŵ_rj (x_j - p_j) per row r (δ
+    /// cancels exactly, so a zero displacement is an exact zero right-hand side
+    /// and rounding scales with the displacement, not the coordinates). The soft
+    /// handles' w² (c - p) is added by the caller. `x` holds the known vertices'
+    /// positions, `p` the rest pose; `b` is unknowns x 3.
+    pub fn rhs(
+        &self,
+        adj: &Adjacency,
+        roles: &Roles,
+        p: &[[f64; 3]],
+        x: &[[f64; 3]],
+        b: &mut faer::Mat<f64>,
+    ) {
         let uo = &roles.unknown_of;
-        // g_r = δ_r + Σ_{j known} ŵ_rj x_j for each unknown row r.
         let g: Vec<[f64; 3]> = roles
             .unknowns
             .par_iter()
             .map(|&r| {
                 let r = r as usize;
-                let mut s = self.delta[r];
+                let mut s = [0.0; 3];
                 let inv = 1.0 / self.norm[r];
                 for e in adj.row(r) {
                     let j = adj.nbr[e] as usize;
                     if uo[j] == KNOWN {
                         let w = adj.w[e] * inv;
-                        s[0] += w * x[j][0];
-                        s[1] += w * x[j][1];
-                        s[2] += w * x[j][2];
+                        s[0] += w * (x[j][0] - p[j][0]);
+                        s[1] += w * (x[j][1] - p[j][1]);
+                        s[2] += w * (x[j][2] - p[j][2]);
                     }
                 }
                 s

@@ -340,17 +340,17 @@ impl Morpher {
             let mut b = faer::Mat::<f64>::zeros(nu, 3);
             match self.settings.method {
                 Method::Laplacian => {
-                    self.rows.rhs(&self.adj, &self.roles, &x, &mut b);
+                    self.rows.rhs(&self.adj, &self.roles, &self.p, &x, &mut b);
                     if soft > 0.0 {
                         for (k, &v) in moved.iter().enumerate() {
                             let u = self.roles.unknown_of[v as usize] as usize;
                             for c in 0..3 {
-                                b[(u, c)] += soft * targets[k][c];
+                                b[(u, c)] += soft * (targets[k][c] - self.p[v as usize][c]);
                             }
                         }
                     }
                     chol.solve_in_place(b.as_mut());
-                    scatter(&self.roles, &b, &mut x)?;
+                    scatter(&self.roles, &b, &self.p, &mut x)?;
                 }
                 Method::Arap => {
                     // Start from the original positions of the unknowns and R = I.
@@ -373,7 +373,7 @@ impl Morpher {
                             &mut b,
                         );
                         chol.solve_in_place(b.as_mut());
-                        scatter(&self.roles, &b, &mut x)?;
+                        scatter(&self.roles, &b, &self.p, &mut x)?;
                         arap::fit_rotations(&self.adj, &self.p, &x, &self.rot_set, &mut rot);
                         let mut e = arap::energy(&self.adj, &self.p, &x, &self.rot_set, &rot);
                         if soft > 0.0 {
@@ -423,11 +423,12 @@ impl Morpher {
     }
 }
 
-/// Copy the solved unknowns into `x`; a non-finite value means the factorisation
-/// was too ill-conditioned to trust.
-fn scatter(roles: &Roles, b: &faer::Mat<f64>, x: &mut [[f64; 3]]) -> Result<()> {
+/// Set the unknowns of `x` to rest pose + solved displacement; a non-finite value
+/// means the system was too ill-conditioned (or the input too extreme) to trust.
+fn scatter(roles: &Roles, b: &faer::Mat<f64>, p: &[[f64; 3]], x: &mut [[f64; 3]]) -> Result<()> {
     for (k, &v) in roles.unknowns.iter().enumerate() {
-        let q = [b[(k, 0)], b[(k, 1)], b[(k, 2)]];
+        let r = p[v as usize];
+        let q = [r[0] + b[(k, 0)], r[1] + b[(k, 1)], r[2] + b[(k, 2)]];
         if !q.iter().all(|c| c.is_finite()) {
             return Err(Error::Singular(format!(
                 "the solve produced a non-finite position for vertex {v}: \
