@@ -55,8 +55,30 @@
 // (and drop vertices no triangle uses).
 #define MW_BUFFERS_WELD 2
 
+// `MwMorphSettings.method`: Laplacian editing (Eq 15-16).
+#define MW_MORPH_LAPLACIAN 0
+
+// `MwMorphSettings.method`: as-rigid-as-possible (Sorkine and Alexa 2007).
+#define MW_MORPH_ARAP 1
+
+// `MwMorphSettings.weights`: uniform (w_ij = 1; rows 1/|N_i|).
+#define MW_WEIGHTS_UNIFORM 0
+
+// `MwMorphSettings.weights`: clamped cotangent (CGAL's ARAP weights).
+#define MW_WEIGHTS_COTAN 1
+
+// `MwMorphSettings.weights`: the paper's Gaussian-uniform weights (Eq 14).
+#define MW_WEIGHTS_GAUSS 2
+
 // Largest text (OBJ, OFF, ASCII STL) file read; they are parsed in memory.
 #define MAX_TEXT_BYTES (8 << 30)
+
+// Largest cotangent taken from one corner: cot(0.057°). Corners sharper than
+// that are slivers whose angle is noise.
+#define COT_MAX 1.0e3
+
+// Smallest weight, relative to the mean weight of the scheme.
+#define WEIGHT_FLOOR 1.0e-8
 
 // Result code of every fallible morphwatt call. `MW_OK` is 0; every other
 // value is an error whose message `mw_last_error()` returns. The numbers are
@@ -91,6 +113,9 @@ enum MwStatus
   // A bug in morphwatt was caught at the boundary (please report it); no
   // output was written.
   MW_ERR_INTERNAL = 10,
+  // A linear system could not be solved: the constraints leave part of the
+  // mesh free to move, or the factorisation failed. Nothing was written.
+  MW_ERR_SINGULAR = 11,
 };
 #ifndef __cplusplus
 #if __STDC_VERSION__ >= 202311L
@@ -128,6 +153,11 @@ typedef uint32_t MwFormat;
 // An immutable indexed triangle mesh (opaque). Make one with `mw_mesh_load`
 // or `mw_mesh_from_buffers`; release it with `mw_mesh_free`.
 typedef struct MwMesh MwMesh;
+
+// A factorised morph of one mesh with one handle set (opaque). Make one with
+// `mw_morpher_new`; release it with `mw_morpher_free`. Not thread-safe: use
+// one morpher per thread (solves reuse internal buffers).
+typedef struct MwMorpher MwMorpher;
 
 // The validation report of a mesh (see `mw_mesh_validate`).
 typedef struct MwValidation {
@@ -201,6 +231,55 @@ typedef struct MwMeasures {
   // AABB sides over the longest side (paper 5.2).
   double extent_ratio[3];
 } MwMeasures;
+
+// Settings of a morpher. Fill with `mw_morph_settings_default`, then change
+// fields.
+typedef struct MwMorphSettings {
+  // `MW_MORPH_LAPLACIAN` or `MW_MORPH_ARAP` (default).
+  uint32_t method;
+  // `MW_WEIGHTS_UNIFORM`, `MW_WEIGHTS_COTAN` (default) or `MW_WEIGHTS_GAUSS`.
+  uint32_t weights;
+  // 0: moved handles are hard constraints (default). > 0: soft, with this
+  // weight w (the energy gains w^2 |v' - c|^2 per handle).
+  double soft_weight;
+  // ARAP iterations (at most; >= 1; default 10).
+  uint32_t iterations;
+  // ARAP: stop when the relative energy change is below this (0: run all
+  // iterations; default 0).
+  double tolerance;
+} MwMorphSettings;
+
+// Sizes and timings of a built morpher (see `mw_morpher_setup`).
+typedef struct MwMorphSetup {
+  // Vertices in the mesh.
+  size_t vertices;
+  // Vertices solved for.
+  size_t unknowns;
+  // Moved handles (targets per solve).
+  size_t moved;
+  // Non-zeros of the system matrix (lower triangle).
+  size_t matrix_nnz;
+  // Non-zeros of its Cholesky factor.
+  size_t factor_nnz;
+  // Building the operator and matrix (s).
+  double setup_s;
+  // Factorisation (s).
+  double factorize_s;
+} MwMorphSetup;
+
+// What one solve produced (see `mw_morpher_solve`).
+typedef struct MwMorphReport {
+  // E(V') of Eq 15 over every vertex (mm^2; plus the soft-handle term).
+  double energy;
+  // ARAP energy after the last iteration (mm^2; 0 for Laplacian).
+  double arap_energy;
+  // Iterations run (1 for Laplacian).
+  uint32_t iterations;
+  // Largest vertex displacement (mm).
+  double max_displacement;
+  // Time of the solve (s).
+  double solve_s;
+} MwMorphReport;
 
 #ifdef __cplusplus
 extern "C" {
@@ -313,6 +392,75 @@ MW_MUST_USE MwStatus mw_mesh_save(const struct MwMesh *mesh, const char *path, u
 // # Safety
 // `mesh` must be NULL or a handle from morphwatt not yet freed.
 void mw_mesh_free(struct MwMesh *mesh);
+
+// Write the default settings (ARAP, cotangent weights, hard handles, 10
+// iterations, tolerance 0) to `*out`.
+//
+// # Safety
+// `out` NULL or writable.
+MW_MUST_USE MwStatus mw_morph_settings_default(struct MwMorphSettings *out);
+
+// Build and factorise a morpher for `mesh`: `fixed` (`n_fixed` vertex indices)
+// stay in place, `moved` (`n_moved`, distinct) go to the targets given to each
+// solve, in this order; `roi` (`n_roi` indices) is the region that may move,
+// or NULL (with `n_roi` 0) for every vertex. The mesh is copied: it may be
+// freed afterwards. On success `*out` receives a new handle.
+//
+// Errors: `MW_ERR_NULL_POINTER`, `MW_ERR_INVALID_ARGUMENT` (an index out of
+// range, a vertex both fixed and moved or moved twice, a moved vertex outside
+// the ROI, no constraint holding part of the mesh, unknown method or weights,
+// bad soft weight, iterations or tolerance), `MW_ERR_SINGULAR` (the
+// factorisation failed).
+//
+// # Safety
+// `mesh` NULL or a live handle; each array NULL (with length 0) or pointing
+// to its length of uint32; `out` NULL or writable.
+MW_MUST_USE MwStatus mw_morpher_new(const struct MwMesh *mesh, const struct MwMorphSettings *settings, const uint32_t *fixed, size_t n_fixed, const uint32_t *moved, size_t n_moved, const uint32_t *roi, size_t n_roi, struct MwMorpher **out);
+
+// Write the morpher's sizes and build times to `*out`.
+//
+// # Safety
+// `morpher` NULL or a live handle; `out` NULL or writable.
+MW_MUST_USE MwStatus mw_morpher_setup(const struct MwMorpher *morpher, struct MwMorphSetup *out);
+
+// Solve for new handle positions: `targets` holds `targets_len` doubles, x, y, z
+// per moved vertex in the order given to `mw_morpher_new` (so `3 * n_moved`).
+// The deformed positions of every vertex (`3 * vertex_count` doubles) are
+// written to `out_xyz` of capacity `out_len`; `report` (may be NULL) receives
+// the energies and iteration count. On any error nothing is written.
+//
+// Errors: `MW_ERR_NULL_POINTER`, `MW_ERR_INVALID_ARGUMENT` (wrong
+// `targets_len`), `MW_ERR_NON_FINITE` (a NaN or infinite target; the message
+// names the vertex), `MW_ERR_BUFFER_TOO_SMALL` (`out_len` below
+// `3 * vertex_count`), `MW_ERR_SINGULAR` (the solve produced non-finite values).
+//
+// # Safety
+// `morpher` NULL or a live handle used by no other thread; `targets` NULL (only
+// with length 0) or `targets_len` doubles; `out_xyz` `out_len` writable
+// doubles; `report` NULL or writable.
+MW_MUST_USE MwStatus mw_morpher_solve(struct MwMorpher *morpher, const double *targets, size_t targets_len, double *out_xyz, size_t out_len, struct MwMorphReport *report);
+
+// As `mw_morpher_solve`, returning the deformed mesh (same triangles) as a new
+// handle in `*out`.
+//
+// # Safety
+// As `mw_morpher_solve`; `out` NULL or writable.
+MW_MUST_USE MwStatus mw_morpher_solve_mesh(struct MwMorpher *morpher, const double *targets, size_t targets_len, struct MwMesh **out, struct MwMorphReport *report);
+
+// Copy the ARAP energy of every iteration of the last successful solve
+// (mm^2; none for Laplacian or before any solve) into `buf` of capacity
+// `len`; `needed` as in `mw_mesh_copy_vertices`.
+//
+// # Safety
+// `morpher` NULL or a live handle; `buf` NULL or `len` writable doubles;
+// `needed` NULL or writable.
+MW_MUST_USE MwStatus mw_morpher_arap_energies(const struct MwMorpher *morpher, double *buf, size_t len, size_t *needed);
+
+// Release a morpher. NULL is ignored. The handle must not be used after.
+//
+// # Safety
+// `morpher` must be NULL or a handle from `mw_morpher_new` not yet freed.
+void mw_morpher_free(struct MwMorpher *morpher);
 
 #ifdef __cplusplus
 }  // extern "C"

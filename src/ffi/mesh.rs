@@ -8,7 +8,7 @@ use std::ffi::c_char;
 /// An immutable indexed triangle mesh (opaque). Make one with `mw_mesh_load`
 /// or `mw_mesh_from_buffers`; release it with `mw_mesh_free`.
 pub struct MwMesh {
-    mesh: Mesh,
+    pub(crate) mesh: Mesh,
 }
 
 /// `mw_mesh_load` flag: keep the file's vertices as they are (do not weld
@@ -122,7 +122,7 @@ fn check_flags(flags: u32, allowed: u32, what: &str) -> Result<(), Error> {
     Ok(())
 }
 
-fn give(out: Out<*mut MwMesh>, mesh: Mesh) {
+pub(crate) fn give(out: Out<*mut MwMesh>, mesh: Mesh) {
     out.put(Box::into_raw(Box::new(MwMesh { mesh })));
 }
 
@@ -226,7 +226,7 @@ pub unsafe extern "C" fn mw_mesh_face_count(mesh: *const MwMesh, out: *mut usize
 ///
 /// # Safety
 /// `buf` must point to `len` writable `T` (or be NULL), `needed` NULL or writable.
-unsafe fn copy_out<T: Copy>(
+pub(crate) unsafe fn copy_out<T: Copy>(
     src: &[T],
     buf: *mut T,
     len: usize,
@@ -453,6 +453,6 @@ pub unsafe extern "C" fn mw_mesh_free(mesh: *mut MwMesh) {
     }
 }
 
-fn catch(f: impl FnOnce()) -> Result<(), ()> {
+pub(crate) fn catch(f: impl FnOnce()) -> Result<(), ()> {
     std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).map_err(|_| ())
 }

@@ -15,9 +15,11 @@
 //!   caller's bug.
 
 mod mesh;
+mod morph;
 mod status;
 
 pub use mesh::*;
+pub use morph::*;
 pub use status::MwStatus;
 
 use crate::error::Error;
@@ -75,6 +77,20 @@ pub(crate) unsafe fn arg_ref<'a, T>(p: *const T, what: &'static str) -> Result<&
     }
     // SAFETY: non-null and aligned; liveness is the caller's contract.
     Ok(unsafe { &*p })
+}
+
+/// A `&mut T` from a handle pointer: NULL and misalignment are errors.
+///
+/// # Safety
+/// `p` must be NULL or point to a live `T` that nothing else accesses for `'a`.
+pub(crate) unsafe fn arg_mut<'a, T>(p: *mut T, what: &'static str) -> Result<&'a mut T, Error> {
+    if p.is_null() {
+        return Err(Error::NullPointer(what));
+    }
+    if !p.is_aligned() {
+        return Err(Error::InvalidArgument(format!("{what} is misaligned")));
+    }
+    Ok(unsafe { &mut *p })
 }
 
 /// A checked output pointer: written with [`Out::put`], never read, so the

@@ -1,0 +1,379 @@
+//! `MwMorpher`: Laplacian / ARAP deformation from C, factorised once per handle
+//! set and solved for any number of handle positions.
+
+use super::mesh::{catch, copy_out, give, MwMesh};
+use super::{arg_out, arg_ref, arg_slice, guard, MwStatus};
+use crate::error::Error;
+use crate::mesh::Mesh;
+use crate::morph::{Constraint, Handles, Method, MorphSettings, Morpher, WeightScheme};
+
+/// `MwMorphSettings.method`: Laplacian editing (Eq 15-16).
+pub const MW_MORPH_LAPLACIAN: u32 = 0;
+/// `MwMorphSettings.method`: as-rigid-as-possible (Sorkine and Alexa 2007).
+pub const MW_MORPH_ARAP: u32 = 1;
+/// `MwMorphSettings.weights`: uniform (w_ij = 1; rows 1/|N_i|).
+pub const MW_WEIGHTS_UNIFORM: u32 = 0;
+/// `MwMorphSettings.weights`: clamped cotangent (CGAL's ARAP weights).
+pub const MW_WEIGHTS_COTAN: u32 = 1;
+/// `MwMorphSettings.weights`: the paper's Gaussian-uniform weights (Eq 14).
+pub const MW_WEIGHTS_GAUSS: u32 = 2;
+
+/// Settings of a morpher. Fill with `mw_morph_settings_default`, then change
+/// fields.
+#[repr(C)]
+#[derive(Debug, Clone, Copy)]
+pub struct MwMorphSettings {
+    /// `MW_MORPH_LAPLACIAN` or `MW_MORPH_ARAP` (default).
+    pub method: u32,
+    /// `MW_WEIGHTS_UNIFORM`, `MW_WEIGHTS_COTAN` (default) or `MW_WEIGHTS_GAUSS`.
+    pub weights: u32,
+    /// 0: moved handles are hard constraints (default). > 0: soft, with this
+    /// weight w (the energy gains w^2 |v' - c|^2 per handle).
+    pub soft_weight: f64,
+    /// ARAP iterations (at most; >= 1; default 10).
+    pub iterations: u32,
+    /// ARAP: stop when the relative energy change is below this (0: run all
+    /// iterations; default 0).
+    pub tolerance: f64,
+}
+
+/// Sizes and timings of a built morpher (see `mw_morpher_setup`).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default)]
+pub struct MwMorphSetup {
+    /// Vertices in the mesh.
+    pub vertices: usize,
+    /// Vertices solved for.
+    pub unknowns: usize,
+    /// Moved handles (targets per solve).
+    pub moved: usize,
+    /// Non-zeros of the system matrix (lower triangle).
+    pub matrix_nnz: usize,
+    /// Non-zeros of its Cholesky factor.
+    pub factor_nnz: usize,
+    /// Building the operator and matrix (s).
+    pub setup_s: f64,
+    /// Factorisation (s).
+    pub factorize_s: f64,
+}
+
+/// What one solve produced (see `mw_morpher_solve`).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default)]
+pub struct MwMorphReport {
+    /// E(V') of Eq 15 over every vertex (mm^2; plus the soft-handle term).
+    pub energy: f64,
+    /// ARAP energy after the last iteration (mm^2; 0 for Laplacian).
+    pub arap_energy: f64,
+    /// Iterations run (1 for Laplacian).
+    pub iterations: u32,
+    /// Largest vertex displacement (mm).
+    pub max_displacement: f64,
+    /// Time of the solve (s).
+    pub solve_s: f64,
+}
+
+/// A factorised morph of one mesh with one handle set (opaque). Make one with
+/// `mw_morpher_new`; release it with `mw_morpher_free`. Not thread-safe: use
+/// one morpher per thread (solves reuse internal buffers).
+pub struct MwMorpher {
+    morpher: Morpher,
+    faces: Vec<[u32; 3]>,
+    last_arap_energy: Vec<f64>,
+}
+
+/// Write the default settings (ARAP, cotangent weights, hard handles, 10
+/// iterations, tolerance 0) to `*out`.
+///
+/// # Safety
+/// `out` NULL or writable.
+#[no_mangle]
+#[must_use]
+pub unsafe extern "C" fn mw_morph_settings_default(out: *mut MwMorphSettings) -> MwStatus {
+    guard(|| {
+        // SAFETY: checked by the helper; contract above.
+        unsafe { arg_out(out, "out") }?.put(MwMorphSettings {
+            method: MW_MORPH_ARAP,
+            weights: MW_WEIGHTS_COTAN,
+            soft_weight: 0.0,
+            iterations: 10,
+            tolerance: 0.0,
+        });
+        Ok(())
+    })
+}
+
+fn settings_from(s: &MwMorphSettings) -> Result<MorphSettings, Error> {
+    let method = match s.method {
+        MW_MORPH_LAPLACIAN => Method::Laplacian,
+        MW_MORPH_ARAP => Method::Arap,
+        m => {
+            return Err(Error::InvalidArgument(format!(
+                "settings.method = {m} is not MW_MORPH_LAPLACIAN (0) or MW_MORPH_ARAP (1)"
+            )))
+        }
+    };
+    let weights = match s.weights {
+        MW_WEIGHTS_UNIFORM => WeightScheme::Uniform,
+        MW_WEIGHTS_COTAN => WeightScheme::Cotangent,
+        MW_WEIGHTS_GAUSS => WeightScheme::Gauss,
+        w => {
+            return Err(Error::InvalidArgument(format!(
+                "settings.weights = {w} is not MW_WEIGHTS_UNIFORM (0), MW_WEIGHTS_COTAN (1) or MW_WEIGHTS_GAUSS (2)"
+            )))
+        }
+    };
+    let constraint = if s.soft_weight == 0.0 {
+        Constraint::Hard
+    } else {
+        Constraint::Soft(s.soft_weight)
+    };
+    Ok(MorphSettings {
+        method,
+        weights,
+        constraint,
+        iterations: s.iterations,
+        tolerance: s.tolerance,
+    })
+}
+
+/// Build and factorise a morpher for `mesh`: `fixed` (`n_fixed` vertex indices)
+/// stay in place, `moved` (`n_moved`, distinct) go to the targets given to each
+/// solve, in this order; `roi` (`n_roi` indices) is the region that may move,
+/// or NULL (with `n_roi` 0) for every vertex. The mesh is copied: it may be
+/// freed afterwards. On success `*out` receives a new handle.
+///
+/// Errors: `MW_ERR_NULL_POINTER`, `MW_ERR_INVALID_ARGUMENT` (an index out of
+/// range, a vertex both fixed and moved or moved twice, a moved vertex outside
+/// the ROI, no constraint holding part of the mesh, unknown method or weights,
+/// bad soft weight, iterations or tolerance), `MW_ERR_SINGULAR` (the
+/// factorisation failed).
+///
+/// # Safety
+/// `mesh` NULL or a live handle; each array NULL (with length 0) or pointing
+/// to its length of uint32; `out` NULL or writable.
+#[no_mangle]
+#[must_use]
+#[allow(clippy::too_many_arguments)]
+pub unsafe extern "C" fn mw_morpher_new(
+    mesh: *const MwMesh,
+    settings: *const MwMorphSettings,
+    fixed: *const u32,
+    n_fixed: usize,
+    moved: *const u32,
+    n_moved: usize,
+    roi: *const u32,
+    n_roi: usize,
+    out: *mut *mut MwMorpher,
+) -> MwStatus {
+    guard(|| {
+        // SAFETY: checked by the helpers; contract above.
+        let m = unsafe { arg_ref(mesh, "mesh") }?;
+        let s = unsafe { arg_ref(settings, "settings") }?;
+        let fixed = unsafe { arg_slice(fixed, n_fixed, "fixed") }?;
+        let moved = unsafe { arg_slice(moved, n_moved, "moved") }?;
+        let roi = if roi.is_null() {
+            if n_roi != 0 {
+                return Err(Error::NullPointer("roi (with n_roi > 0)"));
+            }
+            None
+        } else {
+            Some(unsafe { arg_slice(roi, n_roi, "roi") }?.to_vec())
+        };
+        let out = unsafe { arg_out(out, "out") }?;
+        let settings = settings_from(s)?;
+        let handles = Handles {
+            fixed: fixed.to_vec(),
+            moved: moved.to_vec(),
+            roi,
+        };
+        let morpher = Morpher::new(&m.mesh, &handles, &settings)?;
+        out.put(Box::into_raw(Box::new(MwMorpher {
+            morpher,
+            faces: m.mesh.faces().to_vec(),
+            last_arap_energy: Vec::new(),
+        })));
+        Ok(())
+    })
+}
+
+/// Write the morpher's sizes and build times to `*out`.
+///
+/// # Safety
+/// `morpher` NULL or a live handle; `out` NULL or writable.
+#[no_mangle]
+#[must_use]
+pub unsafe extern "C" fn mw_morpher_setup(
+    morpher: *const MwMorpher,
+    out: *mut MwMorphSetup,
+) -> MwStatus {
+    guard(|| {
+        // SAFETY: checked by the helpers; contract above.
+        let m = unsafe { arg_ref(morpher, "morpher") }?;
+        let s = m.morpher.setup();
+        unsafe { arg_out(out, "out") }?.put(MwMorphSetup {
+            vertices: m.morpher.vertex_count(),
+            unknowns: s.unknowns,
+            moved: m.morpher.moved_count(),
+            matrix_nnz: s.matrix_nnz,
+            factor_nnz: s.factor_nnz,
+            setup_s: s.setup_s,
+            factorize_s: s.factorize_s,
+        });
+        Ok(())
+    })
+}
+
+fn targets_of(flat: &[f64], what: &str) -> Result<Vec<[f64; 3]>, Error> {
+    if flat.len() % 3 != 0 {
+        return Err(Error::InvalidArgument(format!(
+            "{what}: length {} is not a multiple of 3",
+            flat.len()
+        )));
+    }
+    Ok(flat.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect())
+}
+
+fn report_of(o: &crate::morph::MorphOutcome) -> MwMorphReport {
+    MwMorphReport {
+        energy: o.energy,
+        arap_energy: o.arap_energy.last().copied().unwrap_or(0.0),
+        iterations: o.iterations,
+        max_displacement: o.max_displacement,
+        solve_s: o.solve_s,
+    }
+}
+
+/// Solve for new handle positions: `targets` holds `targets_len` doubles, x, y, z
+/// per moved vertex in the order given to `mw_morpher_new` (so `3 * n_moved`).
+/// The deformed positions of every vertex (`3 * vertex_count` doubles) are
+/// written to `out_xyz` of capacity `out_len`; `report` (may be NULL) receives
+/// the energies and iteration count. On any error nothing is written.
+///
+/// Errors: `MW_ERR_NULL_POINTER`, `MW_ERR_INVALID_ARGUMENT` (wrong
+/// `targets_len`), `MW_ERR_NON_FINITE` (a NaN or infinite target; the message
+/// names the vertex), `MW_ERR_BUFFER_TOO_SMALL` (`out_len` below
+/// `3 * vertex_count`), `MW_ERR_SINGULAR` (the solve produced non-finite values).
+///
+/// # Safety
+/// `morpher` NULL or a live handle used by no other thread; `targets` NULL (only
+/// with length 0) or `targets_len` doubles; `out_xyz` `out_len` writable
+/// doubles; `report` NULL or writable.
+#[no_mangle]
+#[must_use]
+pub unsafe extern "C" fn mw_morpher_solve(
+    morpher: *mut MwMorpher,
+    targets: *const f64,
+    targets_len: usize,
+    out_xyz: *mut f64,
+    out_len: usize,
+    report: *mut MwMorphReport,
+) -> MwStatus {
+    guard(|| {
+        // SAFETY: checked by the helpers; contract above.
+        let m = unsafe { super::arg_mut(morpher, "morpher") }?;
+        let t = targets_of(
+            unsafe { arg_slice(targets, targets_len, "targets") }?,
+            "targets",
+        )?;
+        let report = if report.is_null() {
+            None
+        } else {
+            Some(unsafe { arg_out(report, "report") }?)
+        };
+        let needed = 3 * m.morpher.vertex_count();
+        if out_len < needed {
+            return Err(Error::BufferTooSmall {
+                needed,
+                given: out_len,
+            });
+        }
+        let o = m.morpher.solve(&t)?;
+        // SAFETY: capacity checked above; contract above.
+        unsafe {
+            copy_out(
+                o.positions.as_flattened(),
+                out_xyz,
+                out_len,
+                std::ptr::null_mut(),
+            )
+        }?;
+        m.last_arap_energy = o.arap_energy.clone();
+        if let Some(r) = report {
+            r.put(report_of(&o));
+        }
+        Ok(())
+    })
+}
+
+/// As `mw_morpher_solve`, returning the deformed mesh (same triangles) as a new
+/// handle in `*out`.
+///
+/// # Safety
+/// As `mw_morpher_solve`; `out` NULL or writable.
+#[no_mangle]
+#[must_use]
+pub unsafe extern "C" fn mw_morpher_solve_mesh(
+    morpher: *mut MwMorpher,
+    targets: *const f64,
+    targets_len: usize,
+    out: *mut *mut MwMesh,
+    report: *mut MwMorphReport,
+) -> MwStatus {
+    guard(|| {
+        // SAFETY: checked by the helpers; contract above.
+        let m = unsafe { super::arg_mut(morpher, "morpher") }?;
+        let t = targets_of(
+            unsafe { arg_slice(targets, targets_len, "targets") }?,
+            "targets",
+        )?;
+        let report = if report.is_null() {
+            None
+        } else {
+            Some(unsafe { arg_out(report, "report") }?)
+        };
+        let out = unsafe { arg_out(out, "out") }?;
+        let o = m.morpher.solve(&t)?;
+        let rep = report_of(&o);
+        m.last_arap_energy = o.arap_energy.clone();
+        give(out, Mesh::new(o.positions, m.faces.clone())?);
+        if let Some(r) = report {
+            r.put(rep);
+        }
+        Ok(())
+    })
+}
+
+/// Copy the ARAP energy of every iteration of the last successful solve
+/// (mm^2; none for Laplacian or before any solve) into `buf` of capacity
+/// `len`; `needed` as in `mw_mesh_copy_vertices`.
+///
+/// # Safety
+/// `morpher` NULL or a live handle; `buf` NULL or `len` writable doubles;
+/// `needed` NULL or writable.
+#[no_mangle]
+#[must_use]
+pub unsafe extern "C" fn mw_morpher_arap_energies(
+    morpher: *const MwMorpher,
+    buf: *mut f64,
+    len: usize,
+    needed: *mut usize,
+) -> MwStatus {
+    guard(|| {
+        // SAFETY: checked by the helpers; contract above.
+        let m = unsafe { arg_ref(morpher, "morpher") }?;
+        unsafe { copy_out(&m.last_arap_energy, buf, len, needed) }
+    })
+}
+
+/// Release a morpher. NULL is ignored. The handle must not be used after.
+///
+/// # Safety
+/// `morpher` must be NULL or a handle from `mw_morpher_new` not yet freed.
+#[no_mangle]
+pub unsafe extern "C" fn mw_morpher_free(morpher: *mut MwMorpher) {
+    if !morpher.is_null() {
+        // SAFETY: made by Box::into_raw in mw_morpher_new, freed once by contract.
+        let _ = catch(|| drop(unsafe { Box::from_raw(morpher) }));
+    }
+}
