@@ -226,6 +226,27 @@ impl Roles {
         Ok(())
     }
 
+    /// The same roles with vertices renumbered (new i is old `perm[i]`): the
+    /// unknowns are renumbered in the new vertex order, the moved list keeps its
+    /// order.
+    pub fn permuted(&self, perm: &[u32], inv: &[u32]) -> Roles {
+        let role: Vec<Role> = perm.iter().map(|&o| self.role[o as usize]).collect();
+        let mut unknown_of = vec![KNOWN; perm.len()];
+        let mut unknowns = Vec::with_capacity(self.unknowns.len());
+        for (i, &o) in perm.iter().enumerate() {
+            if self.unknown_of[o as usize] != KNOWN {
+                unknown_of[i] = unknowns.len() as u32;
+                unknowns.push(i as u32);
+            }
+        }
+        Roles {
+            role,
+            unknown_of,
+            unknowns,
+            moved: self.moved.iter().map(|&v| inv[v as usize]).collect(),
+        }
+    }
+
     /// Number of unknowns.
     pub fn len(&self) -> usize {
         self.unknowns.len()

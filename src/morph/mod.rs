@@ -203,6 +203,10 @@ pub struct MorphOutcome {
 #[derive(Debug)]
 pub struct Morpher {
     settings: MorphSettings,
+    /// Internal vertex i is the caller's vertex perm[i]; inv is the inverse.
+    perm: Vec<u32>,
+    inv: Vec<u32>,
+    /// Rest positions, internal order.
     p: Vec<[f64; 3]>,
     adj: Adjacency,
     rows: LaplacianRows,
@@ -222,8 +226,13 @@ impl Morpher {
         let t0 = Instant::now();
         let adj = Adjacency::new(mesh, settings.weights);
         let soft = settings.soft();
+        // Checked in the caller's numbering (errors name the caller's indices),
+        // then everything is renumbered in a cache-friendly order.
         let roles = Roles::new(handles, &adj, soft > 0.0)?;
-        let p = mesh.positions().to_vec();
+        let (perm, inv) = weights::locality_order(mesh.positions());
+        let adj = adj.permuted(&perm, &inv);
+        let roles = roles.permuted(&perm, &inv);
+        let p: Vec<[f64; 3]> = perm.iter().map(|&o| mesh.positions()[o as usize]).collect();
         let rows = LaplacianRows::new(&adj, settings.weights, &p);
         let (matrix, rot_set) = match settings.method {
             Method::Laplacian => (rows.normal_matrix(&adj, &roles, soft), Vec::new()),
@@ -248,6 +257,8 @@ impl Morpher {
         };
         Ok(Morpher {
             settings: *settings,
+            perm,
+            inv,
             p,
             adj,
             rows,
@@ -314,7 +325,7 @@ impl Morpher {
         for (k, t) in targets.iter().enumerate() {
             if let Some(&value) = t.iter().find(|c| !c.is_finite()) {
                 return Err(Error::NonFinite {
-                    vertex: moved[k] as usize,
+                    vertex: self.perm[moved[k] as usize] as usize,
                     value,
                 });
             }
@@ -350,7 +361,7 @@ impl Morpher {
                         }
                     }
                     chol.solve_in_place(b.as_mut());
-                    scatter(&self.roles, &b, &self.p, &mut x)?;
+                    scatter(&self.roles, &b, &self.p, &mut x, &self.perm)?;
                 }
                 Method::Arap => {
                     // Start from the original positions of the unknowns and R = I.
@@ -373,7 +384,7 @@ impl Morpher {
                             &mut b,
                         );
                         chol.solve_in_place(b.as_mut());
-                        scatter(&self.roles, &b, &self.p, &mut x)?;
+                        scatter(&self.roles, &b, &self.p, &mut x, &self.perm)?;
                         arap::fit_rotations(&self.adj, &self.p, &x, &self.rot_set, &mut rot);
                         let mut e = arap::energy(&self.adj, &self.p, &x, &self.rot_set, &rot);
                         if soft > 0.0 {
@@ -400,7 +411,9 @@ impl Morpher {
             .zip(&self.p)
             .map(|(a, b)| weights::dist(*a, *b))
             .fold(0.0, f64::max);
-        out.copy_from_slice(&x);
+        for (i, q) in x.iter().enumerate() {
+            out[self.perm[i] as usize] = *q;
+        }
         Ok(MorphOutcome {
             positions: Vec::new(),
             energy,
@@ -414,7 +427,8 @@ impl Morpher {
     /// The role of vertex `v` (for tests and adapters): 0 free, 1 fixed, 2 moved,
     /// 3 outside the ROI.
     pub fn role(&self, v: usize) -> Option<u8> {
-        self.roles.role.get(v).map(|r| match r {
+        let i = *self.inv.get(v)? as usize;
+        self.roles.role.get(i).map(|r| match r {
             Role::Free => 0,
             Role::Fixed => 1,
             Role::Moved => 2,
@@ -425,14 +439,21 @@ impl Morpher {
 
 /// Set the unknowns of `x` to rest pose + solved displacement; a non-finite value
 /// means the system was too ill-conditioned (or the input too extreme) to trust.
-fn scatter(roles: &Roles, b: &faer::Mat<f64>, p: &[[f64; 3]], x: &mut [[f64; 3]]) -> Result<()> {
+fn scatter(
+    roles: &Roles,
+    b: &faer::Mat<f64>,
+    p: &[[f64; 3]],
+    x: &mut [[f64; 3]],
+    perm: &[u32],
+) -> Result<()> {
     for (k, &v) in roles.unknowns.iter().enumerate() {
         let r = p[v as usize];
         let q = [r[0] + b[(k, 0)], r[1] + b[(k, 1)], r[2] + b[(k, 2)]];
         if !q.iter().all(|c| c.is_finite()) {
             return Err(Error::Singular(format!(
-                "the solve produced a non-finite position for vertex {v}: \
-                 the system is numerically singular"
+                "the solve produced a non-finite position for vertex {}: \
+                 the system is numerically singular",
+                perm[v as usize]
             )));
         }
         debug_assert!(roles.unknown_of[v as usize] != KNOWN);

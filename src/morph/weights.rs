@@ -199,6 +199,45 @@ impl Adjacency {
         adj
     }
 
+    /// The same graph with vertices renumbered: new vertex i is old vertex
+    /// `perm[i]`, `inv` the inverse map.
+    pub fn permuted(&self, perm: &[u32], inv: &[u32]) -> Adjacency {
+        let n = self.len();
+        let mut off = Vec::with_capacity(n + 1);
+        off.push(0usize);
+        for &o in perm {
+            let o = o as usize;
+            off.push(off.last().unwrap() + (self.off[o + 1] - self.off[o]));
+        }
+        let mut nbr = vec![0u32; self.nbr.len()];
+        let mut w = vec![0.0f64; self.w.len()];
+        {
+            let mut rows: Vec<(&mut [u32], &mut [f64])> = Vec::with_capacity(n);
+            let (mut rn, mut rw): (&mut [u32], &mut [f64]) = (&mut nbr, &mut w);
+            for i in 0..n {
+                let len = off[i + 1] - off[i];
+                let (a, b) = rn.split_at_mut(len);
+                let (c, d) = rw.split_at_mut(len);
+                rows.push((a, c));
+                rn = b;
+                rw = d;
+            }
+            rows.par_iter_mut().enumerate().for_each(|(i, (rn, rw))| {
+                let o = perm[i] as usize;
+                let mut row: Vec<(u32, f64)> = self
+                    .row(o)
+                    .map(|e| (inv[self.nbr[e] as usize], self.w[e]))
+                    .collect();
+                row.sort_unstable_by_key(|e| e.0);
+                for (k, (j, x)) in row.into_iter().enumerate() {
+                    rn[k] = j;
+                    rw[k] = x;
+                }
+            });
+        }
+        Adjacency { off, nbr, w }
+    }
+
     /// Number of vertices.
     pub fn len(&self) -> usize {
         self.off.len() - 1
@@ -261,6 +300,54 @@ impl Adjacency {
             }
         }
     }
+}
+
+/// A cache-friendly vertex order: by Morton (Z-order) code of the position
+/// quantised to 21 bits per axis within the bounding box, so that neighbours
+/// are mostly near in memory. Returns (perm, inv): new vertex i is old vertex
+/// perm[i], and inv[perm[i]] = i.
+pub fn locality_order(p: &[[f64; 3]]) -> (Vec<u32>, Vec<u32>) {
+    let n = p.len();
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for q in p {
+        for k in 0..3 {
+            lo[k] = lo[k].min(q[k]);
+            hi[k] = hi[k].max(q[k]);
+        }
+    }
+    let spread = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max);
+    let scale = if spread > 0.0 && spread.is_finite() {
+        ((1u32 << 21) - 1) as f64 / spread
+    } else {
+        0.0
+    };
+    let spread_bits = |mut v: u64| {
+        v &= 0x1f_ffff;
+        v = (v | v << 32) & 0x1f00000000ffff;
+        v = (v | v << 16) & 0x1f0000ff0000ff;
+        v = (v | v << 8) & 0x100f00f00f00f00f;
+        v = (v | v << 4) & 0x10c30c30c30c30c3;
+        (v | v << 2) & 0x1249249249249249
+    };
+    let mut keyed: Vec<(u64, u32)> = p
+        .par_iter()
+        .enumerate()
+        .map(|(i, q)| {
+            let c = |k: usize| (((q[k] - lo[k]) * scale) as u64).min((1 << 21) - 1);
+            (
+                spread_bits(c(0)) | spread_bits(c(1)) << 1 | spread_bits(c(2)) << 2,
+                i as u32,
+            )
+        })
+        .collect();
+    keyed.par_sort_unstable();
+    let perm: Vec<u32> = keyed.into_iter().map(|(_, i)| i).collect();
+    let mut inv = vec![0u32; n];
+    for (i, &o) in perm.iter().enumerate() {
+        inv[o as usize] = i as u32;
+    }
+    (perm, inv)
 }
 
 /// Row containing entry `e` (binary search over the offsets).
