@@ -99,6 +99,7 @@ MW=$ROOT/target/release/morphwatt
 HAVE_MW=1
 "$MW" morph --help >/dev/null 2>&1 || { HAVE_MW=0; echo "# WARNING: $MW has no 'morph' subcommand: morphwatt columns are n/a" >&2; }
 
+MW_STAMP=$(stat -c '%y %s' "$MW" 2>/dev/null || echo none)
 med() {  # med FILE LABEL-PREFIX : the med= of the first RESULT line whose label starts with it
   grep -m1 "^RESULT $2" "$1" | sed -E 's/.* med=([0-9.eE+-]+).*/\1/'
 }
@@ -117,6 +118,7 @@ EOF
 }
 
 echo "# machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs), load $(cut -d' ' -f1-3 /proc/loadavg)"
+echo "# binary $MW: $MW_STAMP"
 echo "# morphwatt $(git -C "$ROOT" rev-parse --short HEAD)$(git -C "$ROOT" diff --quiet HEAD -- src Cargo.toml 2>/dev/null || echo '+dirty'); CGAL 5.5 (Debian), libigl $("$IGL_PY" -c 'import importlib.metadata as m; print(m.version("libigl"))')"
 declare -A T
 for s in $SIZES; do
@@ -186,3 +188,6 @@ for s in $RSS_SIZES; do
 done
 /usr/bin/time -f "%M KB  %e s" -o "$L/time.txt" "$IGL_PY" -c "import igl, numpy"
 echo "baseline: $(cat "$L/time.txt")  $IGL_PY -c 'import igl, numpy' (the interpreter's share of the libigl RSS)"
+[ "$(stat -c '%y %s' "$MW" 2>/dev/null || echo none)" = "$MW_STAMP" ] ||
+  echo "# WARNING: $MW was rebuilt during this run: its figures may mix two builds"
+echo "# end: load $(cut -d' ' -f1-3 /proc/loadavg)"

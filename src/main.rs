@@ -374,6 +374,8 @@ fn morph(
                 "setup_s": setup.setup_s,
                 "factorize_s": setup.factorize_s,
                 "solve_s": outcome.solve_s,
+                "global_s": outcome.global_s,
+                "local_s": outcome.local_s,
             },
         });
         println!(

@@ -70,13 +70,14 @@ pub(crate) fn rhs(
     rot: &[Matrix3<f64>],
     soft: f64,
     soft_target: &(dyn Fn(usize) -> [f64; 3] + Sync),
-    b: &mut faer::Mat<f64>,
+    b: &mut [[f64; 3]],
 ) {
     let uo = &roles.unknown_of;
-    let rows: Vec<[f64; 3]> = roles
+    roles
         .unknowns
         .par_iter()
-        .map(|&vi| {
+        .zip(b.par_iter_mut())
+        .for_each(|(&vi, out)| {
             let i = vi as usize;
             let ri = &rot[i];
             let mut s = Vector3::zeros();
@@ -92,40 +93,39 @@ pub(crate) fn rhs(
             if soft > 0.0 && roles.role[i] == Role::Moved {
                 s += Vector3::from(sub(soft_target(i), p[i])) * (0.5 * soft);
             }
-            [s[0], s[1], s[2]]
-        })
-        .collect();
-    for (k, v) in rows.iter().enumerate() {
-        b[(k, 0)] = v[0];
-        b[(k, 1)] = v[1];
-        b[(k, 2)] = v[2];
-    }
+            *out = [s[0], s[1], s[2]];
+        });
 }
 
 /// The local step: best rotation for every vertex of `set` given positions `q`.
+/// `basis` holds each vertex's right singular vectors from the previous
+/// iteration (identity at the start): the eigen-solver starts from them, so a
+/// slowly turning cell needs one Jacobi sweep instead of four or five.
 pub(crate) fn fit_rotations(
     adj: &Adjacency,
     p: &[[f64; 3]],
     q: &[[f64; 3]],
     set: &[u32],
     rot: &mut [Matrix3<f64>],
+    basis: &mut [Matrix3<f64>],
 ) {
-    let fitted: Vec<Matrix3<f64>> = set
+    let fitted: Vec<(Matrix3<f64>, Matrix3<f64>)> = set
         .par_iter()
         .map(|&vi| {
             let i = vi as usize;
             let mut cov = Matrix3::zeros();
             for e in adj.row(i) {
                 let j = adj.nbr[e] as usize;
-                let pij = Vector3::from(sub(p[i], p[j]));
+                let pij = Vector3::from(sub(p[i], p[j])) * adj.w[e];
                 let qij = Vector3::from(sub(q[i], q[j]));
-                cov += pij * qij.transpose() * adj.w[e];
+                cov += pij * qij.transpose();
             }
-            closest_rotation(&cov)
+            closest_rotation_from(&cov, &basis[i])
         })
         .collect();
-    for (&v, r) in set.iter().zip(fitted) {
+    for (&v, (r, b)) in set.iter().zip(fitted) {
         rot[v as usize] = r;
+        basis[v as usize] = b;
     }
 }
 
@@ -136,20 +136,32 @@ pub(crate) fn fit_rotations(
 /// of SᵀS, U from S V by Gram–Schmidt, so rank-2 covariances (flat one-rings) and
 /// equal singular values are handled. The identity for a zero or non-finite S.
 pub fn closest_rotation(s: &Matrix3<f64>) -> Matrix3<f64> {
+    closest_rotation_from(s, &Matrix3::identity()).0
+}
+
+/// [`closest_rotation`] with the eigen-solver started from the rotation
+/// `guess` (a previous V); returns (R, V).
+pub fn closest_rotation_from(
+    s: &Matrix3<f64>,
+    guess: &Matrix3<f64>,
+) -> (Matrix3<f64>, Matrix3<f64>) {
+    let id = Matrix3::identity();
     if !s.iter().all(|x| x.is_finite()) {
-        return Matrix3::identity();
+        return (id, id);
     }
     let scale = s.amax();
     if scale == 0.0 {
-        return Matrix3::identity();
+        return (id, id);
     }
     let a = s / scale;
-    let (v, _) = sym_eigen_desc(&(a.transpose() * a));
+    let ata = a.transpose() * a;
+    let (v0, _) = sym_eigen_desc(&(guess.transpose() * ata * guess));
+    let v = guess * v0;
     // U's columns: normalised S v1, S v2 made orthogonal to it, then u1 x u2.
     let av1 = a * v.column(0);
     let n1 = av1.norm();
     if n1.is_nan() || n1 <= 0.0 {
-        return Matrix3::identity();
+        return (id, id);
     }
     let u1 = av1 / n1;
     let av2 = a * v.column(1);
@@ -168,7 +180,7 @@ pub fn closest_rotation(s: &Matrix3<f64>) -> Matrix3<f64> {
     }
     let u3 = u1.cross(&u2);
     let u = Matrix3::from_columns(&[u1, u2, u3]);
-    v * u.transpose()
+    (v * u.transpose(), v)
 }
 
 /// Eigen-decomposition of a symmetric 3x3 matrix by cyclic Jacobi rotations:

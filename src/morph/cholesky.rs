@@ -21,6 +21,8 @@ pub struct Cholesky {
     symbolic: SymbolicCholesky<usize>,
     values: Vec<f64>,
     scratch: MemBuffer,
+    /// Column-major right-hand sides for [`Cholesky::solve3`].
+    work: faer::Mat<f64>,
 }
 
 impl std::fmt::Debug for Cholesky {
@@ -166,6 +168,7 @@ impl Cholesky {
             symbolic,
             values,
             scratch,
+            work: faer::Mat::zeros(n, 3),
         })
     }
 
@@ -186,6 +189,31 @@ impl Cholesky {
         debug_assert!(rhs.ncols() <= RHS_COLS);
         let llt = LltRef::new(&self.symbolic, &self.values);
         llt.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, MemStack::new(&mut self.scratch));
+    }
+}
+
+impl Cholesky {
+    /// Solve A X = B in place for three right-hand sides stored per row
+    /// (`x[i]` is row i of B, then of X). The triangular solves are memory-bound
+    /// here (the factor is streamed twice at about 3.5 GB/s; a hand-written
+    /// 3-column supernodal sweep measured no faster than faer's).
+    pub fn solve3(&mut self, x: &mut [[f64; 3]]) {
+        let n = self.n();
+        assert_eq!(x.len(), n, "right-hand side length");
+        let mut b = std::mem::replace(&mut self.work, faer::Mat::new());
+        if b.nrows() != n {
+            b = faer::Mat::zeros(n, 3);
+        }
+        for (i, r) in x.iter().enumerate() {
+            b[(i, 0)] = r[0];
+            b[(i, 1)] = r[1];
+            b[(i, 2)] = r[2];
+        }
+        self.solve_in_place(b.as_mut());
+        for (i, r) in x.iter_mut().enumerate() {
+            *r = [b[(i, 0)], b[(i, 1)], b[(i, 2)]];
+        }
+        self.work = b;
     }
 }
 
@@ -237,6 +265,63 @@ mod tests {
         c.solve_in_place(b.as_mut());
         for i in 0..n {
             assert!((b[(i, 0)] - x[i]).abs() < 1e-12);
+        }
+    }
+
+    /// The 9-point Laplacian of a 150 x 150 grid plus a diagonal shift (a
+    /// supernodal factor): solve3 reproduces a known solution.
+    #[test]
+    fn solve3_reproduces_a_known_solution() {
+        let m = 150usize;
+        let n = m * m;
+        let nbrs = |k: usize| {
+            let (i, j) = (k % m, k / m);
+            let mut v = Vec::new();
+            for (di, dj) in [
+                (-1i64, -1i64),
+                (-1, 0),
+                (-1, 1),
+                (0, -1),
+                (0, 1),
+                (1, -1),
+                (1, 0),
+                (1, 1),
+            ] {
+                let (a, b) = (i as i64 + di, j as i64 + dj);
+                if a >= 0 && b >= 0 && (a as usize) < m && (b as usize) < m {
+                    v.push(b as usize * m + a as usize);
+                }
+            }
+            v
+        };
+        let a = LowerCsc::from_columns(n, |k, push| {
+            push(k, 8.01);
+            for j in nbrs(k) {
+                if j > k {
+                    push(j, -1.0);
+                }
+            }
+        });
+        let mut c = Cholesky::factor(&a).unwrap();
+        let want: Vec<[f64; 3]> = (0..n)
+            .map(|i| [(i as f64).sin(), (i as f64 * 0.3).cos(), 1.0])
+            .collect();
+        let mut x: Vec<[f64; 3]> = (0..n)
+            .map(|k| {
+                let mut r = want[k].map(|c| 8.01 * c);
+                for j in nbrs(k) {
+                    for c in 0..3 {
+                        r[c] -= want[j][c];
+                    }
+                }
+                r
+            })
+            .collect();
+        c.solve3(&mut x);
+        for i in 0..n {
+            for j in 0..3 {
+                assert!((x[i][j] - want[i][j]).abs() < 1e-12, "{i} {j}");
+            }
         }
     }
 

@@ -137,14 +137,14 @@ impl LaplacianRows {
     /// cancels exactly, so a zero displacement is an exact zero right-hand side
     /// and rounding scales with the displacement, not the coordinates). The soft
     /// handles' w² (c - p) is added by the caller. `x` holds the known vertices'
-    /// positions, `p` the rest pose; `b` is unknowns x 3.
+    /// positions, `p` the rest pose; `b` has one row per unknown.
     pub fn rhs(
         &self,
         adj: &Adjacency,
         roles: &Roles,
         p: &[[f64; 3]],
         x: &[[f64; 3]],
-        b: &mut faer::Mat<f64>,
+        b: &mut [[f64; 3]],
     ) {
         let uo = &roles.unknown_of;
         let g: Vec<[f64; 3]> = roles
@@ -167,11 +167,12 @@ impl LaplacianRows {
             })
             .collect();
         // b_k = d_vk g_k - Σ_{r unknown ∈ N(vk)} (w_kr / s_r) g_r.
-        let bk: Vec<[f64; 3]> = roles
+        roles
             .unknowns
             .par_iter()
+            .zip(b.par_iter_mut())
             .enumerate()
-            .map(|(k, &vk)| {
+            .for_each(|(k, (&vk, out))| {
                 let vk = vk as usize;
                 let d = self.diag[vk];
                 let mut s = [d * g[k][0], d * g[k][1], d * g[k][2]];
@@ -186,13 +187,7 @@ impl LaplacianRows {
                         s[2] -= c * gr[2];
                     }
                 }
-                s
-            })
-            .collect();
-        for (k, v) in bk.iter().enumerate() {
-            b[(k, 0)] = v[0];
-            b[(k, 1)] = v[1];
-            b[(k, 2)] = v[2];
-        }
+                *out = s;
+            });
     }
 }

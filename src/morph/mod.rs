@@ -196,6 +196,10 @@ pub struct MorphOutcome {
     pub max_displacement: f64,
     /// Time of this solve (s).
     pub solve_s: f64,
+    /// Of which global steps: right-hand sides and triangular solves (s).
+    pub global_s: f64,
+    /// Of which ARAP local steps: rotation fits and energies (s).
+    pub local_s: f64,
 }
 
 /// A factorised morph of one mesh with one handle set; solve it for any number
@@ -347,20 +351,23 @@ impl Morpher {
         let nu = self.roles.len();
         let mut arap_energy = Vec::new();
         let mut iterations = 1;
+        let (mut global_s, mut local_s) = (0.0, 0.0);
         if let Some(chol) = self.chol.as_mut() {
-            let mut b = faer::Mat::<f64>::zeros(nu, 3);
+            let mut b = vec![[0.0f64; 3]; nu];
             match self.settings.method {
                 Method::Laplacian => {
+                    let tg = Instant::now();
                     self.rows.rhs(&self.adj, &self.roles, &self.p, &x, &mut b);
                     if soft > 0.0 {
                         for (k, &v) in moved.iter().enumerate() {
                             let u = self.roles.unknown_of[v as usize] as usize;
                             for c in 0..3 {
-                                b[(u, c)] += soft * (targets[k][c] - self.p[v as usize][c]);
+                                b[u][c] += soft * (targets[k][c] - self.p[v as usize][c]);
                             }
                         }
                     }
-                    chol.solve_in_place(b.as_mut());
+                    chol.solve3(&mut b);
+                    global_s += tg.elapsed().as_secs_f64();
                     scatter(&self.roles, &b, &self.p, &mut x, &self.perm)?;
                 }
                 Method::Arap => {
@@ -369,10 +376,12 @@ impl Morpher {
                         x[v as usize] = self.p[v as usize];
                     }
                     let mut rot = vec![Matrix3::identity(); n];
+                    let mut basis = vec![Matrix3::identity(); n];
                     let tol = self.settings.tolerance;
                     iterations = 0;
                     let target = |v: usize| target_of[v];
                     for it in 0..self.settings.iterations {
+                        let tg = Instant::now();
                         arap::rhs(
                             &self.adj,
                             &self.roles,
@@ -383,10 +392,20 @@ impl Morpher {
                             &target,
                             &mut b,
                         );
-                        chol.solve_in_place(b.as_mut());
+                        chol.solve3(&mut b);
+                        global_s += tg.elapsed().as_secs_f64();
                         scatter(&self.roles, &b, &self.p, &mut x, &self.perm)?;
-                        arap::fit_rotations(&self.adj, &self.p, &x, &self.rot_set, &mut rot);
+                        let tl = Instant::now();
+                        arap::fit_rotations(
+                            &self.adj,
+                            &self.p,
+                            &x,
+                            &self.rot_set,
+                            &mut rot,
+                            &mut basis,
+                        );
                         let mut e = arap::energy(&self.adj, &self.p, &x, &self.rot_set, &rot);
+                        local_s += tl.elapsed().as_secs_f64();
                         if soft > 0.0 {
                             e += soft * soft_residual(moved, targets, &x);
                         }
@@ -421,6 +440,8 @@ impl Morpher {
             iterations,
             max_displacement,
             solve_s: t0.elapsed().as_secs_f64(),
+            global_s,
+            local_s,
         })
     }
 
@@ -441,14 +462,14 @@ impl Morpher {
 /// means the system was too ill-conditioned (or the input too extreme) to trust.
 fn scatter(
     roles: &Roles,
-    b: &faer::Mat<f64>,
+    b: &[[f64; 3]],
     p: &[[f64; 3]],
     x: &mut [[f64; 3]],
     perm: &[u32],
 ) -> Result<()> {
     for (k, &v) in roles.unknowns.iter().enumerate() {
         let r = p[v as usize];
-        let q = [r[0] + b[(k, 0)], r[1] + b[(k, 1)], r[2] + b[(k, 2)]];
+        let q = [r[0] + b[k][0], r[1] + b[k][1], r[2] + b[k][2]];
         if !q.iter().all(|c| c.is_finite()) {
             return Err(Error::Singular(format!(
                 "the solve produced a non-finite position for vertex {}: \
