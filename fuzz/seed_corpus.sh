@@ -5,7 +5,7 @@
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 data="$here/../tests/data"
-targets=(fuzz_stl_binary fuzz_stl_ascii fuzz_obj fuzz_off fuzz_any)
+targets=(fuzz_stl_binary fuzz_stl_ascii fuzz_obj fuzz_off fuzz_any fuzz_morph)
 for t in "${targets[@]}"; do mkdir -p "$here/corpus/$t"; done
 add() { # add TARGET FILE...
     local t="$1"; shift
@@ -18,6 +18,10 @@ add() { # add TARGET FILE...
 }
 for t in fuzz_stl_binary fuzz_stl_ascii fuzz_obj fuzz_off; do
     add "$t" "$here/seeds/$t"/*
+done
+# Handle files (not meshes: not copied to fuzz_any).
+for f in "$here/seeds/fuzz_morph"/*; do
+    [ -f "$f" ] && cp -n "$f" "$here/corpus/fuzz_morph/$(basename "$f")"
 done
 # Real meshes small enough for -max_len=65536.
 for f in "$data"/*.stl "$data"/*.obj "$data"/*.off; do

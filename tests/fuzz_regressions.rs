@@ -152,7 +152,7 @@ fn regression_folders_are_known_targets() {
         if e.path().is_dir() {
             let name = e.file_name().to_string_lossy().into_owned();
             assert!(
-                fuzz_common::TARGETS.contains(&name.as_str()),
+                fuzz_common::TARGETS.contains(&name.as_str()) || name == "fuzz_morph",
                 "fuzz/regressions/{name} is not a fuzz target ({:?})",
                 fuzz_common::TARGETS
             );
@@ -181,6 +181,32 @@ fn seeds_load() {
                 e.path().display()
             );
             fuzz_common::check_mesh(&mesh);
+        }
+    }
+}
+
+/// `fuzz_morph`: saved handle-file inputs, and the committed seeds (which must
+/// build and solve), through `run_morph`.
+#[test]
+fn fuzz_morph_regressions_and_seeds() {
+    install_panic_hook();
+    let mut inputs = saved_inputs("fuzz_morph");
+    let seeds = Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/seeds/fuzz_morph");
+    let seed_files: Vec<PathBuf> = std::fs::read_dir(&seeds)
+        .map(|d| d.filter_map(|e| e.ok()).map(|e| e.path()).collect())
+        .unwrap_or_default();
+    assert!(!seed_files.is_empty(), "no seeds in {}", seeds.display());
+    for s in &seed_files {
+        let bytes = std::fs::read(s).unwrap();
+        let text = String::from_utf8_lossy(&bytes[1..]).into_owned();
+        morphwatt::morph::Handles::from_json(&text, "seed")
+            .unwrap_or_else(|e| panic!("seed {}: {e}", s.display()));
+    }
+    inputs.extend(seed_files);
+    for path in &inputs {
+        let bytes = std::fs::read(path).unwrap();
+        if let Err(e) = std::panic::catch_unwind(|| fuzz_common::run_morph(&bytes)) {
+            panic!("{}: {}", path.display(), panic_message(e));
         }
     }
 }
