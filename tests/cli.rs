@@ -168,3 +168,127 @@ fn generate_and_convert_preserve_the_analytic_box() {
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("R > r"));
 }
+
+/// `morph`: the torus (2304 vertices) with x < -1 fixed and x > 1 lifted by 0.2.
+#[test]
+fn morph_writes_the_deformed_mesh_and_the_documented_json() {
+    let dir = tempfile::tempdir().unwrap();
+    let mesh =
+        morphwatt::Mesh::load(data("torus.obj"), morphwatt::LoadOptions { weld: false }).unwrap();
+    let p = mesh.positions();
+    let fixed: Vec<usize> = (0..p.len()).filter(|&i| p[i][0] < -1.0).collect();
+    let moved: Vec<serde_json::Value> = (0..p.len())
+        .filter(|&i| p[i][0] > 1.0)
+        .map(|i| serde_json::json!({"index": i, "position": [p[i][0], p[i][1] + 0.2, p[i][2]]}))
+        .collect();
+    let h = dir.path().join("h.json");
+    std::fs::write(
+        &h,
+        serde_json::json!({"fixed": fixed, "moved": moved}).to_string(),
+    )
+    .unwrap();
+    for (method, weights) in [
+        ("arap", "cotan"),
+        ("laplacian", "uniform"),
+        ("laplacian", "gauss"),
+    ] {
+        let out_path = dir.path().join(format!("{method}_{weights}.off"));
+        let out = bin()
+            .args(["morph"])
+            .arg(data("torus.obj"))
+            .arg("--handles")
+            .arg(&h)
+            .arg("--out")
+            .arg(&out_path)
+            .args([
+                "--method",
+                method,
+                "--weights",
+                weights,
+                "--iterations",
+                "4",
+                "--json",
+            ])
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        for k in [
+            "energy",
+            "iterations",
+            "max_displacement",
+            "volume_before",
+            "volume_after",
+            "timing",
+        ] {
+            assert!(v.get(k).is_some(), "{method}: JSON lacks {k}: {v}");
+        }
+        let expect_it = if method == "arap" { 4 } else { 1 };
+        assert_eq!(v["iterations"], expect_it);
+        assert_eq!(
+            v["arap_energy"].as_array().unwrap().len(),
+            if method == "arap" { 4 } else { 0 }
+        );
+        // The torus's volume, as the trimesh reference gives it (tests/data/stats.json).
+        assert!((v["volume_before"].as_f64().unwrap() - 1.219).abs() < 1e-3);
+        let md = v["max_displacement"].as_f64().unwrap();
+        assert!(
+            (0.2 - 1e-12..0.3).contains(&md),
+            "{method}: max displacement {md}"
+        );
+        let back =
+            morphwatt::Mesh::load(&out_path, morphwatt::LoadOptions { weld: false }).unwrap();
+        assert_eq!(back.vertex_count(), mesh.vertex_count());
+        assert_eq!(back.faces(), mesh.faces());
+        for &i in &fixed {
+            assert_eq!(back.positions()[i], p[i]);
+        }
+    }
+}
+
+#[test]
+fn morph_errors_name_the_problem() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |handles: &str| {
+        let h = dir.path().join("h.json");
+        std::fs::write(&h, handles).unwrap();
+        let out = bin()
+            .args(["morph"])
+            .arg(data("torus.obj"))
+            .arg("--handles")
+            .arg(&h)
+            .arg("--out")
+            .arg(dir.path().join("o.off"))
+            .output()
+            .unwrap();
+        assert!(!out.status.success(), "{handles} was accepted");
+        assert!(
+            !dir.path().join("o.off").exists(),
+            "{handles}: an output was written"
+        );
+        String::from_utf8_lossy(&out.stderr).into_owned()
+    };
+    let e = run("{\"fixed\": [0],\n \"moved\": [{\"index\": 1, \"position\": [0, 0]}]}");
+    assert!(e.contains("h.json: line 2"), "{e}");
+    assert!(run("{\"fixed\": [99999]}").contains("fixed[0] = 99999 is out of range"));
+    assert!(
+        run("{\"fixed\": [5], \"moved\": [{\"index\": 5, \"position\": [0,0,0]}]}")
+            .contains("vertex 5 is both fixed and moved")
+    );
+    assert!(run("{}").contains("no fixed or moved vertex"));
+    assert!(run("{\"fixd\": [1]}").contains("unknown field"));
+    let out = bin()
+        .args(["morph"])
+        .arg(data("torus.obj"))
+        .arg("--handles")
+        .arg(dir.path().join("missing.json"))
+        .arg("--out")
+        .arg(dir.path().join("o.off"))
+        .output()
+        .unwrap();
+    assert!(String::from_utf8_lossy(&out.stderr).contains("missing.json"));
+}
