@@ -41,8 +41,8 @@ pub(crate) fn matrix(adj: &Adjacency, roles: &Roles, soft: f64) -> LowerCsc {
     })
 }
 
-/// Vertices whose rotation matters: unknowns and their neighbours.
-pub(crate) fn rotation_set(adj: &Adjacency, roles: &Roles) -> Vec<u32> {
+/// Vertices whose rotation matters (unknowns and their neighbours), as a mask.
+pub(crate) fn rotation_set(adj: &Adjacency, roles: &Roles) -> Vec<bool> {
     let mut mark = vec![false; adj.len()];
     for &v in &roles.unknowns {
         mark[v as usize] = true;
@@ -50,9 +50,7 @@ pub(crate) fn rotation_set(adj: &Adjacency, roles: &Roles) -> Vec<u32> {
             mark[adj.nbr[e] as usize] = true;
         }
     }
-    (0..adj.len() as u32)
-        .filter(|&v| mark[v as usize])
-        .collect()
+    mark
 }
 
 /// The global step's right-hand side for the displacement d = x_U - p_U from the
@@ -97,36 +95,56 @@ pub(crate) fn rhs(
         });
 }
 
-/// The local step: best rotation for every vertex of `set` given positions `q`.
-/// `basis` holds each vertex's right singular vectors from the previous
-/// iteration (identity at the start): the eigen-solver starts from them, so a
-/// slowly turning cell needs one Jacobi sweep instead of four or five.
+/// Vertices per block of the local step: blocks run in parallel and their
+/// energies are added in block order, so the energy is the same on every run and
+/// thread count.
+const BLOCK: usize = 2048;
+
+/// The local step: the best rotation of every vertex in `set` for positions
+/// `q`, written to `rot`, and the ARAP energy (without the soft term) with the
+/// new rotations. `basis` holds each vertex's right singular vectors from the
+/// previous iteration (identity at the start): the eigen-solver starts from
+/// them, so a slowly turning cell needs one or two Jacobi sweeps, not four or five.
 pub(crate) fn fit_rotations(
     adj: &Adjacency,
     p: &[[f64; 3]],
     q: &[[f64; 3]],
-    set: &[u32],
+    set: &[bool],
     rot: &mut [Matrix3<f64>],
     basis: &mut [Matrix3<f64>],
-) {
-    let fitted: Vec<(Matrix3<f64>, Matrix3<f64>)> = set
-        .par_iter()
-        .map(|&vi| {
-            let i = vi as usize;
-            let mut cov = Matrix3::zeros();
-            for e in adj.row(i) {
-                let j = adj.nbr[e] as usize;
-                let pij = Vector3::from(sub(p[i], p[j])) * adj.w[e];
-                let qij = Vector3::from(sub(q[i], q[j]));
-                cov += pij * qij.transpose();
+) -> f64 {
+    let blocks: Vec<f64> = rot
+        .par_chunks_mut(BLOCK)
+        .zip(basis.par_chunks_mut(BLOCK))
+        .enumerate()
+        .map(|(c, (rs, bs))| {
+            let mut energy = 0.0;
+            for (k, (r, b)) in rs.iter_mut().zip(bs.iter_mut()).enumerate() {
+                let i = c * BLOCK + k;
+                if !set[i] {
+                    continue;
+                }
+                let mut cov = Matrix3::zeros();
+                for e in adj.row(i) {
+                    let j = adj.nbr[e] as usize;
+                    let pij = Vector3::from(sub(p[i], p[j])) * adj.w[e];
+                    let qij = Vector3::from(sub(q[i], q[j]));
+                    cov += pij * qij.transpose();
+                }
+                let (ri, vi) = closest_rotation_from(&cov, b);
+                for e in adj.row(i) {
+                    let j = adj.nbr[e] as usize;
+                    let pij = Vector3::from(sub(p[i], p[j]));
+                    let qij = Vector3::from(sub(q[i], q[j]));
+                    energy += adj.w[e] * (qij - ri * pij).norm_squared();
+                }
+                *r = ri;
+                *b = vi;
             }
-            closest_rotation_from(&cov, &basis[i])
+            energy
         })
         .collect();
-    for (&v, (r, b)) in set.iter().zip(fitted) {
-        rot[v as usize] = r;
-        basis[v as usize] = b;
-    }
+    blocks.iter().sum()
 }
 
 /// The rotation R maximising tr(R S) (so R p ≈ q for S = Σ p qᵀ), reflection-safe:
@@ -154,17 +172,19 @@ pub fn closest_rotation_from(
         return (id, id);
     }
     let a = s / scale;
-    let ata = a.transpose() * a;
-    let (v0, _) = sym_eigen_desc(&(guess.transpose() * ata * guess));
+    // Eigenvectors of (a g)ᵀ(a g) = gᵀ aᵀa g, near-diagonal for a good guess g.
+    let ag = a * guess;
+    let (v0, _) = sym_eigen_desc(&(ag.transpose() * ag));
     let v = guess * v0;
+    let av = ag * v0;
     // U's columns: normalised S v1, S v2 made orthogonal to it, then u1 x u2.
-    let av1 = a * v.column(0);
+    let av1 = av.column(0).into_owned();
     let n1 = av1.norm();
     if n1.is_nan() || n1 <= 0.0 {
         return (id, id);
     }
     let u1 = av1 / n1;
-    let av2 = a * v.column(1);
+    let av2 = av.column(1).into_owned();
     let mut u2 = av2 - u1 * u1.dot(&av2);
     let n2 = u2.norm();
     if n2 > 1e-12 * n1 {
@@ -199,9 +219,12 @@ fn sym_eigen_desc(b: &Matrix3<f64>) -> (Matrix3<f64>, Vector3<f64>) {
         if off <= 1e-30 * diag2 {
             break;
         }
-        jacobi_rotate(&mut a, &mut v, 0, 1, 2);
-        jacobi_rotate(&mut a, &mut v, 0, 2, 1);
-        jacobi_rotate(&mut a, &mut v, 1, 2, 0);
+        // An element already negligible needs no rotation (the common case
+        // when warm-started).
+        let tiny = 1e-32 * diag2;
+        jacobi_rotate(&mut a, &mut v, 0, 1, 2, tiny);
+        jacobi_rotate(&mut a, &mut v, 0, 2, 1, tiny);
+        jacobi_rotate(&mut a, &mut v, 1, 2, 0, tiny);
     }
     let d = [a[0][0], a[1][1], a[2][2]];
     let mut idx = [0usize, 1, 2];
@@ -217,9 +240,16 @@ fn sym_eigen_desc(b: &Matrix3<f64>) -> (Matrix3<f64>, Vector3<f64>) {
 /// One Jacobi rotation zeroing a[p][q] of the symmetric `a` (r the third index),
 /// accumulated into `v`.
 #[inline(always)]
-fn jacobi_rotate(a: &mut [[f64; 3]; 3], v: &mut [[f64; 3]; 3], p: usize, q: usize, r: usize) {
+fn jacobi_rotate(
+    a: &mut [[f64; 3]; 3],
+    v: &mut [[f64; 3]; 3],
+    p: usize,
+    q: usize,
+    r: usize,
+    tiny: f64,
+) {
     let apq = a[p][q];
-    if apq == 0.0 {
+    if apq * apq <= tiny {
         return;
     }
     let theta = (a[q][q] - a[p][p]) / (2.0 * apq);
@@ -242,30 +272,6 @@ fn jacobi_rotate(a: &mut [[f64; 3]; 3], v: &mut [[f64; 3]; 3], p: usize, q: usiz
         row[p] = c * vp - s * vq;
         row[q] = s * vp + c * vq;
     }
-}
-
-/// E_arap for positions `q` and rotations `rot` over `set`, without the soft term.
-pub(crate) fn energy(
-    adj: &Adjacency,
-    p: &[[f64; 3]],
-    q: &[[f64; 3]],
-    set: &[u32],
-    rot: &[Matrix3<f64>],
-) -> f64 {
-    set.par_iter()
-        .map(|&vi| {
-            let i = vi as usize;
-            let r = &rot[i];
-            let mut s = 0.0;
-            for e in adj.row(i) {
-                let j = adj.nbr[e] as usize;
-                let pij = Vector3::from(sub(p[i], p[j]));
-                let qij = Vector3::from(sub(q[i], q[j]));
-                s += adj.w[e] * (qij - r * pij).norm_squared();
-            }
-            s
-        })
-        .sum()
 }
 
 #[cfg(test)]

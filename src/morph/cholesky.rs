@@ -11,7 +11,7 @@
 use crate::error::{Error, Result};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::linalg::cholesky::{
-    factorize_symbolic_cholesky, LltRef, SymbolicCholesky, SymmetricOrdering,
+    factorize_symbolic_cholesky, LltRef, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
 };
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
@@ -21,8 +21,10 @@ pub struct Cholesky {
     symbolic: SymbolicCholesky<usize>,
     values: Vec<f64>,
     scratch: MemBuffer,
-    /// Column-major right-hand sides for [`Cholesky::solve3`].
+    /// Column-major right-hand sides for [`Cholesky::solve3`] (simplicial).
     work: faer::Mat<f64>,
+    /// Permuted rows for [`Cholesky::solve3`] (supernodal).
+    rows: Vec<[f64; 3]>,
 }
 
 impl std::fmt::Debug for Cholesky {
@@ -169,6 +171,7 @@ impl Cholesky {
             values,
             scratch,
             work: faer::Mat::zeros(n, 3),
+            rows: vec![[0.0; 3]; n],
         })
     }
 
@@ -194,26 +197,118 @@ impl Cholesky {
 
 impl Cholesky {
     /// Solve A X = B in place for three right-hand sides stored per row
-    /// (`x[i]` is row i of B, then of X). The triangular solves are memory-bound
-    /// here (the factor is streamed twice at about 3.5 GB/s; a hand-written
-    /// 3-column supernodal sweep measured no faster than faer's).
+    /// (`x[i]` is row i of B, then of X).
+    ///
+    /// For a supernodal factor the two triangular sweeps are plain loops over
+    /// each supernode's column-major block, the three columns at once. The
+    /// supernodes of these mesh matrices have a few columns each, where faer's
+    /// general dense kernels per supernode cost more than the arithmetic: on the
+    /// ARAP systems this was 25% faster at 50k vertices and equal (memory-bound)
+    /// from 120k up. A simplicial factor (small systems) goes through faer.
     pub fn solve3(&mut self, x: &mut [[f64; 3]]) {
         let n = self.n();
         assert_eq!(x.len(), n, "right-hand side length");
-        let mut b = std::mem::replace(&mut self.work, faer::Mat::new());
-        if b.nrows() != n {
-            b = faer::Mat::zeros(n, 3);
+        let sym = match self.symbolic.raw() {
+            SymbolicCholeskyRaw::Supernodal(sym) => sym,
+            _ => {
+                let mut b = std::mem::replace(&mut self.work, faer::Mat::new());
+                if b.nrows() != n {
+                    b = faer::Mat::zeros(n, 3);
+                }
+                for (i, r) in x.iter().enumerate() {
+                    b[(i, 0)] = r[0];
+                    b[(i, 1)] = r[1];
+                    b[(i, 2)] = r[2];
+                }
+                self.solve_in_place(b.as_mut());
+                for (i, r) in x.iter_mut().enumerate() {
+                    *r = [b[(i, 0)], b[(i, 1)], b[(i, 2)]];
+                }
+                self.work = b;
+                return;
+            }
+        };
+        let y = &mut self.rows;
+        let fwd: Option<&[usize]> = self.symbolic.perm().map(|p| p.arrays().0);
+        match fwd {
+            Some(f) => {
+                for (i, &o) in f.iter().enumerate() {
+                    y[i] = x[o];
+                }
+            }
+            None => y.copy_from_slice(x),
         }
-        for (i, r) in x.iter().enumerate() {
-            b[(i, 0)] = r[0];
-            b[(i, 1)] = r[1];
-            b[(i, 2)] = r[2];
+        let vals = &self.values;
+        let cp = sym.col_ptr_for_val();
+        let ns = sym.n_supernodes();
+        let ends = sym.supernode_end();
+        // Forward: L y = b.
+        for s in 0..ns {
+            let node = sym.supernode(s);
+            let start = node.start();
+            let pattern = node.pattern();
+            let nc = ends[s] - start;
+            let nr = nc + pattern.len();
+            let block = &vals[cp[s]..cp[s + 1]];
+            for j in 0..nc {
+                let col = &block[j * nr..(j + 1) * nr];
+                let d = col[j];
+                let t = y[start + j];
+                let yj = [t[0] / d, t[1] / d, t[2] / d];
+                y[start + j] = yj;
+                for i in j + 1..nc {
+                    let l = col[i];
+                    let t = &mut y[start + i];
+                    t[0] -= l * yj[0];
+                    t[1] -= l * yj[1];
+                    t[2] -= l * yj[2];
+                }
+                for (k, &r) in pattern.iter().enumerate() {
+                    let l = col[nc + k];
+                    let t = &mut y[r];
+                    t[0] -= l * yj[0];
+                    t[1] -= l * yj[1];
+                    t[2] -= l * yj[2];
+                }
+            }
         }
-        self.solve_in_place(b.as_mut());
-        for (i, r) in x.iter_mut().enumerate() {
-            *r = [b[(i, 0)], b[(i, 1)], b[(i, 2)]];
+        // Backward: Lᵀ x = y.
+        for s in (0..ns).rev() {
+            let node = sym.supernode(s);
+            let start = node.start();
+            let pattern = node.pattern();
+            let nc = ends[s] - start;
+            let nr = nc + pattern.len();
+            let block = &vals[cp[s]..cp[s + 1]];
+            for j in (0..nc).rev() {
+                let col = &block[j * nr..(j + 1) * nr];
+                let mut acc = y[start + j];
+                for i in j + 1..nc {
+                    let l = col[i];
+                    let t = y[start + i];
+                    acc[0] -= l * t[0];
+                    acc[1] -= l * t[1];
+                    acc[2] -= l * t[2];
+                }
+                for (k, &r) in pattern.iter().enumerate() {
+                    let l = col[nc + k];
+                    let t = y[r];
+                    acc[0] -= l * t[0];
+                    acc[1] -= l * t[1];
+                    acc[2] -= l * t[2];
+                }
+                let d = col[j];
+                y[start + j] = [acc[0] / d, acc[1] / d, acc[2] / d];
+            }
         }
-        self.work = b;
+        match fwd {
+            Some(f) => {
+                for (i, &o) in f.iter().enumerate() {
+                    x[o] = y[i];
+                }
+            }
+            None => x.copy_from_slice(y),
+        }
     }
 }
 
@@ -269,7 +364,8 @@ mod tests {
     }
 
     /// The 9-point Laplacian of a 150 x 150 grid plus a diagonal shift (a
-    /// supernodal factor): solve3 reproduces a known solution.
+    /// supernodal factor): solve3 reproduces a known solution and agrees with
+    /// faer's own solve.
     #[test]
     fn solve3_reproduces_a_known_solution() {
         let m = 150usize;
@@ -317,10 +413,17 @@ mod tests {
                 r
             })
             .collect();
+        assert!(matches!(
+            c.symbolic.raw(),
+            SymbolicCholeskyRaw::Supernodal(_)
+        ));
+        let mut b = faer::Mat::<f64>::from_fn(n, 3, |i, j| x[i][j]);
+        c.solve_in_place(b.as_mut());
         c.solve3(&mut x);
         for i in 0..n {
             for j in 0..3 {
                 assert!((x[i][j] - want[i][j]).abs() < 1e-12, "{i} {j}");
+                assert!((x[i][j] - b[(i, j)]).abs() < 1e-13, "{i} {j}");
             }
         }
     }

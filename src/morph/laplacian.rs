@@ -85,16 +85,25 @@ impl LaplacianRows {
 
     /// E(V') of Eq 15 over every vertex: Σ_i |L_i(V') - δ_i|² (mm²), plus the
     /// soft-handle term `soft` supplies.
+    /// Blocks of 4096 rows run in parallel and are added in block order, so the
+    /// value is the same on every run and thread count.
     pub fn energy(&self, adj: &Adjacency, x: &[[f64; 3]]) -> f64 {
-        (0..adj.len())
+        const BLOCK: usize = 4096;
+        let n = adj.len();
+        let blocks: Vec<f64> = (0..n.div_ceil(BLOCK))
             .into_par_iter()
-            .map(|i| {
-                let l = self.apply_row(adj, x, i);
-                let d = self.delta[i];
-                let r = [l[0] - d[0], l[1] - d[1], l[2] - d[2]];
-                r[0] * r[0] + r[1] * r[1] + r[2] * r[2]
+            .map(|c| {
+                (c * BLOCK..((c + 1) * BLOCK).min(n))
+                    .map(|i| {
+                        let l = self.apply_row(adj, x, i);
+                        let d = self.delta[i];
+                        let r = [l[0] - d[0], l[1] - d[1], l[2] - d[2]];
+                        r[0] * r[0] + r[1] * r[1] + r[2] * r[2]
+                    })
+                    .sum::<f64>()
             })
-            .sum()
+            .collect();
+        blocks.iter().sum()
     }
 
     /// The normal-equations matrix L_UUᵀ L_UU + soft·S (lower triangle).

@@ -216,7 +216,7 @@ pub struct Morpher {
     rows: LaplacianRows,
     roles: Roles,
     chol: Option<Cholesky>,
-    rot_set: Vec<u32>,
+    rot_set: Vec<bool>,
     setup: MorphSetup,
 }
 
@@ -396,7 +396,7 @@ impl Morpher {
                         global_s += tg.elapsed().as_secs_f64();
                         scatter(&self.roles, &b, &self.p, &mut x, &self.perm)?;
                         let tl = Instant::now();
-                        arap::fit_rotations(
+                        let mut e = arap::fit_rotations(
                             &self.adj,
                             &self.p,
                             &x,
@@ -404,7 +404,6 @@ impl Morpher {
                             &mut rot,
                             &mut basis,
                         );
-                        let mut e = arap::energy(&self.adj, &self.p, &x, &self.rot_set, &rot);
                         local_s += tl.elapsed().as_secs_f64();
                         if soft > 0.0 {
                             e += soft * soft_residual(moved, targets, &x);
