@@ -121,6 +121,13 @@ impl LowerCsc {
     }
 }
 
+/// [`Cholesky::solve3`] uses its own sweeps when the factor has fewer than this
+/// many non-zeros per column on average (small supernodes), faer's otherwise.
+/// Measured: ARAP factors of 35 per column ran 25% faster with the own sweeps,
+/// 68 equal; Laplacian normal-equation factors of 120-200 per column ran 20-30%
+/// faster with faer's dense kernels.
+const OWN_SWEEPS_BELOW: usize = 64;
+
 /// Columns used per RHS block in the solve scratch (x, y, z).
 const RHS_COLS: usize = 3;
 
@@ -199,17 +206,16 @@ impl Cholesky {
     /// Solve A X = B in place for three right-hand sides stored per row
     /// (`x[i]` is row i of B, then of X).
     ///
-    /// For a supernodal factor the two triangular sweeps are plain loops over
-    /// each supernode's column-major block, the three columns at once. The
-    /// supernodes of these mesh matrices have a few columns each, where faer's
-    /// general dense kernels per supernode cost more than the arithmetic: on the
-    /// ARAP systems this was 25% faster at 50k vertices and equal (memory-bound)
-    /// from 120k up. A simplicial factor (small systems) goes through faer.
+    /// For a sparse supernodal factor (see `OWN_SWEEPS_BELOW`) the two
+    /// triangular sweeps are plain loops over each supernode's column-major
+    /// block, the three columns at once: with a few columns per supernode, faer's
+    /// general dense kernels cost more than the arithmetic (ARAP at 50k vertices:
+    /// 25% faster). Denser factors and simplicial ones go through faer.
     pub fn solve3(&mut self, x: &mut [[f64; 3]]) {
         let n = self.n();
         assert_eq!(x.len(), n, "right-hand side length");
         let sym = match self.symbolic.raw() {
-            SymbolicCholeskyRaw::Supernodal(sym) => sym,
+            SymbolicCholeskyRaw::Supernodal(sym) if self.values.len() < OWN_SWEEPS_BELOW * n => sym,
             _ => {
                 let mut b = std::mem::replace(&mut self.work, faer::Mat::new());
                 if b.nrows() != n {

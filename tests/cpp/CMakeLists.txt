@@ -121,6 +121,10 @@ add_custom_target(morphwatt_arap_check_deps)
 add_dependencies(morphwatt_arap_check_deps morphwatt_arap_cgal morphwatt_cli)
 
 set(ARAP_ITERATIONS 10)
+# The issue asks for rms / diagonal below 1e-3. Measured: 2.9e-15 (armadillo) and
+# 1.7e-7 (koala, where morphwatt caps two sliver corners' cotangents at 1000 and
+# CGAL does not), so the tests hold morphwatt to 1e-5.
+set(ARAP_MAX_REL 1e-5)
 set(ARAP_MESHES koala_100k.obj armadillo.obj)   # 50k and 14.6k vertices, closed
 foreach(f IN LISTS ARAP_MESHES)
   string(REGEX REPLACE "\\.[^.]*$" "" name "${f}")
@@ -132,7 +136,7 @@ foreach(f IN LISTS ARAP_MESHES)
   add_test(NAME peer_arap_${name}
            COMMAND "${CMAKE_COMMAND}" -DMW_CLI=${MW_CLI} -DARAP_CGAL=$<TARGET_FILE:morphwatt_arap_cgal>
                    -DMESH=${MORPHWATT_TEST_DATA}/${f} -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/arap/${name}
-                   -DITER=${ARAP_ITERATIONS}
+                   -DITER=${ARAP_ITERATIONS} -DMAX_REL=${ARAP_MAX_REL}
                    -P "${CMAKE_CURRENT_SOURCE_DIR}/arap_check.cmake")
   set_tests_properties(peer_arap_${name} PROPERTIES LABELS "cpp;peer" TIMEOUT 600)
 endforeach()
