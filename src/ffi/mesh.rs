@@ -233,11 +233,7 @@ pub(crate) unsafe fn copy_out<T: Copy>(
     needed: *mut usize,
 ) -> Result<(), Error> {
     // SAFETY (all three blocks): checked by the helpers; contract above.
-    let needed = if needed.is_null() {
-        None
-    } else {
-        Some(unsafe { arg_out(needed, "needed") }?)
-    };
+    let needed = unsafe { super::arg_optional_out(needed, "needed") }?;
     if len < src.len() {
         // The one failure that reports a size.
         if let Some(n) = needed {

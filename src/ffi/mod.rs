@@ -120,6 +120,22 @@ pub(crate) unsafe fn arg_out<T>(p: *mut T, what: &'static str) -> Result<Out<T>,
     Ok(Out(nn))
 }
 
+/// `None` for a NULL `p` (an optional output), else [`arg_out`].
+///
+/// # Safety
+/// `p` must be NULL or valid for a write of `T`.
+pub(crate) unsafe fn arg_optional_out<T>(
+    p: *mut T,
+    what: &'static str,
+) -> Result<Option<Out<T>>, Error> {
+    if p.is_null() {
+        Ok(None)
+    } else {
+        // SAFETY: contract above.
+        Ok(Some(unsafe { arg_out(p, what) }?))
+    }
+}
+
 /// A slice from pointer + length. A NULL pointer is allowed only with length 0.
 ///
 /// # Safety

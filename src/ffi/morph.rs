@@ -276,11 +276,7 @@ pub unsafe extern "C" fn mw_morpher_solve(
             unsafe { arg_slice(targets, targets_len, "targets") }?,
             "targets",
         )?;
-        let report = if report.is_null() {
-            None
-        } else {
-            Some(unsafe { arg_out(report, "report") }?)
-        };
+        let report = unsafe { super::arg_optional_out(report, "report") }?;
         let needed = 3 * m.morpher.vertex_count();
         if out_len < needed {
             return Err(Error::BufferTooSmall {
@@ -327,11 +323,7 @@ pub unsafe extern "C" fn mw_morpher_solve_mesh(
             unsafe { arg_slice(targets, targets_len, "targets") }?,
             "targets",
         )?;
-        let report = if report.is_null() {
-            None
-        } else {
-            Some(unsafe { arg_out(report, "report") }?)
-        };
+        let report = unsafe { super::arg_optional_out(report, "report") }?;
         let out = unsafe { arg_out(out, "out") }?;
         let o = m.morpher.solve(&t)?;
         let rep = report_of(&o);

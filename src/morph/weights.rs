@@ -25,6 +25,8 @@
 //! δ_i = v_i - Σ w_ij v_j is a mean-curvature-like displacement in mm); ARAP uses
 //! the symmetric weights themselves.
 
+pub(crate) use crate::mesh::measure::sub;
+use crate::mesh::measure::{cross, dot, norm};
 use crate::mesh::Mesh;
 use rayon::prelude::*;
 
@@ -356,29 +358,10 @@ fn row_of(off: &[usize], e: usize) -> usize {
     off.partition_point(|&o| o <= e) - 1
 }
 
-#[inline]
-pub(crate) fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-#[inline]
-pub(crate) fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-#[inline]
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
+/// |a - b|.
 #[inline]
 pub(crate) fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
-    let d = sub(a, b);
-    dot(d, d).sqrt()
+    norm(sub(a, b))
 }
 
 /// max(0, cot of the corner at `c` of triangle (c, a, b)) / 2, capped at
