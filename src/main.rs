@@ -345,7 +345,7 @@ fn morph(
     let outcome = morpher.solve(&targets)?;
     let volume_before = morphwatt::mesh::measure::signed_volume(mesh.positions(), mesh.faces());
     let volume_after = morphwatt::mesh::measure::signed_volume(&outcome.positions, mesh.faces());
-    let deformed = Mesh::new(outcome.positions.clone(), mesh.faces().to_vec())?;
+    let deformed = Mesh::new(outcome.positions, mesh.faces().to_vec())?;
     deformed.save(out, out_format(out, false))?;
     let setup = morpher.setup();
     if json {

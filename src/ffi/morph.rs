@@ -234,14 +234,29 @@ fn targets_of(flat: &[f64], what: &str) -> Result<Vec<[f64; 3]>, Error> {
     Ok(flat.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect())
 }
 
-fn report_of(o: &crate::morph::MorphOutcome) -> MwMorphReport {
-    MwMorphReport {
+/// Read the targets, solve, and keep the per-iteration ARAP energies for
+/// `mw_morpher_arap_energies`: the deformed positions and the report.
+///
+/// # Safety
+/// `targets` NULL (only with length 0) or `targets_len` doubles.
+unsafe fn solve_checked(
+    m: &mut MwMorpher,
+    targets: *const f64,
+    targets_len: usize,
+) -> Result<(Vec<[f64; 3]>, MwMorphReport), Error> {
+    // SAFETY: checked by the helper; contract above.
+    let flat = unsafe { arg_slice(targets, targets_len, "targets") }?;
+    let t = targets_of(flat, "targets")?;
+    let o = m.morpher.solve(&t)?;
+    let report = MwMorphReport {
         energy: o.energy,
         arap_energy: o.arap_energy.last().copied().unwrap_or(0.0),
         iterations: o.iterations,
         max_displacement: o.max_displacement,
         solve_s: o.solve_s,
-    }
+    };
+    m.last_arap_energy = o.arap_energy;
+    Ok((o.positions, report))
 }
 
 /// Solve for new handle positions: `targets` holds `targets_len` doubles, x, y, z
@@ -272,10 +287,6 @@ pub unsafe extern "C" fn mw_morpher_solve(
     guard(|| {
         // SAFETY: checked by the helpers; contract above.
         let m = unsafe { super::arg_mut(morpher, "morpher") }?;
-        let t = targets_of(
-            unsafe { arg_slice(targets, targets_len, "targets") }?,
-            "targets",
-        )?;
         let report = unsafe { super::arg_optional_out(report, "report") }?;
         let needed = 3 * m.morpher.vertex_count();
         if out_len < needed {
@@ -284,19 +295,21 @@ pub unsafe extern "C" fn mw_morpher_solve(
                 given: out_len,
             });
         }
-        let o = m.morpher.solve(&t)?;
-        // SAFETY: capacity checked above; contract above.
+        if needed > 0 && out_xyz.is_null() {
+            return Err(Error::NullPointer("buf"));
+        }
+        let (positions, rep) = unsafe { solve_checked(m, targets, targets_len) }?;
+        // SAFETY: non-null and large enough (checked above); contract above.
         unsafe {
             copy_out(
-                o.positions.as_flattened(),
+                positions.as_flattened(),
                 out_xyz,
                 out_len,
                 std::ptr::null_mut(),
             )
         }?;
-        m.last_arap_energy = o.arap_energy.clone();
         if let Some(r) = report {
-            r.put(report_of(&o));
+            r.put(rep);
         }
         Ok(())
     })
@@ -319,16 +332,10 @@ pub unsafe extern "C" fn mw_morpher_solve_mesh(
     guard(|| {
         // SAFETY: checked by the helpers; contract above.
         let m = unsafe { super::arg_mut(morpher, "morpher") }?;
-        let t = targets_of(
-            unsafe { arg_slice(targets, targets_len, "targets") }?,
-            "targets",
-        )?;
         let report = unsafe { super::arg_optional_out(report, "report") }?;
         let out = unsafe { arg_out(out, "out") }?;
-        let o = m.morpher.solve(&t)?;
-        let rep = report_of(&o);
-        m.last_arap_energy = o.arap_energy.clone();
-        give(out, Mesh::new(o.positions, m.faces.clone())?);
+        let (positions, rep) = unsafe { solve_checked(m, targets, targets_len) }?;
+        give(out, Mesh::new(positions, m.faces.clone())?);
         if let Some(r) = report {
             r.put(rep);
         }

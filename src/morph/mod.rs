@@ -337,17 +337,12 @@ impl Morpher {
         // Current positions: original, with the moved handles at their targets
         // (the hard ones stay there; the soft ones are the starting point).
         let mut x = self.p.clone();
-        let mut target_of = vec![[0.0; 3]; 0];
         for (k, &v) in moved.iter().enumerate() {
             x[v as usize] = targets[k];
         }
         let soft = self.settings.soft();
-        if soft > 0.0 {
-            target_of = vec![[0.0; 3]; n];
-            for (k, &v) in moved.iter().enumerate() {
-                target_of[v as usize] = targets[k];
-            }
-        }
+        // Soft handles' targets by vertex (ARAP's right-hand side reads them).
+        let target_of = if soft > 0.0 { x.clone() } else { Vec::new() };
         let nu = self.roles.len();
         let mut arap_energy = Vec::new();
         let mut iterations = 1;
