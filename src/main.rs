@@ -941,9 +941,20 @@ fn grasp_space(a: &GraspArgs) -> morphwatt::Result<()> {
 struct SliceArgs {
     /// Mesh file (welded on load).
     mesh: PathBuf,
-    /// Layer height d (mesh units, > 0, at most the model's height).
-    #[arg(long)]
-    layer_height: f64,
+    /// Uniform layer height d (mesh units, > 0, at most the model's height).
+    #[arg(
+        long,
+        required_unless_present = "adaptive",
+        conflicts_with = "adaptive"
+    )]
+    layer_height: Option<f64>,
+    /// Adaptive layers from the surface slope, DMIN,DMAX thick (mesh units).
+    #[arg(long, value_delimiter = ',', num_args = 2, value_names = ["DMIN", "DMAX"])]
+    adaptive: Option<Vec<f64>>,
+    /// With --adaptive, the cusp-height tolerance (default DMIN: never a worse
+    /// stair step than uniform DMIN layers).
+    #[arg(long, requires = "adaptive")]
+    cusp: Option<f64>,
     /// Print JSON instead of a summary.
     #[arg(long)]
     json: bool,
@@ -978,8 +989,10 @@ fn slice_cmd(a: &SliceArgs) -> morphwatt::Result<()> {
     let t0 = Instant::now();
     let s = slice(
         &m,
-        &SliceSettings {
-            layer_height: a.layer_height,
+        &match (&a.adaptive, a.layer_height) {
+            (Some(r), _) => SliceSettings::adaptive(r[0], r[1], a.cusp.unwrap_or(r[0])),
+            (None, Some(d)) => SliceSettings::uniform(d),
+            (None, None) => unreachable!("clap requires --layer-height or --adaptive"),
         },
     )?;
     let elapsed = t0.elapsed().as_secs_f64();
@@ -1019,6 +1032,7 @@ fn slice_cmd(a: &SliceArgs) -> morphwatt::Result<()> {
             .map(|l| {
                 let mut v = serde_json::json!({
                     "z": l.z,
+                    "thickness": l.thickness,
                     "h_n": l.h_n,
                     "area": l.area,
                     "loops": l.loops.len(),

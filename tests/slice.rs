@@ -10,7 +10,7 @@ use std::f64::consts::PI;
 use std::path::Path;
 
 fn settings(d: f64) -> SliceSettings {
-    SliceSettings { layer_height: d }
+    SliceSettings::uniform(d)
 }
 
 fn subdivided_box() -> Mesh {
@@ -296,5 +296,138 @@ mod masks {
         assert!(mk.save_png(&dir.path().join("no/such/dir.png")).is_err());
         assert!(rasterize(l, 0, [0.0; 2], 1.0, MaskMode::Binary).is_err());
         assert!(rasterize(l, 1 << 20, [0.0; 2], 1.0, MaskMode::Binary).is_err());
+    }
+}
+
+/// A square pyramid: base side 2a at z = 0, apex at height h.
+fn pyramid(a: f64, h: f64) -> Mesh {
+    let p = vec![
+        [-a, -a, 0.0],
+        [a, -a, 0.0],
+        [a, a, 0.0],
+        [-a, a, 0.0],
+        [0.0, 0.0, h],
+    ];
+    let f = vec![
+        [0, 2, 1],
+        [0, 3, 2],
+        [0, 1, 4],
+        [1, 2, 4],
+        [2, 3, 4],
+        [3, 0, 4],
+    ];
+    Mesh::new(p, f).unwrap()
+}
+
+/// Layers are contiguous from zmin to zmax, each cut at its middle.
+fn assert_stacked(s: &morphwatt::slice::Slices) {
+    let mut z = s.zmin;
+    for l in &s.layers {
+        assert!(
+            (l.z - l.thickness / 2.0 - z).abs() < 1e-9,
+            "gap below {}",
+            l.z
+        );
+        z += l.thickness;
+    }
+    assert!(
+        (z - s.zmax).abs() < 1e-9,
+        "layers end at {z}, not {}",
+        s.zmax
+    );
+}
+
+#[test]
+fn adaptive_layers_on_a_pyramid_take_the_cusp_limit_of_its_slope() {
+    // Side faces: n_z = a / sqrt(a^2 + h^2); the cusp limit is c / n_z.
+    let (a, h) = (10.0_f64, 20.0_f64);
+    let nz = a / (a * a + h * h).sqrt();
+    let (dmin, dmax, c) = (0.05, 0.4, 0.1);
+    let expect = c / nz; // 0.2236 mm, inside [dmin, dmax]
+    let s = slice(&pyramid(a, h), &SliceSettings::adaptive(dmin, dmax, c)).unwrap();
+    assert_stacked(&s);
+    // The first layer touches the horizontal base (n_z = 1): the cusp limit
+    // there is c itself.
+    assert!((s.layers[0].thickness - c).abs() < 1e-12);
+    let n = s.layers.len();
+    for l in &s.layers[1..n - 2] {
+        assert!((l.thickness - expect).abs() < 1e-12, "{}", l.thickness);
+    }
+    for l in &s.layers {
+        assert!(l.thickness >= dmin - 1e-12 && l.thickness <= dmax + 1e-12);
+    }
+    // A larger tolerance saturates at d_max; a tiny one at d_min.
+    let s = slice(&pyramid(a, h), &SliceSettings::adaptive(dmin, dmax, 10.0)).unwrap();
+    assert!(s.layers[..s.layers.len() - 2]
+        .iter()
+        .all(|l| (l.thickness - dmax).abs() < 1e-12));
+    let s = slice(&pyramid(a, h), &SliceSettings::adaptive(dmin, dmax, 1e-6)).unwrap();
+    assert!(s.layers[..s.layers.len() - 2]
+        .iter()
+        .all(|l| (l.thickness - dmin).abs() < 1e-12));
+    assert_stacked(&s);
+}
+
+#[test]
+fn adaptive_layers_bound_the_cusp_of_every_facet_they_cross() {
+    // A sphere: n_z = z / R, so layers are thick at the equator and thin at
+    // the poles; every facet a layer crosses keeps d |n_z| <= c unless the
+    // layer is already d_min.
+    let r = 10.0;
+    let m = generate::uv_sphere(r, 64, 128);
+    let (dmin, dmax, c) = (0.05, 0.5, 0.05);
+    let s = slice(&m, &SliceSettings::adaptive(dmin, dmax, c)).unwrap();
+    assert_stacked(&s);
+    let p = m.positions();
+    for l in &s.layers {
+        let (lo, hi) = (l.z - l.thickness / 2.0, l.z + l.thickness / 2.0);
+        if l.thickness <= dmin + 1e-12 || hi >= s.zmax - 1e-9 {
+            continue;
+        }
+        for f in m.faces() {
+            let [a, b, cc] = f.map(|i| p[i as usize]);
+            let (zl, zh) = (a[2].min(b[2]).min(cc[2]), a[2].max(b[2]).max(cc[2]));
+            if zh < lo || zl > hi {
+                continue;
+            }
+            let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+            let v = [cc[0] - a[0], cc[1] - a[1], cc[2] - a[2]];
+            let n = [
+                u[1] * v[2] - u[2] * v[1],
+                u[2] * v[0] - u[0] * v[2],
+                u[0] * v[1] - u[1] * v[0],
+            ];
+            let nz = n[2].abs() / (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+            assert!(l.thickness * nz <= c * (1.0 + 1e-9), "layer at {}", l.z);
+        }
+    }
+    let equator = s
+        .layers
+        .iter()
+        .min_by(|x, y| x.z.abs().total_cmp(&y.z.abs()))
+        .unwrap();
+    assert!((equator.thickness - dmax).abs() < 1e-12);
+    assert!(s.layers[1].thickness < 1.05 * dmin);
+    // Fewer layers than uniform d_min, more than uniform d_max.
+    assert!(s.layers.len() < (2.0 * r / dmin) as usize);
+    assert!(s.layers.len() > (2.0 * r / dmax) as usize);
+    // The sections are still exact sphere sections at each layer's plane.
+    let vol: f64 = s.layers.iter().map(|l| l.area * l.thickness).sum();
+    let exact = m.measures().volume;
+    assert!((vol - exact).abs() / exact < 2e-3, "{vol} vs {exact}");
+}
+
+#[test]
+fn bad_adaptive_settings_are_refused() {
+    let m = pyramid(1.0, 2.0);
+    for (lo, hi, c, what) in [
+        (0.2, 0.1, 0.1, "below the minimum"),
+        (0.0, 0.1, 0.1, "minimum layer height"),
+        (0.1, f64::NAN, 0.1, "maximum layer height"),
+        (0.1, 0.2, -1.0, "cusp tolerance"),
+        (3.0, 4.0, 0.1, "larger than the model"),
+    ] {
+        let e = slice(&m, &SliceSettings::adaptive(lo, hi, c)).unwrap_err();
+        assert!(e.to_string().contains(what), "{e}");
     }
 }

@@ -3,16 +3,27 @@
 //! signed section area (Eq 31).
 //!
 //! - [`section`]: the planar sections, linked by the mesh's edges.
+//! - [`adaptive`]: layer thicknesses from the surface slope.
 //! - [`mask`]: Layer Customised Masks (binary or exact area coverage, PNG).
 //!
-//! Layers are uniform: layer `k` spans `[zmin + k d, zmin + (k + 1) d]` and is cut
+//! Uniform layers: layer `k` spans `[zmin + k d, zmin + (k + 1) d]` and is cut
 //! at its mid-height `z_k = zmin + (k + 1/2) d` (as slicers do), for
-//! `k = 0 .. ceil(H / d)` where `H = zmax - zmin`. Loops are oriented by
+//! `k = 0 .. ceil(H / d)` where `H = zmax - zmin`.
+//!
+//! Adaptive layers ([`Heights::Adaptive`]) follow the surface slope: a layer of
+//! thickness `d` over a facet whose unit normal has vertical component `n_z`
+//! leaves a stair-step (cusp) of height `d |n_z|` (Dolenc and Makela 1994), so
+//! each layer takes the largest `d` in `[d_min, d_max]` with `d |n_z| <= c` for
+//! every facet crossing its slab, for a cusp tolerance `c`. Flat regions get
+//! thin layers and vertical walls thick ones. The last layer ends at `zmax`.
+//!
+//! Loops are oriented by
 //! nesting: a loop inside an even number of other loops is an outer boundary,
 //! counter-clockwise seen from +z (positive area); inside an odd number, a
 //! hole, clockwise. The layer's area is the sum of its loops' signed areas
 //! (Eq 31), so holes subtract. Lengths in the mesh's units (mm).
 
+pub mod adaptive;
 pub mod mask;
 pub mod section;
 
@@ -22,11 +33,44 @@ use crate::{Error, Result};
 /// Most layers one slicing makes.
 pub const MAX_LAYERS: usize = 1_000_000;
 
+/// How layer heights are chosen.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Heights {
+    /// Every layer `d` thick (mm, > 0 and at most the model's height).
+    Uniform(f64),
+    /// Thickness from the surface slope (see the module documentation).
+    Adaptive {
+        /// Thinnest layer d_min (mm, > 0).
+        min: f64,
+        /// Thickest layer d_max (mm, >= d_min).
+        max: f64,
+        /// Cusp-height tolerance c (mm, > 0): the largest stair-step height
+        /// allowed on any facet.
+        cusp: f64,
+    },
+}
+
 /// Settings of [`slice`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SliceSettings {
-    /// Layer height d (mesh units, > 0 and at most the model's height).
-    pub layer_height: f64,
+    /// Layer heights.
+    pub heights: Heights,
+}
+
+impl SliceSettings {
+    /// Uniform layers `d` thick (mm).
+    pub fn uniform(d: f64) -> Self {
+        Self {
+            heights: Heights::Uniform(d),
+        }
+    }
+
+    /// Adaptive layers within `[min, max]` (mm) for a cusp tolerance `cusp` (mm).
+    pub fn adaptive(min: f64, max: f64, cusp: f64) -> Self {
+        Self {
+            heights: Heights::Adaptive { min, max, cusp },
+        }
+    }
 }
 
 /// A closed, oriented polygon of a layer.
@@ -44,8 +88,10 @@ pub struct Loop {
 /// One layer.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Layer {
-    /// Height of the cutting plane (mid-layer).
+    /// Height of the cutting plane (mid-layer, mm).
     pub z: f64,
+    /// Layer thickness (mm): the layer spans `z -+ thickness / 2`.
+    pub thickness: f64,
     /// Normalised height `(z - zmin) / (zmax - zmin)` (Eq 30), in [0, 1].
     pub h_n: f64,
     /// Closed loops, oriented by nesting.
@@ -65,7 +111,8 @@ pub struct Slices {
     pub zmin: f64,
     /// Highest z of the mesh.
     pub zmax: f64,
-    /// The layer height used.
+    /// The uniform layer height, or the thickest adaptive layer (mm); each
+    /// layer's own is [`Layer::thickness`].
     pub layer_height: f64,
 }
 
@@ -153,19 +200,40 @@ fn orient(chains: Vec<Vec<[f64; 2]>>) -> Vec<Loop> {
         .collect()
 }
 
-/// Slice `mesh` into uniform layers (see the module documentation).
+/// Slice `mesh` into layers (see the module documentation).
 ///
 /// # Errors
-/// [`Error::InvalidArgument`] for a layer height that is not positive and
-/// finite or is larger than the model, for a flat model (zero height) or an
-/// empty mesh, and for more than [`MAX_LAYERS`] layers.
+/// [`Error::InvalidArgument`] for a layer height (or d_min, d_max, cusp) that is
+/// not positive and finite, d_max < d_min, a layer height (or d_min) larger than
+/// the model, a flat model (zero height) or an empty mesh, and for more than
+/// [`MAX_LAYERS`] layers.
 pub fn slice(mesh: &Mesh, settings: &SliceSettings) -> Result<Slices> {
-    let d = settings.layer_height;
-    if !(d.is_finite() && d > 0.0) {
-        return Err(Error::InvalidArgument(format!(
-            "layer height {d} must be positive and finite"
-        )));
-    }
+    let positive = |name: &str, v: f64| {
+        if v.is_finite() && v > 0.0 {
+            Ok(())
+        } else {
+            Err(Error::InvalidArgument(format!(
+                "{name} {v} must be positive and finite"
+            )))
+        }
+    };
+    let (d, dmin) = match settings.heights {
+        Heights::Uniform(d) => {
+            positive("layer height", d)?;
+            (d, d)
+        }
+        Heights::Adaptive { min, max, cusp } => {
+            positive("minimum layer height", min)?;
+            positive("maximum layer height", max)?;
+            positive("cusp tolerance", cusp)?;
+            if max < min {
+                return Err(Error::InvalidArgument(format!(
+                    "maximum layer height {max} is below the minimum {min}"
+                )));
+            }
+            (max, min)
+        }
+    };
     let p = mesh.positions();
     if mesh.face_count() == 0 {
         return Err(Error::InvalidArgument(
@@ -183,29 +251,35 @@ pub fn slice(mesh: &Mesh, settings: &SliceSettings) -> Result<Slices> {
             "the model is flat (all vertices at z = {zmin}): there is nothing to slice"
         )));
     }
-    if d > height {
+    if dmin > height {
         return Err(Error::InvalidArgument(format!(
-            "layer height {d} is larger than the model's height {height}"
+            "layer height {dmin} is larger than the model's height {height}"
         )));
     }
-    let n = (height / d).ceil();
+    let n = (height / dmin).ceil();
     if n > MAX_LAYERS as f64 {
         return Err(Error::InvalidArgument(format!(
-            "layer height {d} gives {n} layers for a model {height} high; the limit is {MAX_LAYERS}"
+            "layer height {dmin} gives {n} layers for a model {height} high; the limit is {MAX_LAYERS}"
         )));
     }
-    let n = n as usize;
-    let heights: Vec<f64> = (0..n).map(|k| zmin + (k as f64 + 0.5) * d).collect();
+    // (bottom, thickness) of every layer.
+    let slabs: Vec<(f64, f64)> = match settings.heights {
+        Heights::Uniform(d) => (0..n as usize).map(|k| (zmin + k as f64 * d, d)).collect(),
+        Heights::Adaptive { min, max, cusp } => adaptive::slabs(mesh, zmin, zmax, min, max, cusp),
+    };
+    let heights: Vec<f64> = slabs.iter().map(|&(b, t)| b + 0.5 * t).collect();
     let chains = section::section_chains(mesh, &heights);
-    let layers = heights
+    let layers = slabs
         .iter()
+        .zip(&heights)
         .zip(chains)
-        .map(|(&z, cs)| {
+        .map(|((&(_, thickness), &z), cs)| {
             let (closed, open): (Vec<_>, Vec<_>) = cs.into_iter().partition(|c| c.closed);
             let loops = orient(closed.into_iter().map(|c| c.points).collect());
             let area = loops.iter().map(|l| l.area).sum();
             Layer {
                 z,
+                thickness,
                 h_n: ((z - zmin) / height).clamp(0.0, 1.0),
                 loops,
                 open: open.into_iter().map(|c| c.points).collect(),
