@@ -39,7 +39,7 @@ pub(crate) fn slabs(
                 u[0] * v[1] - u[1] * v[0],
             ];
             let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
-            if !(len > 0.0) {
+            if len.is_nan() || len <= 0.0 {
                 return None;
             }
             let nz = (n[2] / len).abs();
