@@ -91,6 +91,25 @@
 // `mw_poser_pose` limits: angles outside a joint's limits are an error.
 #define MW_LIMITS_ERROR 1
 
+// `MwSliceSettings.heights`: every layer `layer_height` thick.
+#define MW_HEIGHTS_UNIFORM 0
+
+// `MwSliceSettings.heights`: thickness from the surface slope within
+// `[min_height, max_height]` for the cusp tolerance `cusp`.
+#define MW_HEIGHTS_ADAPTIVE 1
+
+// `mw_slices_mask` frame: the model's XY box, the same for every layer.
+#define MW_MASK_FRAME_MODEL 0
+
+// `mw_slices_mask` frame: the layer's own XY box.
+#define MW_MASK_FRAME_LAYER 1
+
+// `mw_slices_mask` mode: each pixel's covered area fraction in [0, 1].
+#define MW_MASK_COVERAGE 0
+
+// `mw_slices_mask` mode: 1 where the pixel centre is inside, else 0.
+#define MW_MASK_BINARY 1
+
 // Result code of every fallible morphwatt call. `MW_OK` is 0; every other
 // value is an error whose message `mw_last_error()` returns. The numbers are
 // fixed forever: new codes get new numbers, retired ones stay reserved.
@@ -186,6 +205,10 @@ typedef struct MwPoser MwPoser;
 
 // A hand rig (opaque). Made by `mw_rig_load`, freed by `mw_rig_free`.
 typedef struct MwRig MwRig;
+
+// A sliced mesh (opaque). Made by `mw_slice`, freed by `mw_slices_free`.
+// Immutable: may be read from several threads at once.
+typedef struct MwSlices MwSlices;
 
 // One joint in DH parameters (lengths in the caller's units, angles in
 // radians).
@@ -400,6 +423,77 @@ typedef struct MwFit {
   // Farthest distance of a point outside the hull's faces (0 if none).
   double max_outside;
 } MwFit;
+
+// How `mw_slice` chooses layers. All lengths in mesh units (mm).
+typedef struct MwSliceSettings {
+  // `MW_HEIGHTS_UNIFORM` or `MW_HEIGHTS_ADAPTIVE`.
+  uint32_t heights;
+  // Uniform layer height d (> 0, at most the model's height).
+  double layer_height;
+  // Adaptive: thinnest layer d_min (> 0).
+  double min_height;
+  // Adaptive: thickest layer d_max (>= d_min).
+  double max_height;
+  // Adaptive: cusp-height tolerance c (> 0); d_min is a good default.
+  double cusp;
+} MwSliceSettings;
+
+// Totals of an `MwSlices`.
+typedef struct MwSlicesSummary {
+  // Number of layers.
+  size_t layers;
+  // Closed loops over all layers.
+  size_t loops;
+  // Chains that did not close (0 for a closed manifold mesh).
+  size_t open_chains;
+  // Lowest z of the mesh (mm).
+  double zmin;
+  // Highest z of the mesh (mm).
+  double zmax;
+  // The model's XY box, min corner (mm): the frame of model-frame masks.
+  double xy_min[2];
+  // The model's XY box, max corner (mm).
+  double xy_max[2];
+} MwSlicesSummary;
+
+// One layer of an `MwSlices`.
+typedef struct MwLayerInfo {
+  // Height of the cutting plane, mid-layer (mm).
+  double z;
+  // Layer thickness (mm).
+  double thickness;
+  // Normalised height (z - zmin) / (zmax - zmin), Eq 30.
+  double h_n;
+  // Section area: the sum of the loops' signed areas, Eq 31 (mm^2).
+  double area;
+  // Closed loops.
+  size_t loops;
+  // Of which holes (clockwise).
+  size_t holes;
+  // Open chains in this layer.
+  size_t open_chains;
+  // Points over all loops.
+  size_t points;
+} MwLayerInfo;
+
+// One loop of a layer.
+typedef struct MwLoopInfo {
+  // Vertices (the first is not repeated).
+  size_t points;
+  // Signed area (mm^2): positive counter-clockwise outer, negative hole.
+  double area;
+  // Number of other loops of the layer that contain it.
+  size_t depth;
+} MwLoopInfo;
+
+// Where a mask lies: pixel (i, j) (row i from the top, column j) covers
+// x in [x0 + j p, x0 + (j+1) p], y in [y1 - (i+1) p, y1 - i p], y1 = y0 + n p.
+typedef struct MwMaskFrame {
+  // Lower-left corner (x0, y0) of the square frame (mm).
+  double origin[2];
+  // Pixel side p (mm).
+  double pixel;
+} MwMaskFrame;
 
 #ifdef __cplusplus
 extern "C" {
@@ -790,6 +884,65 @@ MW_MUST_USE MwStatus mw_grasp_space_fit(const struct MwGraspSpace *space, const 
 // # Safety
 // `space` NULL or a live grasp space, freed once.
 void mw_grasp_space_free(struct MwGraspSpace *space);
+
+// Slice `mesh` into layers; `*out` receives a new handle.
+//
+// Errors: `MW_ERR_NULL_POINTER`; `MW_ERR_INVALID_ARGUMENT` for an unknown
+// `heights`, a layer height that is not positive and finite or exceeds the
+// model, d_max < d_min, a flat or empty model, or more than a million layers.
+//
+// # Safety
+// `mesh` a live handle, `settings` readable, `out` writable.
+MW_MUST_USE MwStatus mw_slice(const struct MwMesh *mesh, const struct MwSliceSettings *settings, struct MwSlices **out);
+
+// Totals of `slices`.
+//
+// # Safety
+// `slices` a live handle, `out` writable.
+MW_MUST_USE MwStatus mw_slices_summary(const struct MwSlices *slices, struct MwSlicesSummary *out);
+
+// Layer `index` (0 at the bottom) of `slices`.
+//
+// Errors: `MW_ERR_INVALID_ARGUMENT` for an index past the last layer.
+//
+// # Safety
+// `slices` a live handle, `out` writable.
+MW_MUST_USE MwStatus mw_slices_layer(const struct MwSlices *slices, size_t index, struct MwLayerInfo *out);
+
+// Loop `index` of layer `layer`: its info into `*info` (may be NULL) and its
+// points as x0, y0, x1, y1, ... into `xy` (capacity `len` doubles; 2 per
+// point). Outer loops run counter-clockwise seen from +z, holes clockwise.
+//
+// Errors: `MW_ERR_INVALID_ARGUMENT` (no such layer or loop),
+// `MW_ERR_BUFFER_TOO_SMALL` (`*needed`, when not NULL, gets the doubles
+// needed; call with `xy` NULL and `len` 0 to ask).
+//
+// # Safety
+// `slices` a live handle; `xy` writable for `len` doubles; `needed`, `info`
+// NULL or writable.
+MW_MUST_USE MwStatus mw_slices_loop(const struct MwSlices *slices, size_t layer, size_t index, struct MwLoopInfo *info, double *xy, size_t len, size_t *needed);
+
+// The `n` x `n` Layer Customised Mask of layer `layer` into `pixels`
+// (capacity `len` floats, row-major, row 0 at the top), and where it lies
+// into `*frame_out` (may be NULL). `frame` is `MW_MASK_FRAME_MODEL` (the
+// model's XY box, the same for every layer) or `MW_MASK_FRAME_LAYER`; the
+// frame is the square centred on that box with the box's longer side. `mode`
+// is `MW_MASK_COVERAGE` (exact area fraction; the pixels times the pixel area
+// sum to the layer's area up to rounding) or `MW_MASK_BINARY`.
+//
+// Errors: `MW_ERR_INVALID_ARGUMENT` (no such layer, `n` is 0 or above 16384,
+// unknown frame or mode), `MW_ERR_BUFFER_TOO_SMALL` (`*needed` = n * n).
+//
+// # Safety
+// `slices` a live handle; `pixels` writable for `len` floats; `needed`,
+// `frame_out` NULL or writable.
+MW_MUST_USE MwStatus mw_slices_mask(const struct MwSlices *slices, size_t layer, size_t n, uint32_t frame, uint32_t mode, float *pixels, size_t len, size_t *needed, struct MwMaskFrame *frame_out);
+
+// Free a handle from `mw_slice`. NULL is ignored.
+//
+// # Safety
+// `slices` NULL or a handle not yet freed.
+void mw_slices_free(struct MwSlices *slices);
 
 #ifdef __cplusplus
 }  // extern "C"

@@ -222,6 +222,29 @@ pub unsafe extern "C" fn mw_mesh_face_count(mesh: *const MwMesh, out: *mut usize
     })
 }
 
+/// Fail with `BufferTooSmall` (and `*needed = need`) when `len < need`, before
+/// computing an output that would not fit.
+///
+/// # Safety
+/// `needed` NULL or writable.
+pub(crate) unsafe fn require_room(
+    needed: *mut usize,
+    need: usize,
+    len: usize,
+) -> Result<(), Error> {
+    if len < need {
+        // SAFETY: contract above.
+        if let Some(n) = unsafe { super::arg_optional_out(needed, "needed") }? {
+            n.put(need);
+        }
+        return Err(Error::BufferTooSmall {
+            needed: need,
+            given: len,
+        });
+    }
+    Ok(())
+}
+
 /// Copy `src` into the caller's `buf` of capacity `len`, reporting the size.
 ///
 /// # Safety

@@ -19,6 +19,7 @@ mod mesh;
 mod morph;
 mod mvee;
 mod rig;
+mod slice;
 mod status;
 
 pub use kinematics::*;
@@ -26,6 +27,7 @@ pub use mesh::*;
 pub use morph::*;
 pub use mvee::*;
 pub use rig::*;
+pub use slice::*;
 pub use status::MwStatus;
 
 use crate::error::Error;

@@ -128,42 +128,67 @@ pub fn rasterize(
     })
 }
 
+/// XY bounding box `(min, max)` of some loop points; the unit box when there
+/// are none (an empty layer).
+fn bbox<'a>(pts: impl Iterator<Item = &'a [f64; 2]>) -> ([f64; 2], [f64; 2]) {
+    let (lo, hi) = pts.fold(
+        ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]),
+        |(lo, hi), q| {
+            (
+                [lo[0].min(q[0]), lo[1].min(q[1])],
+                [hi[0].max(q[0]), hi[1].max(q[1])],
+            )
+        },
+    );
+    if lo[0].is_finite() {
+        (lo, hi)
+    } else {
+        ([0.0; 2], [1.0; 2])
+    }
+}
+
+/// The model's XY box: over every loop of every layer (mesh units).
+pub fn model_box(slices: &Slices) -> ([f64; 2], [f64; 2]) {
+    bbox(
+        slices
+            .layers
+            .iter()
+            .flat_map(|l| l.loops.iter().flat_map(|p| p.points.iter())),
+    )
+}
+
+/// A layer's own XY box (mesh units).
+pub fn layer_box(layer: &Layer) -> ([f64; 2], [f64; 2]) {
+    bbox(layer.loops.iter().flat_map(|p| p.points.iter()))
+}
+
+/// Mask of `layer` over the square frame centred on the box `(min, max)`,
+/// whose side is the box's longer side.
+pub fn rasterize_in(
+    layer: &Layer,
+    n: usize,
+    bounds: ([f64; 2], [f64; 2]),
+    mode: MaskMode,
+) -> Result<Mask> {
+    check_n(n)?;
+    let (origin, pixel) = square_frame(bounds.0, bounds.1, n);
+    rasterize(layer, n, origin, pixel, mode)
+}
+
 /// Masks of every layer in one frame (`MaskFrame::Model`) or each in its own.
 pub fn masks(slices: &Slices, n: usize, frame: MaskFrame, mode: MaskMode) -> Result<Vec<Mask>> {
     use rayon::prelude::*;
     check_n(n)?;
-    let bbox = |ls: &mut dyn Iterator<Item = &[f64; 2]>| {
-        ls.fold(
-            ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]),
-            |(lo, hi), q| {
-                (
-                    [lo[0].min(q[0]), lo[1].min(q[1])],
-                    [hi[0].max(q[0]), hi[1].max(q[1])],
-                )
-            },
-        )
-    };
-    let all = bbox(
-        &mut slices
-            .layers
-            .iter()
-            .flat_map(|l| l.loops.iter().flat_map(|p| p.points.iter())),
-    );
+    let all = model_box(slices);
     slices
         .layers
         .par_iter()
         .map(|l| {
-            let (lo, hi) = match frame {
+            let bounds = match frame {
                 MaskFrame::Model => all,
-                MaskFrame::Layer => bbox(&mut l.loops.iter().flat_map(|p| p.points.iter())),
+                MaskFrame::Layer => layer_box(l),
             };
-            let (lo, hi) = if lo[0].is_finite() {
-                (lo, hi)
-            } else {
-                ([0.0; 2], [1.0; 2])
-            };
-            let (origin, pixel) = square_frame(lo, hi, n);
-            rasterize(l, n, origin, pixel, mode)
+            rasterize_in(l, n, bounds, mode)
         })
         .collect()
 }

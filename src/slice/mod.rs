@@ -4,6 +4,8 @@
 //!
 //! - [`section`]: the planar sections, linked by the mesh's edges.
 //! - [`adaptive`]: layer thicknesses from the surface slope.
+//! - [`deviation`]: per-layer geometric error between two meshes (Eq 4).
+//! - [`features`]: multi-scale 3 x 3 convolution features of a mask (Fig 9).
 //! - [`mask`]: Layer Customised Masks (binary or exact area coverage, PNG).
 //!
 //! Uniform layers: layer `k` spans `[zmin + k d, zmin + (k + 1) d]` and is cut
@@ -24,6 +26,8 @@
 //! (Eq 31), so holes subtract. Lengths in the mesh's units (mm).
 
 pub mod adaptive;
+pub mod deviation;
+pub mod features;
 pub mod mask;
 pub mod section;
 

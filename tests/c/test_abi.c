@@ -2268,6 +2268,220 @@ done:
     mw_rig_free(rig);
 }
 
+/* ------------------------------------------------------------------------ */
+/* Slices and masks.                                                         */
+
+static void test_slices(const char *data_dir)
+{
+    MwMesh *cube = MAKE_MESH(CUBE_XYZ, 24, CUBE_TRI, 36, 0), *torus;
+    MwSliceSettings st = {MW_HEIGHTS_UNIFORM, 0.25, 0, 0, 0};
+    MwSlices *s = NULL, *untouched = (MwSlices *)(void *)&g_sentinel_storage;
+    MwSlicesSummary sum;
+    MwLayerInfo li;
+    MwLoopInfo lo;
+    MwMaskFrame fr;
+    double xy[64], total, band;
+    float *px;
+    size_t needed, k, i;
+    char path[4096];
+
+    if (cube == NULL)
+        return;
+    /* Four layers of the unit cube, each a unit square cut at mid-layer. */
+    if (EXPECT_OK(mw_slice(cube, &st, &s))) {
+        if (EXPECT_OK(mw_slices_summary(s, &sum))) {
+            CHECK_SIZE(sum.layers, 4);
+            CHECK_SIZE(sum.loops, 4);
+            CHECK_SIZE(sum.open_chains, 0);
+            CHECK_NEAR(sum.zmin, 0.0, 0);
+            CHECK_NEAR(sum.zmax, 1.0, 0);
+            CHECK_NEAR(sum.xy_min[0], 0.0, 0);
+            CHECK_NEAR(sum.xy_max[1], 1.0, 0);
+        }
+        for (k = 0; k < 4; ++k) {
+            if (!EXPECT_OK(mw_slices_layer(s, k, &li)))
+                continue;
+            CHECK_NEAR(li.z, 0.125 + 0.25 * (double)k, 1e-15);
+            CHECK_NEAR(li.thickness, 0.25, 0);
+            CHECK_NEAR(li.h_n, li.z, 1e-15);
+            CHECK_NEAR(li.area, 1.0, 1e-12);
+            CHECK_SIZE(li.loops, 1);
+            CHECK_SIZE(li.holes, 0);
+            /* Ask for the size, then copy. */
+            needed = SENTINEL_SIZE;
+            EXPECT_ERR(mw_slices_loop(s, k, 0, NULL, NULL, 0, &needed), MW_ERR_BUFFER_TOO_SMALL, "");
+            CHECK_SIZE(needed, 2 * li.points);
+            if (EXPECT_OK(mw_slices_loop(s, k, 0, &lo, xy, 64, &needed))) {
+                CHECK_SIZE(lo.points, li.points);
+                CHECK_NEAR(lo.area, 1.0, 1e-12);
+                CHECK_SIZE(lo.depth, 0);
+                /* Every point on the square's boundary, and the shoelace area +1. */
+                total = 0;
+                for (i = 0; i < lo.points; ++i) {
+                    const double *a = xy + 2 * i, *b = xy + 2 * ((i + 1) % lo.points);
+                    const double x = a[0], y = a[1];
+                    CHECK(fmin(fmin(fabs(x), fabs(x - 1)), fmin(fabs(y), fabs(y - 1))) < 1e-15);
+                    total += a[0] * b[1] - a[1] * b[0];
+                }
+                CHECK_NEAR(0.5 * total, 1.0, 1e-12);
+            }
+        }
+        EXPECT_ERR(mw_slices_layer(s, 4, &li), MW_ERR_INVALID_ARGUMENT, "layer 4");
+        EXPECT_ERR(mw_slices_loop(s, 0, 1, &lo, xy, 64, NULL), MW_ERR_INVALID_ARGUMENT, "loop 1");
+        /* A 16 x 16 coverage mask of the square over its own box is all ones. */
+        px = malloc(16 * 16 * sizeof *px);
+        if (CHECK(px != NULL)) {
+            needed = 0;
+            EXPECT_ERR(mw_slices_mask(s, 0, 16, MW_MASK_FRAME_MODEL, MW_MASK_COVERAGE, px, 255, &needed, NULL),
+                       MW_ERR_BUFFER_TOO_SMALL, "");
+            CHECK_SIZE(needed, 256);
+            if (EXPECT_OK(mw_slices_mask(s, 0, 16, MW_MASK_FRAME_MODEL, MW_MASK_COVERAGE, px, 256, &needed, &fr))) {
+                CHECK_NEAR(fr.origin[0], 0.0, 1e-15);
+                CHECK_NEAR(fr.pixel, 1.0 / 16.0, 1e-15);
+                for (i = 0; i < 256; ++i)
+                    CHECK_NEAR(px[i], 1.0, 1e-6);
+            }
+            EXPECT_ERR(mw_slices_mask(s, 0, 0, MW_MASK_FRAME_MODEL, MW_MASK_BINARY, px, 256, NULL, NULL),
+                       MW_ERR_INVALID_ARGUMENT, "resolution 0");
+            EXPECT_ERR(mw_slices_mask(s, 0, 1u << 20, MW_MASK_FRAME_MODEL, MW_MASK_BINARY, px, 256, NULL, NULL),
+                       MW_ERR_INVALID_ARGUMENT, "16384");
+            EXPECT_ERR(mw_slices_mask(s, 0, 16, 7, MW_MASK_BINARY, px, 256, NULL, NULL), MW_ERR_INVALID_ARGUMENT,
+                       "frame 7");
+            EXPECT_ERR(mw_slices_mask(s, 0, 16, MW_MASK_FRAME_LAYER, 9, px, 256, NULL, NULL),
+                       MW_ERR_INVALID_ARGUMENT, "mode 9");
+            EXPECT_ERR(mw_slices_mask(s, 0, 16, MW_MASK_FRAME_LAYER, MW_MASK_BINARY, NULL, 256, NULL, NULL),
+                       MW_ERR_NULL_POINTER, "");
+            free(px);
+        }
+        mw_slices_free(s);
+    }
+    /* Adaptive: vertical walls allow d_max; the top and bottom faces (n_z = 1)
+       limit their layers to the cusp tolerance. */
+    st.heights = MW_HEIGHTS_ADAPTIVE;
+    st.min_height = 0.05;
+    st.max_height = 0.3;
+    st.cusp = 0.1;
+    if (EXPECT_OK(mw_slice(cube, &st, &s))) {
+        total = 0;
+        if (EXPECT_OK(mw_slices_summary(s, &sum)))
+            for (k = 0; k < sum.layers; ++k)
+                if (EXPECT_OK(mw_slices_layer(s, k, &li))) {
+                    CHECK(li.thickness >= 0.05 - 1e-12 && li.thickness <= 0.3 + 1e-12);
+                    total += li.thickness;
+                }
+        CHECK_NEAR(total, 1.0, 1e-12);
+        if (EXPECT_OK(mw_slices_layer(s, 0, &li)))
+            CHECK_NEAR(li.thickness, 0.1, 1e-15);
+        if (EXPECT_OK(mw_slices_layer(s, 1, &li)))
+            CHECK_NEAR(li.thickness, 0.3, 1e-15);
+        mw_slices_free(s);
+    }
+    /* Bad settings leave *out alone. */
+    s = untouched;
+    st.max_height = 0.01;
+    EXPECT_ERR(mw_slice(cube, &st, &s), MW_ERR_INVALID_ARGUMENT, "below the minimum");
+    st.heights = 5;
+    EXPECT_ERR(mw_slice(cube, &st, &s), MW_ERR_INVALID_ARGUMENT, "heights 5");
+    st.heights = MW_HEIGHTS_UNIFORM;
+    st.layer_height = 0;
+    EXPECT_ERR(mw_slice(cube, &st, &s), MW_ERR_INVALID_ARGUMENT, "layer height 0");
+    st.layer_height = NAN;
+    EXPECT_ERR(mw_slice(cube, &st, &s), MW_ERR_INVALID_ARGUMENT, "positive and finite");
+    st.layer_height = 2.0;
+    EXPECT_ERR(mw_slice(cube, &st, &s), MW_ERR_INVALID_ARGUMENT, "larger than the model");
+    CHECK(s == untouched);
+    st.layer_height = 0.25;
+    EXPECT_ERR(mw_slice(NULL, &st, &s), MW_ERR_NULL_POINTER, "mesh");
+    EXPECT_ERR(mw_slice(cube, NULL, &s), MW_ERR_NULL_POINTER, "settings");
+    EXPECT_ERR(mw_slice(cube, &st, NULL), MW_ERR_NULL_POINTER, "out");
+    EXPECT_ERR(mw_slices_summary(NULL, &sum), MW_ERR_NULL_POINTER, "slices");
+    EXPECT_ERR(mw_slices_layer(NULL, 0, &li), MW_ERR_NULL_POINTER, "slices");
+    mw_slices_free(NULL);
+    mw_mesh_free(cube);
+
+    /* The torus: the layer through the middle has an outer loop and a clockwise
+       hole; its coverage mask sums to its area within one pixel band of the
+       boundary (the pixels the boundary crosses). */
+    join(path, sizeof path, data_dir, "torus.obj");
+    torus = LOAD(path, 0);
+    if (torus == NULL)
+        return;
+    {
+        /* The file's torus has its axis along y: turn it 90 degrees about x,
+           (x, y, z) -> (x, -z, y), so the axis is z and layers have a hole. */
+        size_t nxyz = 0, ntri = 0;
+        double *v = copy_vertices(torus, &nxyz);
+        uint32_t *t = copy_faces(torus, &ntri);
+        mw_mesh_free(torus);
+        torus = NULL;
+        if (v != NULL && t != NULL) {
+            for (i = 0; i < nxyz; i += 3) {
+                const double y = v[i + 1];
+                v[i + 1] = -v[i + 2];
+                v[i + 2] = y;
+            }
+            torus = MAKE_MESH(v, nxyz, t, ntri, 0);
+        }
+        free(v);
+        free(t);
+        if (torus == NULL)
+            return;
+    }
+    st.layer_height = 0.1;
+    if (EXPECT_OK(mw_slice(torus, &st, &s)) && EXPECT_OK(mw_slices_summary(s, &sum))) {
+        size_t mid = sum.layers / 2;
+        if (EXPECT_OK(mw_slices_layer(s, mid, &li))) {
+            double areas = 0, perimeter = 0;
+            CHECK_SIZE(li.loops, 2);
+            CHECK_SIZE(li.holes, 1);
+            for (i = 0; i < li.loops; ++i) {
+                double *pts;
+                size_t j;
+                needed = 0;
+                EXPECT_ERR(mw_slices_loop(s, mid, i, &lo, NULL, 0, &needed), MW_ERR_BUFFER_TOO_SMALL, "");
+                pts = malloc(needed * sizeof *pts);
+                if (!CHECK(pts != NULL) || !EXPECT_OK(mw_slices_loop(s, mid, i, &lo, pts, needed, NULL))) {
+                    free(pts);
+                    continue;
+                }
+                CHECK((lo.depth == 1) == (lo.area < 0));
+                areas += lo.area;
+                for (j = 0; j < lo.points; ++j) {
+                    const double *a = pts + 2 * j, *b = pts + 2 * ((j + 1) % lo.points);
+                    perimeter += hypot(b[0] - a[0], b[1] - a[1]);
+                }
+                free(pts);
+            }
+            CHECK_REL(areas, li.area, 1e-12);
+            px = malloc(64 * 64 * sizeof *px);
+            if (CHECK(px != NULL) &&
+                EXPECT_OK(mw_slices_mask(s, mid, 64, MW_MASK_FRAME_LAYER, MW_MASK_COVERAGE, px, 4096, NULL, &fr))) {
+                total = 0;
+                for (i = 0; i < 4096; ++i) {
+                    CHECK(px[i] >= -1e-6f && px[i] <= 1.0f + 1e-6f);
+                    total += px[i];
+                }
+                total *= fr.pixel * fr.pixel;
+                /* float pixels: relative rounding about 1e-7 per pixel. */
+                CHECK_NEAR(total, li.area, 1e-5 * li.area);
+                /* Binary masks err only in pixels the boundary crosses. */
+                band = 2.0 * perimeter * fr.pixel * sqrt(2.0);
+                if (EXPECT_OK(mw_slices_mask(s, mid, 64, MW_MASK_FRAME_LAYER, MW_MASK_BINARY, px, 4096, NULL, &fr))) {
+                    total = 0;
+                    for (i = 0; i < 4096; ++i) {
+                        CHECK(px[i] == 0.0f || px[i] == 1.0f);
+                        total += px[i];
+                    }
+                    CHECK_NEAR(total * fr.pixel * fr.pixel, li.area, band);
+                }
+            }
+            free(px);
+        }
+        mw_slices_free(s);
+    }
+    mw_mesh_free(torus);
+}
+
 int main(int argc, char **argv)
 {
     const char *tmp = getenv("TMPDIR");
@@ -2308,6 +2522,7 @@ int main(int argc, char **argv)
     test_real_meshes(argv[1], dir);
     test_morph(argv[1]);
     test_rig(argv[1]);
+    test_slices(argv[1]);
     test_chain(dir);
     test_mvee();
     test_grasp_space(argv[1]);

@@ -175,3 +175,29 @@ foreach(entry IN LISTS MVEE_INPUTS)
                    -P "${CMAKE_CURRENT_SOURCE_DIR}/mvee_check.cmake")
   set_tests_properties(peer_mvee_${name} PROPERTIES LABELS "cpp;peer" TIMEOUT 600)
 endforeach()
+
+# ---- Slicer cross-check: mw_slice (C ABI) against CGAL's Polygon_mesh_slicer on the same
+# welded surface, every layer: the same number of closed loops, the loops' |area| to 1e-9
+# relative, and morphwatt's signed layer area (Eq 31) against the even-odd area of CGAL's
+# loops (slicer_cgal.cpp).
+#
+#   ctest --test-dir build -R peer_slice_ --output-on-failure
+add_executable(morphwatt_slicer_cgal slicer_cgal.cpp)
+set_target_properties(morphwatt_slicer_cgal PROPERTIES OUTPUT_NAME slicer_cgal)
+target_compile_features(morphwatt_slicer_cgal PRIVATE cxx_std_17)
+target_compile_options(morphwatt_slicer_cgal PRIVATE -O2)
+target_link_libraries(morphwatt_slicer_cgal PRIVATE CGAL::CGAL morphwatt::morphwatt)
+set(SLICE_LAYERS 250)
+set(SLICE_MESHES koala_100k.obj hand_webxr_right.obj hand_smpl_closed.obj armadillo.obj
+    bunny_closed.obj spot.obj torus.obj softfinger_cable.stl softfinger_pneunet_hollow.stl)
+foreach(f IN LISTS SLICE_MESHES)
+  string(REGEX REPLACE "\\.[^.]*$" "" name "${f}")
+  string(REGEX REPLACE "[^A-Za-z0-9]" "_" name "${name}")
+  if(NOT EXISTS "${MORPHWATT_TEST_DATA}/${f}")
+    message(STATUS "tests/cpp: ${f} not in ${MORPHWATT_TEST_DATA}; peer_slice_${name} is not added")
+    continue()
+  endif()
+  add_test(NAME peer_slice_${name}
+           COMMAND morphwatt_slicer_cgal "${MORPHWATT_TEST_DATA}/${f}" ${SLICE_LAYERS} --rel 1e-9)
+  set_tests_properties(peer_slice_${name} PROPERTIES LABELS "cpp;peer" TIMEOUT 600)
+endforeach()

@@ -1,0 +1,353 @@
+//! `MwSlices`: a mesh sliced into layers of oriented loops (Eq 30-31), their
+//! Layer Customised Masks, from C.
+
+use super::mesh::{copy_out, require_room, MwMesh};
+use super::{arg_optional_out, arg_out, arg_ref, guard, MwStatus};
+use crate::error::Error;
+use crate::slice::mask::{self, MaskMode};
+use crate::slice::{slice, Heights, Layer, Loop, SliceSettings, Slices};
+
+/// `MwSliceSettings.heights`: every layer `layer_height` thick.
+pub const MW_HEIGHTS_UNIFORM: u32 = 0;
+/// `MwSliceSettings.heights`: thickness from the surface slope within
+/// `[min_height, max_height]` for the cusp tolerance `cusp`.
+pub const MW_HEIGHTS_ADAPTIVE: u32 = 1;
+
+/// `mw_slices_mask` frame: the model's XY box, the same for every layer.
+pub const MW_MASK_FRAME_MODEL: u32 = 0;
+/// `mw_slices_mask` frame: the layer's own XY box.
+pub const MW_MASK_FRAME_LAYER: u32 = 1;
+/// `mw_slices_mask` mode: each pixel's covered area fraction in [0, 1].
+pub const MW_MASK_COVERAGE: u32 = 0;
+/// `mw_slices_mask` mode: 1 where the pixel centre is inside, else 0.
+pub const MW_MASK_BINARY: u32 = 1;
+
+/// How `mw_slice` chooses layers. All lengths in mesh units (mm).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default)]
+pub struct MwSliceSettings {
+    /// `MW_HEIGHTS_UNIFORM` or `MW_HEIGHTS_ADAPTIVE`.
+    pub heights: u32,
+    /// Uniform layer height d (> 0, at most the model's height).
+    pub layer_height: f64,
+    /// Adaptive: thinnest layer d_min (> 0).
+    pub min_height: f64,
+    /// Adaptive: thickest layer d_max (>= d_min).
+    pub max_height: f64,
+    /// Adaptive: cusp-height tolerance c (> 0); d_min is a good default.
+    pub cusp: f64,
+}
+
+/// A sliced mesh (opaque). Made by `mw_slice`, freed by `mw_slices_free`.
+/// Immutable: may be read from several threads at once.
+pub struct MwSlices {
+    slices: Slices,
+    model_box: ([f64; 2], [f64; 2]),
+}
+
+/// Totals of an `MwSlices`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default)]
+pub struct MwSlicesSummary {
+    /// Number of layers.
+    pub layers: usize,
+    /// Closed loops over all layers.
+    pub loops: usize,
+    /// Chains that did not close (0 for a closed manifold mesh).
+    pub open_chains: usize,
+    /// Lowest z of the mesh (mm).
+    pub zmin: f64,
+    /// Highest z of the mesh (mm).
+    pub zmax: f64,
+    /// The model's XY box, min corner (mm): the frame of model-frame masks.
+    pub xy_min: [f64; 2],
+    /// The model's XY box, max corner (mm).
+    pub xy_max: [f64; 2],
+}
+
+/// One layer of an `MwSlices`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default)]
+pub struct MwLayerInfo {
+    /// Height of the cutting plane, mid-layer (mm).
+    pub z: f64,
+    /// Layer thickness (mm).
+    pub thickness: f64,
+    /// Normalised height (z - zmin) / (zmax - zmin), Eq 30.
+    pub h_n: f64,
+    /// Section area: the sum of the loops' signed areas, Eq 31 (mm^2).
+    pub area: f64,
+    /// Closed loops.
+    pub loops: usize,
+    /// Of which holes (clockwise).
+    pub holes: usize,
+    /// Open chains in this layer.
+    pub open_chains: usize,
+    /// Points over all loops.
+    pub points: usize,
+}
+
+/// One loop of a layer.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default)]
+pub struct MwLoopInfo {
+    /// Vertices (the first is not repeated).
+    pub points: usize,
+    /// Signed area (mm^2): positive counter-clockwise outer, negative hole.
+    pub area: f64,
+    /// Number of other loops of the layer that contain it.
+    pub depth: usize,
+}
+
+/// Where a mask lies: pixel (i, j) (row i from the top, column j) covers
+/// x in [x0 + j p, x0 + (j+1) p], y in [y1 - (i+1) p, y1 - i p], y1 = y0 + n p.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default)]
+pub struct MwMaskFrame {
+    /// Lower-left corner (x0, y0) of the square frame (mm).
+    pub origin: [f64; 2],
+    /// Pixel side p (mm).
+    pub pixel: f64,
+}
+
+fn settings_of(s: &MwSliceSettings) -> Result<SliceSettings, Error> {
+    Ok(SliceSettings {
+        heights: match s.heights {
+            MW_HEIGHTS_UNIFORM => Heights::Uniform(s.layer_height),
+            MW_HEIGHTS_ADAPTIVE => Heights::Adaptive {
+                min: s.min_height,
+                max: s.max_height,
+                cusp: s.cusp,
+            },
+            other => {
+                return Err(Error::InvalidArgument(format!(
+                    "heights {other} is neither MW_HEIGHTS_UNIFORM (0) nor MW_HEIGHTS_ADAPTIVE (1)"
+                )))
+            }
+        },
+    })
+}
+
+fn layer_at(s: &Slices, index: usize) -> Result<&Layer, Error> {
+    s.layers.get(index).ok_or_else(|| {
+        Error::InvalidArgument(format!(
+            "layer {index} does not exist (there are {})",
+            s.layers.len()
+        ))
+    })
+}
+
+fn loop_at(l: &Layer, layer: usize, index: usize) -> Result<&Loop, Error> {
+    l.loops.get(index).ok_or_else(|| {
+        Error::InvalidArgument(format!(
+            "loop {index} does not exist in layer {layer} (it has {})",
+            l.loops.len()
+        ))
+    })
+}
+
+/// Slice `mesh` into layers; `*out` receives a new handle.
+///
+/// Errors: `MW_ERR_NULL_POINTER`; `MW_ERR_INVALID_ARGUMENT` for an unknown
+/// `heights`, a layer height that is not positive and finite or exceeds the
+/// model, d_max < d_min, a flat or empty model, or more than a million layers.
+///
+/// # Safety
+/// `mesh` a live handle, `settings` readable, `out` writable.
+#[no_mangle]
+#[must_use]
+pub unsafe extern "C" fn mw_slice(
+    mesh: *const MwMesh,
+    settings: *const MwSliceSettings,
+    out: *mut *mut MwSlices,
+) -> MwStatus {
+    guard(|| {
+        // SAFETY: checked by the helpers; contract above.
+        let m = unsafe { arg_ref(mesh, "mesh") }?;
+        let st = settings_of(unsafe { arg_ref(settings, "settings") }?)?;
+        let out = unsafe { arg_out(out, "out") }?;
+        let slices = slice(&m.mesh, &st)?;
+        let model_box = mask::model_box(&slices);
+        out.put(Box::into_raw(Box::new(MwSlices { slices, model_box })));
+        Ok(())
+    })
+}
+
+/// Totals of `slices`.
+///
+/// # Safety
+/// `slices` a live handle, `out` writable.
+#[no_mangle]
+#[must_use]
+pub unsafe extern "C" fn mw_slices_summary(
+    slices: *const MwSlices,
+    out: *mut MwSlicesSummary,
+) -> MwStatus {
+    guard(|| {
+        // SAFETY: checked by the helpers; contract above.
+        let h = unsafe { arg_ref(slices, "slices") }?;
+        let s = &h.slices;
+        unsafe { arg_out(out, "out") }?.put(MwSlicesSummary {
+            layers: s.layers.len(),
+            loops: s.layers.iter().map(|l| l.loops.len()).sum(),
+            open_chains: s.open_chains(),
+            zmin: s.zmin,
+            zmax: s.zmax,
+            xy_min: h.model_box.0,
+            xy_max: h.model_box.1,
+        });
+        Ok(())
+    })
+}
+
+/// Layer `index` (0 at the bottom) of `slices`.
+///
+/// Errors: `MW_ERR_INVALID_ARGUMENT` for an index past the last layer.
+///
+/// # Safety
+/// `slices` a live handle, `out` writable.
+#[no_mangle]
+#[must_use]
+pub unsafe extern "C" fn mw_slices_layer(
+    slices: *const MwSlices,
+    index: usize,
+    out: *mut MwLayerInfo,
+) -> MwStatus {
+    guard(|| {
+        // SAFETY: checked by the helpers; contract above.
+        let s = &unsafe { arg_ref(slices, "slices") }?.slices;
+        let l = layer_at(s, index)?;
+        unsafe { arg_out(out, "out") }?.put(MwLayerInfo {
+            z: l.z,
+            thickness: l.thickness,
+            h_n: l.h_n,
+            area: l.area,
+            loops: l.loops.len(),
+            holes: l.loops.iter().filter(|p| p.depth % 2 == 1).count(),
+            open_chains: l.open.len(),
+            points: l.loops.iter().map(|p| p.points.len()).sum(),
+        });
+        Ok(())
+    })
+}
+
+/// Loop `index` of layer `layer`: its info into `*info` (may be NULL) and its
+/// points as x0, y0, x1, y1, ... into `xy` (capacity `len` doubles; 2 per
+/// point). Outer loops run counter-clockwise seen from +z, holes clockwise.
+///
+/// Errors: `MW_ERR_INVALID_ARGUMENT` (no such layer or loop),
+/// `MW_ERR_BUFFER_TOO_SMALL` (`*needed`, when not NULL, gets the doubles
+/// needed; call with `xy` NULL and `len` 0 to ask).
+///
+/// # Safety
+/// `slices` a live handle; `xy` writable for `len` doubles; `needed`, `info`
+/// NULL or writable.
+#[no_mangle]
+#[must_use]
+pub unsafe extern "C" fn mw_slices_loop(
+    slices: *const MwSlices,
+    layer: usize,
+    index: usize,
+    info: *mut MwLoopInfo,
+    xy: *mut f64,
+    len: usize,
+    needed: *mut usize,
+) -> MwStatus {
+    guard(|| {
+        // SAFETY: checked by the helpers; contract above.
+        let s = &unsafe { arg_ref(slices, "slices") }?.slices;
+        let p = loop_at(layer_at(s, layer)?, layer, index)?;
+        let info = unsafe { arg_optional_out(info, "info") }?;
+        let flat: &[f64] = p.points.as_flattened();
+        unsafe { copy_out(flat, xy, len, needed) }?;
+        if let Some(i) = info {
+            i.put(MwLoopInfo {
+                points: p.points.len(),
+                area: p.area,
+                depth: p.depth,
+            });
+        }
+        Ok(())
+    })
+}
+
+/// The `n` x `n` Layer Customised Mask of layer `layer` into `pixels`
+/// (capacity `len` floats, row-major, row 0 at the top), and where it lies
+/// into `*frame_out` (may be NULL). `frame` is `MW_MASK_FRAME_MODEL` (the
+/// model's XY box, the same for every layer) or `MW_MASK_FRAME_LAYER`; the
+/// frame is the square centred on that box with the box's longer side. `mode`
+/// is `MW_MASK_COVERAGE` (exact area fraction; the pixels times the pixel area
+/// sum to the layer's area up to rounding) or `MW_MASK_BINARY`.
+///
+/// Errors: `MW_ERR_INVALID_ARGUMENT` (no such layer, `n` is 0 or above 16384,
+/// unknown frame or mode), `MW_ERR_BUFFER_TOO_SMALL` (`*needed` = n * n).
+///
+/// # Safety
+/// `slices` a live handle; `pixels` writable for `len` floats; `needed`,
+/// `frame_out` NULL or writable.
+#[no_mangle]
+#[must_use]
+#[allow(clippy::too_many_arguments)]
+pub unsafe extern "C" fn mw_slices_mask(
+    slices: *const MwSlices,
+    layer: usize,
+    n: usize,
+    frame: u32,
+    mode: u32,
+    pixels: *mut f32,
+    len: usize,
+    needed: *mut usize,
+    frame_out: *mut MwMaskFrame,
+) -> MwStatus {
+    guard(|| {
+        // SAFETY: checked by the helpers; contract above.
+        let h = unsafe { arg_ref(slices, "slices") }?;
+        let l = layer_at(&h.slices, layer)?;
+        let bounds = match frame {
+            MW_MASK_FRAME_MODEL => h.model_box,
+            MW_MASK_FRAME_LAYER => mask::layer_box(l),
+            other => return Err(Error::InvalidArgument(format!(
+                "mask frame {other} is neither MW_MASK_FRAME_MODEL (0) nor MW_MASK_FRAME_LAYER (1)"
+            ))),
+        };
+        let mode = match mode {
+            MW_MASK_COVERAGE => MaskMode::Coverage,
+            MW_MASK_BINARY => MaskMode::Binary,
+            other => {
+                return Err(Error::InvalidArgument(format!(
+                    "mask mode {other} is neither MW_MASK_COVERAGE (0) nor MW_MASK_BINARY (1)"
+                )))
+            }
+        };
+        let frame_out = unsafe { arg_optional_out(frame_out, "frame_out") }?;
+        // Size check before the work.
+        if n == 0 || n > mask::MAX_RESOLUTION {
+            return Err(Error::InvalidArgument(format!(
+                "mask resolution {n} must be 1 to {}",
+                mask::MAX_RESOLUTION
+            )));
+        }
+        unsafe { require_room(needed, n * n, len) }?;
+        let m = mask::rasterize_in(l, n, bounds, mode)?;
+        unsafe { copy_out(&m.pixels, pixels, len, needed) }?;
+        if let Some(f) = frame_out {
+            f.put(MwMaskFrame {
+                origin: m.origin,
+                pixel: m.pixel,
+            });
+        }
+        Ok(())
+    })
+}
+
+/// Free a handle from `mw_slice`. NULL is ignored.
+///
+/// # Safety
+/// `slices` NULL or a handle not yet freed.
+#[no_mangle]
+pub unsafe extern "C" fn mw_slices_free(slices: *mut MwSlices) {
+    if !slices.is_null() {
+        // SAFETY: made by Box::into_raw in mw_slice; freed once by contract.
+        let _ = super::mesh::catch(|| drop(unsafe { Box::from_raw(slices) }));
+    }
+}
