@@ -24,7 +24,7 @@ L=$W/slice-logs
 mkdir -p "$W" "$L"
 
 if [ ! -f "$W/data/koala_1600k.stl" ]; then
-  (cd "$PEER/py" && python3 make_data.py "$W/data")
+  mkdir -p "$W/data"; (cd "$PEER/py" && PEERBENCH_DATA="$W/data" python3 make_data.py)
 fi
 B=$W/cxx/build-slice
 if [ ! -x "$B/slice_cgal" ]; then

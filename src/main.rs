@@ -110,6 +110,11 @@ enum Cmd {
     /// height, cut at mid-layer): per layer z, h_n (Eq 30), the signed section
     /// area (Eq 31) and the loops.
     Slice(SliceArgs),
+    /// Per-layer geometric error between two meshes (Eq 4): both cut by the
+    /// planes of the first one's layers, the largest xy distance between their
+    /// contours at each plane (symmetric Hausdorff), e.g. a design against its
+    /// morphed or scanned print.
+    LayerError(LayerErrorArgs),
     /// Write an analytic test shape (known volume and area).
     Generate {
         /// Shape.
@@ -193,6 +198,7 @@ fn run(cmd: Cmd) -> morphwatt::Result<()> {
     match cmd {
         Cmd::GraspSpace(a) => grasp_space(&a),
         Cmd::Slice(a) => slice_cmd(&a),
+        Cmd::LayerError(a) => layer_error(&a),
         Cmd::Pose(a) => pose(&a),
         Cmd::Fk { dh, q, json } => fk(&dh, &q, json),
         Cmd::Morph {
@@ -949,7 +955,7 @@ struct SliceArgs {
     )]
     layer_height: Option<f64>,
     /// Adaptive layers from the surface slope, DMIN,DMAX thick (mesh units).
-    #[arg(long, value_delimiter = ',', num_args = 2, value_names = ["DMIN", "DMAX"])]
+    #[arg(long, value_delimiter = ',', value_name = "DMIN,DMAX")]
     adaptive: Option<Vec<f64>>,
     /// With --adaptive, the cusp-height tolerance (default DMIN: never a worse
     /// stair step than uniform DMIN layers).
@@ -990,7 +996,15 @@ fn slice_cmd(a: &SliceArgs) -> morphwatt::Result<()> {
     let s = slice(
         &m,
         &match (&a.adaptive, a.layer_height) {
-            (Some(r), _) => SliceSettings::adaptive(r[0], r[1], a.cusp.unwrap_or(r[0])),
+            (Some(r), _) if r.len() == 2 => {
+                SliceSettings::adaptive(r[0], r[1], a.cusp.unwrap_or(r[0]))
+            }
+            (Some(r), _) => {
+                return Err(morphwatt::Error::InvalidArgument(format!(
+                    "--adaptive takes DMIN,DMAX (two numbers), not {} values",
+                    r.len()
+                )))
+            }
             (None, Some(d)) => SliceSettings::uniform(d),
             (None, None) => unreachable!("clap requires --layer-height or --adaptive"),
         },
@@ -1078,6 +1092,76 @@ fn slice_cmd(a: &SliceArgs) -> morphwatt::Result<()> {
                 "masks: {} x {} per layer in {t:.3} s",
                 a.resolution, a.resolution
             );
+        }
+    }
+    Ok(())
+}
+
+#[derive(clap::Args)]
+struct LayerErrorArgs {
+    /// The reference mesh (its layers define the planes).
+    reference: PathBuf,
+    /// The mesh compared with it (same units and placement).
+    other: PathBuf,
+    /// Layer height d (mesh units).
+    #[arg(long)]
+    layer_height: f64,
+    /// Sampling step along the contours (mesh units; the error is low by at
+    /// most half of it). Default: a thousandth of the reference's xy diagonal.
+    #[arg(long)]
+    step: Option<f64>,
+    /// Print JSON instead of a summary.
+    #[arg(long)]
+    json: bool,
+}
+
+fn layer_error(a: &LayerErrorArgs) -> morphwatt::Result<()> {
+    use morphwatt::slice::deviation::layer_deviation;
+    use morphwatt::slice::SliceSettings;
+    let ra = Mesh::load(&a.reference, LoadOptions { weld: true })?;
+    let rb = Mesh::load(&a.other, LoadOptions { weld: true })?;
+    let t0 = std::time::Instant::now();
+    let ls = layer_deviation(&ra, &rb, &SliceSettings::uniform(a.layer_height), a.step)?;
+    let elapsed = t0.elapsed().as_secs_f64();
+    let worst = ls.iter().filter_map(|l| l.error.map(|e| (e, l.z))).fold(
+        None,
+        |m: Option<(f64, f64)>, (e, z)| match m {
+            Some((me, _)) if me >= e => m,
+            _ => Some((e, z)),
+        },
+    );
+    let missing = ls.iter().filter(|l| l.error.is_none()).count();
+    if a.json {
+        let layers: Vec<serde_json::Value> = ls
+            .iter()
+            .map(|l| {
+                serde_json::json!({
+                    "z": l.z, "error": l.error, "at": l.at,
+                    "chains_reference": l.chains_a, "chains_other": l.chains_b,
+                })
+            })
+            .collect();
+        let doc = serde_json::json!({
+            "layers": layers,
+            "max_error": worst.map(|w| w.0),
+            "max_error_z": worst.map(|w| w.1),
+            "missing_layers": missing,
+            "time_s": elapsed,
+        });
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&doc).expect("JSON of plain values")
+        );
+    } else {
+        match worst {
+            Some((e, z)) => println!(
+                "{} layers: largest contour error {e:.6} at z = {z:.4}; {missing} layers where only one mesh has a contour; {elapsed:.3} s",
+                ls.len()
+            ),
+            None => println!(
+                "{} layers: the meshes share no layer with contours on both sides",
+                ls.len()
+            ),
         }
     }
     Ok(())

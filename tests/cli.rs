@@ -497,3 +497,65 @@ fn slice_json_has_the_layers_of_a_box() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("layer height"));
 }
+
+#[test]
+fn slice_adaptive_and_layer_error_print_the_documented_json() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = dir.path().join("a.stl");
+    let b = dir.path().join("b.stl");
+    for (p, size) in [(&a, "20,30,50"), (&b, "20,30,40")] {
+        let out = bin()
+            .args(["generate", "box"])
+            .arg(p)
+            .args(["--size", size])
+            .output()
+            .unwrap();
+        assert!(out.status.success());
+    }
+    // Adaptive layers of a box: vertical walls allow d_max, the top and
+    // bottom faces (n_z = 1) limit their layers to the cusp tolerance.
+    let out = bin()
+        .arg("slice")
+        .arg(&a)
+        .args(["--adaptive", "0.1,2", "--cusp", "0.5", "--json"])
+        .output()
+        .unwrap();
+    let v = json_of(&out);
+    let layers = v["layers"].as_array().unwrap();
+    let t: Vec<f64> = layers
+        .iter()
+        .map(|l| l["thickness"].as_f64().unwrap())
+        .collect();
+    assert!((t.iter().sum::<f64>() - 50.0).abs() < 1e-9);
+    assert!((t[0] - 0.5).abs() < 1e-12 && (t[1] - 2.0).abs() < 1e-12);
+    let out = bin()
+        .arg("slice")
+        .arg(&a)
+        .args(["--adaptive", "0.1,2", "--layer-height", "1"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    // Both boxes are centred on the origin: at a plane both cross, the 20 x 30
+    // and the 20 x 30 sections coincide (error 0); b is 40 tall, so the planes
+    // above z = 20 and below -20 cut only a.
+    let out = bin()
+        .arg("layer-error")
+        .arg(&a)
+        .arg(&b)
+        .args(["--layer-height", "5", "--json"])
+        .output()
+        .unwrap();
+    let v = json_of(&out);
+    let layers = v["layers"].as_array().unwrap();
+    assert_eq!(layers.len(), 10);
+    for l in layers {
+        let z = l["z"].as_f64().unwrap();
+        if z.abs() < 20.0 {
+            assert!(l["error"].as_f64().unwrap() < 1e-9, "{l}");
+        } else {
+            assert!(l["error"].is_null(), "{l}");
+        }
+    }
+    assert_eq!(v["missing_layers"], 2);
+    assert!(v["max_error"].as_f64().unwrap() < 1e-9);
+}

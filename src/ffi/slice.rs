@@ -306,9 +306,11 @@ pub unsafe extern "C" fn mw_slices_mask(
         let bounds = match frame {
             MW_MASK_FRAME_MODEL => h.model_box,
             MW_MASK_FRAME_LAYER => mask::layer_box(l),
-            other => return Err(Error::InvalidArgument(format!(
+            other => {
+                return Err(Error::InvalidArgument(format!(
                 "mask frame {other} is neither MW_MASK_FRAME_MODEL (0) nor MW_MASK_FRAME_LAYER (1)"
-            ))),
+            )))
+            }
         };
         let mode = match mode {
             MW_MASK_COVERAGE => MaskMode::Coverage,
