@@ -1107,7 +1107,8 @@ struct LayerErrorArgs {
     #[arg(long)]
     layer_height: f64,
     /// Sampling step along the contours (mesh units; the error is low by at
-    /// most half of it). Default: a thousandth of the reference's xy diagonal.
+    /// most half of it). Default: a thousandth of the reference's bounding-box
+    /// diagonal.
     #[arg(long)]
     step: Option<f64>,
     /// Print JSON instead of a summary.

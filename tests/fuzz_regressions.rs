@@ -323,3 +323,10 @@ fn fuzz_points_regressions_and_seeds() {
         }
     });
 }
+
+/// `fuzz_slice`: seeds (quantised meshes: a cube at three layer heights, a
+/// hollow box) and saved inputs through `run_slice`.
+#[test]
+fn fuzz_slice_regressions_and_seeds() {
+    replay_structured("fuzz_slice", Vec::new(), |_| Ok(()));
+}

@@ -51,6 +51,10 @@ fn segments(chains: &[section::Chain]) -> (Chains, Vec<Line<[f64; 2]>>) {
         for i in 0..edges {
             lines.push(Line::new(p[i], p[(i + 1) % n]));
         }
+        if n == 1 {
+            // A chain that shrank to a point is still part of the contour.
+            lines.push(Line::new(p[0], p[0]));
+        }
         let mut q = p.clone();
         if c.closed && n > 0 {
             q.push(p[0]);
@@ -103,7 +107,7 @@ fn directed(from: &Chains, to: &RTree<Line<[f64; 2]>>, step: f64) -> Result<(f64
 
 /// Eq 4 at every layer of `a` sliced at `settings`, against `b` cut by the
 /// same planes; contours sampled every `step` mm (see the module doc; `None`
-/// takes a thousandth of `a`'s xy diagonal).
+/// takes a thousandth of `a`'s bounding-box diagonal).
 ///
 /// # Errors
 /// Those of [`slice`] for `a`; [`Error::InvalidArgument`] for a step that is
@@ -129,8 +133,7 @@ pub fn layer_deviation(
             )))
         }
         None => {
-            let (lo, hi) = super::mask::model_box(&sa);
-            let d = ((hi[0] - lo[0]).powi(2) + (hi[1] - lo[1]).powi(2)).sqrt();
+            let d = crate::mesh::measure::Aabb::of(a.positions()).map_or(0.0, |b| b.diagonal());
             if d > 0.0 {
                 1e-3 * d
             } else {
