@@ -974,6 +974,13 @@ struct SliceArgs {
     /// Binary masks (pixel centre inside) instead of exact area coverage.
     #[arg(long)]
     binary: bool,
+    /// Vertical support columns under overhangs (counts, lengths; per layer
+    /// with --json).
+    #[arg(long)]
+    supports: bool,
+    /// With --supports, the overhang threshold (degrees from vertical, 0 to 90).
+    #[arg(long, requires = "supports", default_value_t = 45.0)]
+    support_angle: f64,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -996,6 +1003,19 @@ fn slice_cmd(a: &SliceArgs) -> morphwatt::Result<()> {
         },
     )?;
     let elapsed = t0.elapsed().as_secs_f64();
+    let sup = if a.supports {
+        use morphwatt::slice::support::{per_layer, supports, SupportSettings};
+        let t1 = Instant::now();
+        let st = SupportSettings {
+            threshold_deg: a.support_angle,
+            bed_z: None,
+        };
+        let sp = supports(&m, &st)?;
+        let pl = per_layer(&sp, &s);
+        Some((sp, pl, t1.elapsed().as_secs_f64()))
+    } else {
+        None
+    };
     let mut mask_s = None;
     if let Some(dir) = &a.masks {
         use morphwatt::slice::mask::{masks, MaskFrame, MaskMode};
@@ -1049,7 +1069,7 @@ fn slice_cmd(a: &SliceArgs) -> morphwatt::Result<()> {
                 v
             })
             .collect();
-        let doc = serde_json::json!({
+        let mut doc = serde_json::json!({
             "zmin": s.zmin,
             "zmax": s.zmax,
             "layer_height": s.layer_height,
@@ -1058,6 +1078,18 @@ fn slice_cmd(a: &SliceArgs) -> morphwatt::Result<()> {
             "time_s": elapsed,
             "mask_time_s": mask_s,
         });
+        if let Some((sp, pl, t)) = &sup {
+            doc["support"] = serde_json::json!({
+                "count": sp.count,
+                "bottom": sp.bottom,
+                "non_bottom": sp.non_bottom,
+                "length": sp.length,
+            });
+            doc["support_time_s"] = serde_json::json!(t);
+            for (l, n) in doc["layers"].as_array_mut().into_iter().flatten().zip(pl) {
+                l["supports"] = serde_json::json!(n);
+            }
+        }
         println!(
             "{}",
             serde_json::to_string_pretty(&doc).expect("JSON of plain values")
@@ -1073,6 +1105,19 @@ fn slice_cmd(a: &SliceArgs) -> morphwatt::Result<()> {
             s.zmax,
             elapsed
         );
+        if let Some((sp, _, t)) = &sup {
+            println!(
+                "supports: {} columns ({} bottom, {} non-bottom), length min {:.4} max {:.4} mean {:.4} median {:.4} sum {:.4}, {t:.3} s",
+                sp.count,
+                sp.bottom,
+                sp.non_bottom,
+                sp.length.min,
+                sp.length.max,
+                sp.length.mean,
+                sp.length.median,
+                sp.length.sum
+            );
+        }
         if let Some(t) = mask_s {
             println!(
                 "masks: {} x {} per layer in {t:.3} s",

@@ -5,6 +5,7 @@
 //! - [`section`]: the planar sections, linked by the mesh's edges.
 //! - [`adaptive`]: layer thicknesses from the surface slope.
 //! - [`mask`]: Layer Customised Masks (binary or exact area coverage, PNG).
+//! - [`support`]: vertical support columns under overhangs and their length figures (Fig 8b).
 //!
 //! Uniform layers: layer `k` spans `[zmin + k d, zmin + (k + 1) d]` and is cut
 //! at its mid-height `z_k = zmin + (k + 1/2) d` (as slicers do), for
@@ -26,6 +27,7 @@
 pub mod adaptive;
 pub mod mask;
 pub mod section;
+pub mod support;
 
 use crate::mesh::Mesh;
 use crate::{Error, Result};
