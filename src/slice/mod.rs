@@ -7,6 +7,7 @@
 //! - [`deviation`]: per-layer geometric error between two meshes (Eq 4).
 //! - [`features`]: multi-scale 3 x 3 convolution features of a mask (Fig 9).
 //! - [`mask`]: Layer Customised Masks (binary or exact area coverage, PNG).
+//! - [`support`]: vertical support columns under overhangs and their length figures (Fig 8b).
 //!
 //! Uniform layers: layer `k` spans `[zmin + k d, zmin + (k + 1) d]` and is cut
 //! at its mid-height `z_k = zmin + (k + 1/2) d` (as slicers do), for
@@ -30,6 +31,7 @@ pub mod deviation;
 pub mod features;
 pub mod mask;
 pub mod section;
+pub mod support;
 
 use crate::mesh::Mesh;
 use crate::{Error, Result};
