@@ -210,6 +210,10 @@ typedef struct MwRig MwRig;
 // Immutable: may be read from several threads at once.
 typedef struct MwSlices MwSlices;
 
+// Support columns of a mesh (opaque). Made by `mw_supports`, freed by
+// `mw_supports_free`.
+typedef struct MwSupports MwSupports;
+
 // One joint in DH parameters (lengths in the caller's units, angles in
 // radians).
 typedef struct MwDhJoint {
@@ -494,6 +498,57 @@ typedef struct MwMaskFrame {
   // Pixel side p (mm).
   double pixel;
 } MwMaskFrame;
+
+// Settings of `mw_supports`. Lengths in mesh units (mm), angles in degrees.
+typedef struct MwSupportSettings {
+  // A facet overhangs when its surface angle from vertical exceeds this
+  // (0 < threshold < 90; 45 by default): -n_z > sin(threshold).
+  double threshold_deg;
+  // Whether `bed_z` is used; otherwise the bed is at the model's lowest z.
+  bool has_bed_z;
+  // Height of the bed.
+  double bed_z;
+} MwSupportSettings;
+
+// Statistics of the column lengths along z (all 0 without columns).
+typedef struct MwLengthStats {
+  // Shortest column.
+  double min;
+  // Longest column.
+  double max;
+  // Mean length.
+  double mean;
+  // Median (the mean of the two middle lengths for an even count).
+  double median;
+  // Total length.
+  double sum;
+} MwLengthStats;
+
+// Totals of an `MwSupports`.
+typedef struct MwSupportSummary {
+  // Columns: one per overhanging facet.
+  size_t count;
+  // Columns that reach the bed.
+  size_t bottom;
+  // Columns that land on the model.
+  size_t non_bottom;
+  // Their lengths.
+  struct MwLengthStats length;
+  // The bed height used.
+  double bed_z;
+} MwSupportSummary;
+
+// One support column.
+typedef struct MwSupportColumn {
+  // Top: the overhanging facet's centroid (x, y, z).
+  double top[3];
+  // z where the column ends (the bed, or the model below).
+  double bottom_z;
+  // The overhanging facet's index.
+  uint32_t face;
+  // True when the column reaches the bed.
+  bool on_bed;
+} MwSupportColumn;
 
 #ifdef __cplusplus
 extern "C" {
@@ -943,6 +998,42 @@ MW_MUST_USE MwStatus mw_slices_mask(const struct MwSlices *slices, size_t layer,
 // # Safety
 // `slices` NULL or a handle not yet freed.
 void mw_slices_free(struct MwSlices *slices);
+
+// The defaults: threshold 45 degrees, bed at the model's lowest z.
+struct MwSupportSettings mw_support_settings_default(void);
+
+// Support columns of `mesh` (closed or open, consistently oriented; an inward
+// mesh is flipped) under `settings` (NULL: the defaults) into `*out`.
+//
+// Errors: `MW_ERR_NULL_POINTER`; `MW_ERR_INVALID_ARGUMENT` (threshold not in
+// (0, 90), a non-finite bed, an empty mesh); `MW_ERR_INVALID_MESH`
+// (inconsistently oriented faces).
+//
+// # Safety
+// `mesh` a live handle; `settings` NULL or readable; `out` writable.
+MW_MUST_USE MwStatus mw_supports(const struct MwMesh *mesh, const struct MwSupportSettings *settings, struct MwSupports **out);
+
+// Totals of `supports`: counts and length statistics (as the paper's
+// section 5.2 reports them).
+//
+// # Safety
+// `supports` a live handle, `out` writable.
+MW_MUST_USE MwStatus mw_supports_summary(const struct MwSupports *supports, struct MwSupportSummary *out);
+
+// Copy the columns into `buf` (capacity `len` columns).
+//
+// Errors: `MW_ERR_BUFFER_TOO_SMALL` (`*needed`, when not NULL, gets the count).
+//
+// # Safety
+// `supports` a live handle; `buf` writable for `len` columns; `needed` NULL or
+// writable.
+MW_MUST_USE MwStatus mw_supports_columns(const struct MwSupports *supports, struct MwSupportColumn *buf, size_t len, size_t *needed);
+
+// Free a handle from `mw_supports`. NULL is ignored.
+//
+// # Safety
+// `supports` NULL or a handle not yet freed.
+void mw_supports_free(struct MwSupports *supports);
 
 #ifdef __cplusplus
 }  // extern "C"

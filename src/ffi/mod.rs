@@ -21,6 +21,7 @@ mod mvee;
 mod rig;
 mod slice;
 mod status;
+mod support;
 
 pub use kinematics::*;
 pub use mesh::*;
@@ -29,6 +30,7 @@ pub use mvee::*;
 pub use rig::*;
 pub use slice::*;
 pub use status::MwStatus;
+pub use support::*;
 
 use crate::error::Error;
 use std::cell::RefCell;

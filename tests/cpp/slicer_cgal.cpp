@@ -82,8 +82,7 @@ int main(int argc, char** argv) {
     return 3;
   }
   size_t nv = 0, nf = 0;
-  (void)mw_mesh_vertex_count(mw, &nv);
-  (void)mw_mesh_face_count(mw, &nf);
+  if (mw_mesh_vertex_count(mw, &nv) != MW_OK || mw_mesh_face_count(mw, &nf) != MW_OK) return 3;
   std::vector<double> xyz(3 * nv);
   std::vector<uint32_t> tri(3 * nf);
   if (mw_mesh_copy_vertices(mw, xyz.data(), xyz.size(), nullptr) != MW_OK ||
@@ -157,7 +156,8 @@ int main(int argc, char** argv) {
       MwLoopInfo info;
       double dummy;
       size_t needed = 0;
-      (void)mw_slices_loop(sl, k, i, &info, &dummy, 0, &needed);
+      MwStatus q = mw_slices_loop(sl, k, i, &info, &dummy, 0, &needed);
+      if (q != MW_OK && q != MW_ERR_BUFFER_TOO_SMALL) return 3;
       std::vector<double> pts(needed);
       if (mw_slices_loop(sl, k, i, &info, pts.data(), pts.size(), nullptr) != MW_OK) return 3;
       a_mw.push_back(std::fabs(info.area));
