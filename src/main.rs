@@ -980,6 +980,11 @@ struct SliceArgs {
     /// Binary masks (pixel centre inside) instead of exact area coverage.
     #[arg(long)]
     binary: bool,
+    /// With --json, each layer's multi-scale 3 x 3 convolution features (Fig 9)
+    /// of its mask at --resolution over this many scales: the mean and mean
+    /// |response| per scale and kernel (smooth, sobel_x, sobel_y, laplacian).
+    #[arg(long, value_name = "SCALES")]
+    features: Option<usize>,
     /// Vertical support columns under overhangs (counts, lengths; per layer
     /// with --json).
     #[arg(long)]
@@ -1031,7 +1036,8 @@ fn slice_cmd(a: &SliceArgs) -> morphwatt::Result<()> {
         None
     };
     let mut mask_s = None;
-    if let Some(dir) = &a.masks {
+    let mut feats: Option<Vec<Vec<f64>>> = None;
+    if a.masks.is_some() || a.features.is_some() {
         use morphwatt::slice::mask::{masks, MaskFrame, MaskMode};
         let t1 = Instant::now();
         let frame = match a.mask_frame {
@@ -1045,12 +1051,22 @@ fn slice_cmd(a: &SliceArgs) -> morphwatt::Result<()> {
         };
         let ms = masks(&s, a.resolution, frame, mode)?;
         mask_s = Some(t1.elapsed().as_secs_f64());
-        std::fs::create_dir_all(dir).map_err(|source| morphwatt::Error::Io {
-            path: dir.clone(),
-            source,
-        })?;
-        for (k, m) in ms.iter().enumerate() {
-            m.save_png(&dir.join(format!("layer_{k:04}.png")))?;
+        if let Some(scales) = a.features {
+            use rayon::prelude::*;
+            feats = Some(
+                ms.par_iter()
+                    .map(|m| morphwatt::slice::features::features(m, scales).map(|f| f.summary()))
+                    .collect::<morphwatt::Result<_>>()?,
+            );
+        }
+        if let Some(dir) = &a.masks {
+            std::fs::create_dir_all(dir).map_err(|source| morphwatt::Error::Io {
+                path: dir.clone(),
+                source,
+            })?;
+            for (k, m) in ms.iter().enumerate() {
+                m.save_png(&dir.join(format!("layer_{k:04}.png")))?;
+            }
         }
     }
     let open = s.open_chains();
@@ -1102,6 +1118,11 @@ fn slice_cmd(a: &SliceArgs) -> morphwatt::Result<()> {
             doc["support_time_s"] = serde_json::json!(t);
             for (l, n) in doc["layers"].as_array_mut().into_iter().flatten().zip(pl) {
                 l["supports"] = serde_json::json!(n);
+            }
+        }
+        if let Some(fs) = &feats {
+            for (l, f) in doc["layers"].as_array_mut().into_iter().flatten().zip(fs) {
+                l["features"] = serde_json::json!(f);
             }
         }
         println!(

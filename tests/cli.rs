@@ -559,3 +559,53 @@ fn slice_adaptive_and_layer_error_print_the_documented_json() {
     assert_eq!(v["missing_layers"], 2);
     assert!(v["max_error"].as_f64().unwrap() < 1e-9);
 }
+
+#[test]
+fn slice_features_give_a_fixed_length_vector_per_layer() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("box.stl");
+    assert!(bin()
+        .args(["generate", "box"])
+        .arg(&path)
+        .args(["--size", "20,20,10"])
+        .output()
+        .unwrap()
+        .status
+        .success());
+    let out = bin()
+        .arg("slice")
+        .arg(&path)
+        .args([
+            "--layer-height",
+            "2",
+            "--features",
+            "3",
+            "--resolution",
+            "16",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    let v = json_of(&out);
+    let layers = v["layers"].as_array().unwrap();
+    assert_eq!(layers.len(), 5);
+    for l in layers {
+        let f = l["features"].as_array().unwrap();
+        // 3 scales x 4 kernels x (mean, mean |.|).
+        assert_eq!(f.len(), 24);
+        // A square filling the model frame: the blur's mean over the full mask
+        // is 1 minus what the zero padding loses on the border, 9/16 at each
+        // corner and 12/16 along the edges: (n^2 - (4 (n - 2) 4 + 4 7) / 16) / n^2.
+        let n = 16.0;
+        let want = (n * n - (4.0 * (n - 2.0) * 4.0 + 4.0 * 7.0) / 16.0) / (n * n);
+        assert!((f[0].as_f64().unwrap() - want).abs() < 1e-6, "{}", f[0]);
+    }
+    let out = bin()
+        .arg("slice")
+        .arg(&path)
+        .args(["--layer-height", "2", "--features", "0", "--json"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("scales 0"));
+}
