@@ -108,7 +108,8 @@ enum Cmd {
     GraspSpace(GraspArgs),
     /// Slice a mesh into layers of closed, oriented polygons (uniform layer
     /// height, cut at mid-layer): per layer z, h_n (Eq 30), the signed section
-    /// area (Eq 31) and the loops.
+    /// area (Eq 31) and the loops; with --infill, perimeters and infill
+    /// toolpaths and per layer their length L_T, travel and turning points.
     Slice(SliceArgs),
     /// Write an analytic test shape (known volume and area).
     Generate {
@@ -974,6 +975,31 @@ struct SliceArgs {
     /// Binary masks (pixel centre inside) instead of exact area coverage.
     #[arg(long)]
     binary: bool,
+    /// Toolpaths of every layer with this infill pattern (perimeters first);
+    /// the pattern lines are spaced k W 100 / P apart for k line families
+    /// (lines 1, grid 2, triangles and trihexagon 3), as Cura does.
+    #[arg(long, value_enum)]
+    infill: Option<InfillArg>,
+    /// Infill density P in percent, 0 < P <= 100, as slicers write it.
+    #[arg(long, requires = "infill", default_value_t = 20.0)]
+    density: f64,
+    /// Direction of the first infill line family (degrees from +x).
+    #[arg(long, requires = "infill", default_value_t = 0.0)]
+    infill_angle: f64,
+    /// Extrusion line width W (mesh units).
+    #[arg(long, requires = "infill", default_value_t = 0.4)]
+    line_width: f64,
+    /// Perimeter shells around each layer's region.
+    #[arg(long, requires = "infill", default_value_t = 2)]
+    perimeters: usize,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum InfillArg {
+    Lines,
+    Grid,
+    Triangles,
+    Trihexagon,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -1019,6 +1045,31 @@ fn slice_cmd(a: &SliceArgs) -> morphwatt::Result<()> {
             m.save_png(&dir.join(format!("layer_{k:04}.png")))?;
         }
     }
+    let mut paths = None;
+    if let Some(p) = a.infill {
+        use morphwatt::slice::infill::{toolpaths, InfillSettings, Pattern};
+        if !(a.density > 0.0 && a.density <= 100.0) {
+            return Err(morphwatt::Error::InvalidArgument(format!(
+                "--density {} must be a percentage in (0, 100]",
+                a.density
+            )));
+        }
+        let settings = InfillSettings {
+            pattern: match p {
+                InfillArg::Lines => Pattern::Lines,
+                InfillArg::Grid => Pattern::Grid,
+                InfillArg::Triangles => Pattern::Triangles,
+                InfillArg::Trihexagon => Pattern::Trihexagon,
+            },
+            density: a.density / 100.0,
+            angle_deg: a.infill_angle,
+            line_width: a.line_width,
+            perimeters: a.perimeters,
+        };
+        let t1 = Instant::now();
+        let t = toolpaths(&s, &settings)?;
+        paths = Some((settings, t, t1.elapsed().as_secs_f64()));
+    }
     let open = s.open_chains();
     if open > 0 {
         eprintln!(
@@ -1029,7 +1080,8 @@ fn slice_cmd(a: &SliceArgs) -> morphwatt::Result<()> {
         let layers: Vec<serde_json::Value> = s
             .layers
             .iter()
-            .map(|l| {
+            .enumerate()
+            .map(|(k, l)| {
                 let mut v = serde_json::json!({
                     "z": l.z,
                     "thickness": l.thickness,
@@ -1039,6 +1091,15 @@ fn slice_cmd(a: &SliceArgs) -> morphwatt::Result<()> {
                     "holes": l.loops.iter().filter(|p| p.depth % 2 == 1).count(),
                     "open": l.open.len(),
                 });
+                if let Some((_, t, _)) = &paths {
+                    let p = &t[k];
+                    v["extrusion_length"] = p.extrusion_length.into();
+                    v["infill_length"] = p.infill_length.into();
+                    v["travel_length"] = p.travel_length.into();
+                    v["turning_points"] = p.turning_points.into();
+                    v["perimeters"] = p.perimeters.len().into();
+                    v["infill_segments"] = p.infill.len().into();
+                }
                 if a.points {
                     v["polygons"] = serde_json::json!(l
                         .loops
@@ -1049,7 +1110,7 @@ fn slice_cmd(a: &SliceArgs) -> morphwatt::Result<()> {
                 v
             })
             .collect();
-        let doc = serde_json::json!({
+        let mut doc = serde_json::json!({
             "zmin": s.zmin,
             "zmax": s.zmax,
             "layer_height": s.layer_height,
@@ -1058,6 +1119,24 @@ fn slice_cmd(a: &SliceArgs) -> morphwatt::Result<()> {
             "time_s": elapsed,
             "mask_time_s": mask_s,
         });
+        if let Some((settings, t, time)) = &paths {
+            let tot = totals(t);
+            doc["infill"] = serde_json::json!({
+                "pattern": settings.pattern.name(),
+                "density": settings.density,
+                "angle_deg": settings.angle_deg,
+                "line_width": settings.line_width,
+                "perimeters": settings.perimeters,
+                "spacing": settings.spacing(),
+            });
+            doc["totals"] = serde_json::json!({
+                "extrusion_length": tot.0,
+                "infill_length": tot.1,
+                "travel_length": tot.2,
+                "turning_points": tot.3,
+            });
+            doc["infill_time_s"] = (*time).into();
+        }
         println!(
             "{}",
             serde_json::to_string_pretty(&doc).expect("JSON of plain values")
@@ -1079,6 +1158,28 @@ fn slice_cmd(a: &SliceArgs) -> morphwatt::Result<()> {
                 a.resolution, a.resolution
             );
         }
+        if let Some((settings, t, time)) = &paths {
+            let (e, i, tr, n) = totals(t);
+            println!(
+                "toolpaths ({} {}%, {} perimeters, line width {}): extruded {e:.3} (infill {i:.3}), travel {tr:.3}, {n} turning points, {time:.3} s",
+                settings.pattern,
+                100.0 * settings.density,
+                settings.perimeters,
+                settings.line_width
+            );
+        }
     }
     Ok(())
+}
+
+/// (extrusion, infill, travel, turning points) over all layers.
+fn totals(t: &[morphwatt::slice::infill::LayerPaths]) -> (f64, f64, f64, usize) {
+    t.iter().fold((0.0, 0.0, 0.0, 0), |a, l| {
+        (
+            a.0 + l.extrusion_length,
+            a.1 + l.infill_length,
+            a.2 + l.travel_length,
+            a.3 + l.turning_points,
+        )
+    })
 }

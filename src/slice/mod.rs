@@ -5,6 +5,7 @@
 //! - [`section`]: the planar sections, linked by the mesh's edges.
 //! - [`adaptive`]: layer thicknesses from the surface slope.
 //! - [`mask`]: Layer Customised Masks (binary or exact area coverage, PNG).
+//! - [`infill`]: perimeters and infill toolpaths, path length and turning points.
 //!
 //! Uniform layers: layer `k` spans `[zmin + k d, zmin + (k + 1) d]` and is cut
 //! at its mid-height `z_k = zmin + (k + 1/2) d` (as slicers do), for
@@ -24,6 +25,7 @@
 //! (Eq 31), so holes subtract. Lengths in the mesh's units (mm).
 
 pub mod adaptive;
+pub mod infill;
 pub mod mask;
 pub mod section;
 
