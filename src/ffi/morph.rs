@@ -225,7 +225,7 @@ pub unsafe extern "C" fn mw_morpher_setup(
 }
 
 fn targets_of(flat: &[f64], what: &str) -> Result<Vec<[f64; 3]>, Error> {
-    if flat.len() % 3 != 0 {
+    if !flat.len().is_multiple_of(3) {
         return Err(Error::InvalidArgument(format!(
             "{what}: length {} is not a multiple of 3",
             flat.len()

@@ -130,13 +130,13 @@ impl Mesh {
     /// [`Error::InvalidArgument`] when a length is not a multiple of 3; otherwise
     /// as [`Mesh::new`].
     pub fn from_flat(xyz: &[f64], tri: &[u32], weld: bool) -> Result<Mesh> {
-        if xyz.len() % 3 != 0 {
+        if !xyz.len().is_multiple_of(3) {
             return Err(Error::InvalidArgument(format!(
                 "vertex array length {} is not a multiple of 3",
                 xyz.len()
             )));
         }
-        if tri.len() % 3 != 0 {
+        if !tri.len().is_multiple_of(3) {
             return Err(Error::InvalidArgument(format!(
                 "index array length {} is not a multiple of 3",
                 tri.len()

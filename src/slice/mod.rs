@@ -8,6 +8,7 @@
 //! - [`features`]: multi-scale 3 x 3 convolution features of a mask (Fig 9).
 //! - [`mask`]: Layer Customised Masks (binary or exact area coverage, PNG).
 //! - [`support`]: vertical support columns under overhangs and their length figures (Fig 8b).
+//! - [`infill`]: perimeters and infill toolpaths, path length and turning points.
 //!
 //! Uniform layers: layer `k` spans `[zmin + k d, zmin + (k + 1) d]` and is cut
 //! at its mid-height `z_k = zmin + (k + 1/2) d` (as slicers do), for
@@ -29,6 +30,7 @@
 pub mod adaptive;
 pub mod deviation;
 pub mod features;
+pub mod infill;
 pub mod mask;
 pub mod section;
 pub mod support;
