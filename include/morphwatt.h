@@ -110,6 +110,19 @@
 // `mw_slices_mask` mode: 1 where the pixel centre is inside, else 0.
 #define MW_MASK_BINARY 1
 
+// `MwInfillSettings.pattern`: one family of parallel lines.
+#define MW_INFILL_LINES 0
+
+// `MwInfillSettings.pattern`: two families at 0 and 90 degrees.
+#define MW_INFILL_GRID 1
+
+// `MwInfillSettings.pattern`: three families at 0, 60, 120 degrees through
+// common points.
+#define MW_INFILL_TRIANGLES 2
+
+// `MwInfillSettings.pattern`: three families forming hexagons and triangles.
+#define MW_INFILL_TRIHEXAGON 3
+
 // Result code of every fallible morphwatt call. `MW_OK` is 0; every other
 // value is an error whose message `mw_last_error()` returns. The numbers are
 // fixed forever: new codes get new numbers, retired ones stay reserved.
@@ -213,6 +226,10 @@ typedef struct MwSlices MwSlices;
 // Support columns of a mesh (opaque). Made by `mw_supports`, freed by
 // `mw_supports_free`.
 typedef struct MwSupports MwSupports;
+
+// Per-layer toolpaths of an `MwSlices` (opaque). Made by
+// `mw_slices_toolpaths`, freed by `mw_toolpaths_free`.
+typedef struct MwToolpaths MwToolpaths;
 
 // One joint in DH parameters (lengths in the caller's units, angles in
 // radians).
@@ -498,6 +515,54 @@ typedef struct MwMaskFrame {
   // Pixel side p (mm).
   double pixel;
 } MwMaskFrame;
+
+// Settings of `mw_slices_toolpaths`. Lengths in mesh units (mm).
+typedef struct MwInfillSettings {
+  // One of `MW_INFILL_*`.
+  uint32_t pattern;
+  // Infill density in (0, 1] (a fraction, not percent). Each line family
+  // is spaced k w / density apart, k the number of families (as Cura does).
+  double density;
+  // Direction of the first line family (degrees from +x).
+  double angle_deg;
+  // Extrusion line width w (> 0).
+  double line_width;
+  // Perimeter shells, the first offset w/2 inside the layer's region.
+  size_t perimeters;
+} MwInfillSettings;
+
+// Totals of an `MwToolpaths`.
+typedef struct MwToolpathsSummary {
+  // Layers (as in the slices).
+  size_t layers;
+  // L_T summed over layers: perimeters plus infill (mm).
+  double extrusion_length;
+  // Infill alone (mm).
+  double infill_length;
+  // Travel between paths within layers (mm).
+  double travel_length;
+  // n_point summed over layers.
+  size_t turning_points;
+  // Line spacing of each family (mm).
+  double spacing;
+} MwToolpathsSummary;
+
+// The toolpaths of one layer.
+typedef struct MwLayerToolpaths {
+  // L_T: extruded length, perimeters plus infill (mm).
+  double extrusion_length;
+  // Infill alone (mm).
+  double infill_length;
+  // Sum of the jumps between consecutive paths (mm).
+  double travel_length;
+  // n_point: vertices of the layer's whole toolpath where the heading turns.
+  size_t turning_points;
+  // Perimeter paths (closed: the first point repeated at the end); they
+  // come first in print order.
+  size_t perimeters;
+  // Infill segments (two points each), after the perimeters.
+  size_t infill;
+} MwLayerToolpaths;
 
 // Settings of `mw_supports`. Lengths in mesh units (mm), angles in degrees.
 typedef struct MwSupportSettings {
@@ -998,6 +1063,52 @@ MW_MUST_USE MwStatus mw_slices_mask(const struct MwSlices *slices, size_t layer,
 // # Safety
 // `slices` NULL or a handle not yet freed.
 void mw_slices_free(struct MwSlices *slices);
+
+// The defaults: triangles at 20 %, angle 0, 0.4 mm lines, 2 perimeters.
+struct MwInfillSettings mw_infill_settings_default(void);
+
+// Perimeters and infill of every layer of `slices` under `settings` (NULL:
+// the defaults) into `*out`.
+//
+// Errors: `MW_ERR_NULL_POINTER`; `MW_ERR_INVALID_ARGUMENT` (unknown pattern,
+// density not in (0, 1], a non-finite angle, a line width that is not
+// positive, too many perimeters or pattern lines; the message names the
+// field and, for a layer's failure, the layer).
+//
+// # Safety
+// `slices` a live handle; `settings` NULL or readable; `out` writable.
+MW_MUST_USE MwStatus mw_slices_toolpaths(const struct MwSlices *slices, const struct MwInfillSettings *settings, struct MwToolpaths **out);
+
+// Totals of `toolpaths`.
+//
+// # Safety
+// `toolpaths` a live handle, `out` writable.
+MW_MUST_USE MwStatus mw_toolpaths_summary(const struct MwToolpaths *toolpaths, struct MwToolpathsSummary *out);
+
+// The toolpaths of layer `layer`.
+//
+// Errors: `MW_ERR_INVALID_ARGUMENT` for a layer past the last.
+//
+// # Safety
+// `toolpaths` a live handle, `out` writable.
+MW_MUST_USE MwStatus mw_toolpaths_layer(const struct MwToolpaths *toolpaths, size_t layer, struct MwLayerToolpaths *out);
+
+// Path `index` of layer `layer` in print order (perimeters first, then the
+// infill segments) as x0, y0, x1, y1, ... into `xy` (capacity `len` doubles).
+//
+// Errors: `MW_ERR_INVALID_ARGUMENT` (no such layer or path),
+// `MW_ERR_BUFFER_TOO_SMALL` (`*needed`, when not NULL, gets the doubles needed).
+//
+// # Safety
+// `toolpaths` a live handle; `xy` writable for `len` doubles; `needed` NULL or
+// writable.
+MW_MUST_USE MwStatus mw_toolpaths_path(const struct MwToolpaths *toolpaths, size_t layer, size_t index, double *xy, size_t len, size_t *needed);
+
+// Free a handle from `mw_slices_toolpaths`. NULL is ignored.
+//
+// # Safety
+// `toolpaths` NULL or a handle not yet freed.
+void mw_toolpaths_free(struct MwToolpaths *toolpaths);
 
 // The defaults: threshold 45 degrees, bed at the model's lowest z.
 struct MwSupportSettings mw_support_settings_default(void);

@@ -1,9 +1,10 @@
 //! `MwSlices`: a mesh sliced into layers of oriented loops (Eq 30-31), their
-//! Layer Customised Masks, from C.
+//! Layer Customised Masks and their infill toolpaths, from C.
 
 use super::mesh::{copy_out, require_room, MwMesh};
 use super::{arg_optional_out, arg_out, arg_ref, guard, MwStatus};
 use crate::error::Error;
+use crate::slice::infill::{toolpaths, InfillSettings, LayerPaths, Pattern};
 use crate::slice::mask::{self, MaskMode};
 use crate::slice::{slice, Heights, Layer, Loop, SliceSettings, Slices};
 
@@ -351,5 +352,253 @@ pub unsafe extern "C" fn mw_slices_free(slices: *mut MwSlices) {
     if !slices.is_null() {
         // SAFETY: made by Box::into_raw in mw_slice; freed once by contract.
         let _ = super::mesh::catch(|| drop(unsafe { Box::from_raw(slices) }));
+    }
+}
+
+/// `MwInfillSettings.pattern`: one family of parallel lines.
+pub const MW_INFILL_LINES: u32 = 0;
+/// `MwInfillSettings.pattern`: two families at 0 and 90 degrees.
+pub const MW_INFILL_GRID: u32 = 1;
+/// `MwInfillSettings.pattern`: three families at 0, 60, 120 degrees through
+/// common points.
+pub const MW_INFILL_TRIANGLES: u32 = 2;
+/// `MwInfillSettings.pattern`: three families forming hexagons and triangles.
+pub const MW_INFILL_TRIHEXAGON: u32 = 3;
+
+/// Settings of `mw_slices_toolpaths`. Lengths in mesh units (mm).
+#[repr(C)]
+#[derive(Debug, Clone, Copy)]
+pub struct MwInfillSettings {
+    /// One of `MW_INFILL_*`.
+    pub pattern: u32,
+    /// Infill density in (0, 1] (a fraction, not percent). Each line family
+    /// is spaced k w / density apart, k the number of families (as Cura does).
+    pub density: f64,
+    /// Direction of the first line family (degrees from +x).
+    pub angle_deg: f64,
+    /// Extrusion line width w (> 0).
+    pub line_width: f64,
+    /// Perimeter shells, the first offset w/2 inside the layer's region.
+    pub perimeters: usize,
+}
+
+/// Per-layer toolpaths of an `MwSlices` (opaque). Made by
+/// `mw_slices_toolpaths`, freed by `mw_toolpaths_free`.
+pub struct MwToolpaths {
+    layers: Vec<LayerPaths>,
+    spacing: f64,
+}
+
+/// Totals of an `MwToolpaths`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default)]
+pub struct MwToolpathsSummary {
+    /// Layers (as in the slices).
+    pub layers: usize,
+    /// L_T summed over layers: perimeters plus infill (mm).
+    pub extrusion_length: f64,
+    /// Infill alone (mm).
+    pub infill_length: f64,
+    /// Travel between paths within layers (mm).
+    pub travel_length: f64,
+    /// n_point summed over layers.
+    pub turning_points: usize,
+    /// Line spacing of each family (mm).
+    pub spacing: f64,
+}
+
+/// The toolpaths of one layer.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default)]
+pub struct MwLayerToolpaths {
+    /// L_T: extruded length, perimeters plus infill (mm).
+    pub extrusion_length: f64,
+    /// Infill alone (mm).
+    pub infill_length: f64,
+    /// Sum of the jumps between consecutive paths (mm).
+    pub travel_length: f64,
+    /// n_point: vertices of the layer's whole toolpath where the heading turns.
+    pub turning_points: usize,
+    /// Perimeter paths (closed: the first point repeated at the end); they
+    /// come first in print order.
+    pub perimeters: usize,
+    /// Infill segments (two points each), after the perimeters.
+    pub infill: usize,
+}
+
+/// The defaults: triangles at 20 %, angle 0, 0.4 mm lines, 2 perimeters.
+#[no_mangle]
+pub extern "C" fn mw_infill_settings_default() -> MwInfillSettings {
+    let d = InfillSettings::default();
+    MwInfillSettings {
+        pattern: MW_INFILL_TRIANGLES,
+        density: d.density,
+        angle_deg: d.angle_deg,
+        line_width: d.line_width,
+        perimeters: d.perimeters,
+    }
+}
+
+/// Perimeters and infill of every layer of `slices` under `settings` (NULL:
+/// the defaults) into `*out`.
+///
+/// Errors: `MW_ERR_NULL_POINTER`; `MW_ERR_INVALID_ARGUMENT` (unknown pattern,
+/// density not in (0, 1], a non-finite angle, a line width that is not
+/// positive, too many perimeters or pattern lines; the message names the
+/// field and, for a layer's failure, the layer).
+///
+/// # Safety
+/// `slices` a live handle; `settings` NULL or readable; `out` writable.
+#[no_mangle]
+#[must_use]
+pub unsafe extern "C" fn mw_slices_toolpaths(
+    slices: *const MwSlices,
+    settings: *const MwInfillSettings,
+    out: *mut *mut MwToolpaths,
+) -> MwStatus {
+    guard(|| {
+        // SAFETY: checked by the helpers; contract above.
+        let s = &unsafe { arg_ref(slices, "slices") }?.slices;
+        let st = if settings.is_null() {
+            InfillSettings::default()
+        } else {
+            let c = unsafe { arg_ref(settings, "settings") }?;
+            InfillSettings {
+                pattern: match c.pattern {
+                    MW_INFILL_LINES => Pattern::Lines,
+                    MW_INFILL_GRID => Pattern::Grid,
+                    MW_INFILL_TRIANGLES => Pattern::Triangles,
+                    MW_INFILL_TRIHEXAGON => Pattern::Trihexagon,
+                    other => {
+                        return Err(Error::InvalidArgument(format!(
+                            "infill pattern {other} is not one of MW_INFILL_LINES (0), _GRID (1), _TRIANGLES (2), _TRIHEXAGON (3)"
+                        )))
+                    }
+                },
+                density: c.density,
+                angle_deg: c.angle_deg,
+                line_width: c.line_width,
+                perimeters: c.perimeters,
+            }
+        };
+        let out = unsafe { arg_out(out, "out") }?;
+        let layers = toolpaths(s, &st)?;
+        out.put(Box::into_raw(Box::new(MwToolpaths {
+            layers,
+            spacing: st.spacing(),
+        })));
+        Ok(())
+    })
+}
+
+/// Totals of `toolpaths`.
+///
+/// # Safety
+/// `toolpaths` a live handle, `out` writable.
+#[no_mangle]
+#[must_use]
+pub unsafe extern "C" fn mw_toolpaths_summary(
+    toolpaths: *const MwToolpaths,
+    out: *mut MwToolpathsSummary,
+) -> MwStatus {
+    guard(|| {
+        // SAFETY: checked by the helpers; contract above.
+        let t = unsafe { arg_ref(toolpaths, "toolpaths") }?;
+        let mut s = MwToolpathsSummary {
+            layers: t.layers.len(),
+            spacing: t.spacing,
+            ..MwToolpathsSummary::default()
+        };
+        for l in &t.layers {
+            s.extrusion_length += l.extrusion_length;
+            s.infill_length += l.infill_length;
+            s.travel_length += l.travel_length;
+            s.turning_points += l.turning_points;
+        }
+        unsafe { arg_out(out, "out") }?.put(s);
+        Ok(())
+    })
+}
+
+fn paths_at(t: &MwToolpaths, layer: usize) -> Result<&LayerPaths, Error> {
+    t.layers.get(layer).ok_or_else(|| {
+        Error::InvalidArgument(format!(
+            "layer {layer} does not exist (there are {})",
+            t.layers.len()
+        ))
+    })
+}
+
+/// The toolpaths of layer `layer`.
+///
+/// Errors: `MW_ERR_INVALID_ARGUMENT` for a layer past the last.
+///
+/// # Safety
+/// `toolpaths` a live handle, `out` writable.
+#[no_mangle]
+#[must_use]
+pub unsafe extern "C" fn mw_toolpaths_layer(
+    toolpaths: *const MwToolpaths,
+    layer: usize,
+    out: *mut MwLayerToolpaths,
+) -> MwStatus {
+    guard(|| {
+        // SAFETY: checked by the helpers; contract above.
+        let t = unsafe { arg_ref(toolpaths, "toolpaths") }?;
+        let l = paths_at(t, layer)?;
+        unsafe { arg_out(out, "out") }?.put(MwLayerToolpaths {
+            extrusion_length: l.extrusion_length,
+            infill_length: l.infill_length,
+            travel_length: l.travel_length,
+            turning_points: l.turning_points,
+            perimeters: l.perimeters.len(),
+            infill: l.infill.len(),
+        });
+        Ok(())
+    })
+}
+
+/// Path `index` of layer `layer` in print order (perimeters first, then the
+/// infill segments) as x0, y0, x1, y1, ... into `xy` (capacity `len` doubles).
+///
+/// Errors: `MW_ERR_INVALID_ARGUMENT` (no such layer or path),
+/// `MW_ERR_BUFFER_TOO_SMALL` (`*needed`, when not NULL, gets the doubles needed).
+///
+/// # Safety
+/// `toolpaths` a live handle; `xy` writable for `len` doubles; `needed` NULL or
+/// writable.
+#[no_mangle]
+#[must_use]
+pub unsafe extern "C" fn mw_toolpaths_path(
+    toolpaths: *const MwToolpaths,
+    layer: usize,
+    index: usize,
+    xy: *mut f64,
+    len: usize,
+    needed: *mut usize,
+) -> MwStatus {
+    guard(|| {
+        // SAFETY: checked by the helpers; contract above.
+        let t = unsafe { arg_ref(toolpaths, "toolpaths") }?;
+        let l = paths_at(t, layer)?;
+        let count = l.perimeters.len() + l.infill.len();
+        let p = l.paths().nth(index).ok_or_else(|| {
+            Error::InvalidArgument(format!(
+                "path {index} does not exist in layer {layer} (it has {count})"
+            ))
+        })?;
+        unsafe { copy_out(p.as_flattened(), xy, len, needed) }
+    })
+}
+
+/// Free a handle from `mw_slices_toolpaths`. NULL is ignored.
+///
+/// # Safety
+/// `toolpaths` NULL or a handle not yet freed.
+#[no_mangle]
+pub unsafe extern "C" fn mw_toolpaths_free(toolpaths: *mut MwToolpaths) {
+    if !toolpaths.is_null() {
+        // SAFETY: made by Box::into_raw in mw_slices_toolpaths; freed once.
+        let _ = super::mesh::catch(|| drop(unsafe { Box::from_raw(toolpaths) }));
     }
 }

@@ -2559,6 +2559,99 @@ static void test_supports(void)
     mw_mesh_free(m);
 }
 
+/* ------------------------------------------------------------------------ */
+/* Infill toolpaths.                                                         */
+
+static void test_toolpaths(void)
+{
+    /* A 20.6 x 20.6 x 2 box in layers of 0.5: one perimeter 0.2 inside (length
+       4 (a - w)), lines at 25 % spaced w / 0.25 = 1.6 on the global grid
+       y = 1.6 i: i = 1..12 fall inside the infill region [w, a - w], each
+       a - 2w long. Offsets and clipping run on i_overlay's integer grid (about
+       1e-9 of the layer's extent), hence the 1e-7 mm tolerances. */
+    const double a = 20.6, w = 0.4;
+    double xyz[24], xy[64];
+    size_t i, k, needed;
+    MwMesh *m;
+    MwSlices *s = NULL;
+    MwToolpaths *t = NULL, *untouched = (MwToolpaths *)(void *)&g_sentinel_storage;
+    MwSliceSettings st = {MW_HEIGHTS_UNIFORM, 0.5, 0, 0, 0};
+    MwInfillSettings in = mw_infill_settings_default();
+    MwToolpathsSummary sum;
+    MwLayerToolpaths lt;
+
+    CHECK(in.pattern == MW_INFILL_TRIANGLES);
+    CHECK_NEAR(in.density, 0.2, 0);
+    CHECK_SIZE(in.perimeters, 2);
+    for (i = 0; i < 24; ++i)
+        xyz[i] = CUBE_XYZ[i] * (i % 3 == 2 ? 2.0 : a);
+    m = MAKE_MESH(xyz, 24, CUBE_TRI, 36, 0);
+    if (m == NULL || !EXPECT_OK(mw_slice(m, &st, &s))) {
+        mw_mesh_free(m);
+        return;
+    }
+    in.pattern = MW_INFILL_LINES;
+    in.density = 0.25;
+    in.line_width = w;
+    in.perimeters = 1;
+    if (EXPECT_OK(mw_slices_toolpaths(s, &in, &t))) {
+        if (EXPECT_OK(mw_toolpaths_summary(t, &sum))) {
+            CHECK_SIZE(sum.layers, 4);
+            CHECK_NEAR(sum.spacing, 1.6, 1e-12);
+            CHECK_NEAR(sum.infill_length, 4 * 12 * (a - 2 * w), 1e-5);
+            CHECK_NEAR(sum.extrusion_length, 4 * (12 * (a - 2 * w) + 4 * (a - w)), 1e-5);
+        }
+        for (k = 0; k < 4; ++k) {
+            if (!EXPECT_OK(mw_toolpaths_layer(t, k, &lt)))
+                continue;
+            CHECK_SIZE(lt.perimeters, 1);
+            CHECK_SIZE(lt.infill, 12);
+            CHECK_NEAR(lt.infill_length, 12 * (a - 2 * w), 1e-6);
+            CHECK(lt.travel_length > 0);
+            /* The perimeter: closed, every point on the square w/2 inside. */
+            needed = 0;
+            if (EXPECT_OK(mw_toolpaths_path(t, k, 0, xy, 64, &needed))) {
+                CHECK_SIZE(needed, 10);
+                CHECK(xy[0] == xy[8] && xy[1] == xy[9]);
+                for (i = 0; i < needed / 2; ++i) {
+                    const double x = xy[2 * i], y = xy[2 * i + 1];
+                    CHECK(fmin(fmin(fabs(x - w / 2), fabs(x - (a - w / 2))),
+                               fmin(fabs(y - w / 2), fabs(y - (a - w / 2)))) < 1e-7);
+                }
+            }
+            /* An infill segment: two points on a grid line y = 1.6 i. */
+            if (EXPECT_OK(mw_toolpaths_path(t, k, 1, xy, 64, &needed))) {
+                CHECK_SIZE(needed, 4);
+                CHECK_NEAR(xy[1], xy[3], 1e-7);
+                CHECK_NEAR(fmod(xy[1] + 1e-9, 1.6), 0.0, 1e-6);
+                CHECK_NEAR(fabs(xy[2] - xy[0]), a - 2 * w, 1e-7);
+            }
+        }
+        EXPECT_ERR(mw_toolpaths_path(t, 0, 13, xy, 64, NULL), MW_ERR_INVALID_ARGUMENT, "path 13");
+        EXPECT_ERR(mw_toolpaths_path(t, 0, 0, xy, 3, &needed), MW_ERR_BUFFER_TOO_SMALL, "");
+        EXPECT_ERR(mw_toolpaths_layer(t, 4, &lt), MW_ERR_INVALID_ARGUMENT, "layer 4");
+        mw_toolpaths_free(t);
+    }
+    /* The defaults work; bad settings leave *out alone. */
+    if (EXPECT_OK(mw_slices_toolpaths(s, NULL, &t)))
+        mw_toolpaths_free(t);
+    t = untouched;
+    in.pattern = 9;
+    EXPECT_ERR(mw_slices_toolpaths(s, &in, &t), MW_ERR_INVALID_ARGUMENT, "pattern 9");
+    in.pattern = MW_INFILL_GRID;
+    in.density = 0;
+    EXPECT_ERR(mw_slices_toolpaths(s, &in, &t), MW_ERR_INVALID_ARGUMENT, "density");
+    in.density = 0.5;
+    in.line_width = -1;
+    EXPECT_ERR(mw_slices_toolpaths(s, &in, &t), MW_ERR_INVALID_ARGUMENT, "line_width");
+    CHECK(t == untouched);
+    EXPECT_ERR(mw_slices_toolpaths(NULL, NULL, &t), MW_ERR_NULL_POINTER, "slices");
+    EXPECT_ERR(mw_toolpaths_summary(NULL, &sum), MW_ERR_NULL_POINTER, "toolpaths");
+    mw_toolpaths_free(NULL);
+    mw_slices_free(s);
+    mw_mesh_free(m);
+}
+
 int main(int argc, char **argv)
 {
     const char *tmp = getenv("TMPDIR");
@@ -2601,6 +2694,7 @@ int main(int argc, char **argv)
     test_rig(argv[1]);
     test_slices(argv[1]);
     test_supports();
+    test_toolpaths();
     test_chain(dir);
     test_mvee();
     test_grasp_space(argv[1]);
