@@ -10,6 +10,7 @@
 //! with an active list, so the cost grows with faces plus facet-layer
 //! crossings, as in [`super::section`].
 
+use crate::mesh::measure::{cross, norm, sub};
 use crate::mesh::Mesh;
 
 /// `(bottom, thickness)` of each layer from `zmin` up to `zmax` (mm). The
@@ -31,14 +32,8 @@ pub(crate) fn slabs(
         .iter()
         .filter_map(|f| {
             let [a, b, c] = f.map(|i| p[i as usize]);
-            let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-            let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
-            let n = [
-                u[1] * v[2] - u[2] * v[1],
-                u[2] * v[0] - u[0] * v[2],
-                u[0] * v[1] - u[1] * v[0],
-            ];
-            let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+            let n = cross(sub(b, a), sub(c, a));
+            let len = norm(n);
             if len.is_nan() || len <= 0.0 {
                 return None;
             }

@@ -56,6 +56,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use super::Slices;
+use crate::mesh::measure::{cross, norm, sub};
 use crate::mesh::{validate::zero_area, Aabb, Mesh};
 use crate::{Error, Result};
 
@@ -216,8 +217,7 @@ pub fn supports(mesh: &Mesh, settings: &SupportSettings) -> Result<Supports> {
             }
             let [a, b, c] = f.map(|k| p[k as usize]);
             let n = cross(sub(b, a), sub(c, a));
-            let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
-            let nz = sign * n[2] / len;
+            let nz = sign * n[2] / norm(n);
             if -nz <= sin_alpha {
                 return None;
             }
@@ -303,18 +303,6 @@ pub fn per_layer(supports: &Supports, slices: &Slices) -> Vec<usize> {
             .map(|l| lo.partition_point(|&b| b <= l.z) - hi.partition_point(|&t| t < l.z))
             .collect()
     }
-}
-
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
 }
 
 /// Twice the signed area of the xy triangle (a, b, q).
