@@ -41,13 +41,16 @@ pub struct LayerDeviation {
 
 type Chains = Vec<Vec<[f64; 2]>>;
 
-fn segments(chains: &[section::Chain]) -> (Chains, Vec<Line<[f64; 2]>>) {
+/// The polylines (closed ones with their first point repeated) and segments of
+/// some contour chains `(points, closed)`.
+fn segments<'a>(
+    chains: impl Iterator<Item = (&'a Vec<[f64; 2]>, bool)>,
+) -> (Chains, Vec<Line<[f64; 2]>>) {
     let mut lines = Vec::new();
-    let mut polys = Vec::with_capacity(chains.len());
-    for c in chains {
-        let p = &c.points;
+    let mut polys = Vec::new();
+    for (p, closed) in chains {
         let n = p.len();
-        let edges = if c.closed { n } else { n.saturating_sub(1) };
+        let edges = if closed { n } else { n.saturating_sub(1) };
         for i in 0..edges {
             lines.push(Line::new(p[i], p[(i + 1) % n]));
         }
@@ -56,7 +59,7 @@ fn segments(chains: &[section::Chain]) -> (Chains, Vec<Line<[f64; 2]>>) {
             lines.push(Line::new(p[0], p[0]));
         }
         let mut q = p.clone();
-        if c.closed && n > 0 {
+        if closed && n > 0 {
             q.push(p[0]);
         }
         polys.push(q);
@@ -142,14 +145,15 @@ pub fn layer_deviation(
         }
     };
     let heights: Vec<f64> = sa.layers.iter().map(|l| l.z).collect();
-    let ca = section::section_chains(a, &heights);
     let cb = section::section_chains(b, &heights);
-    heights
+    sa.layers
         .par_iter()
-        .zip(ca.par_iter().zip(cb.par_iter()))
-        .map(|(&z, (ka, kb))| {
-            let (pa, la) = segments(ka);
-            let (pb, lb) = segments(kb);
+        .zip(cb.par_iter())
+        .map(|(layer, kb)| {
+            let z = layer.z;
+            let ka = layer.loops.iter().map(|l| (&l.points, true));
+            let (pa, la) = segments(ka.chain(layer.open.iter().map(|o| (o, false))));
+            let (pb, lb) = segments(kb.iter().map(|c| (&c.points, c.closed)));
             let (error, at) = match (la.is_empty(), lb.is_empty()) {
                 (true, true) => (Some(0.0), None),
                 (true, false) | (false, true) => (None, None),
@@ -166,7 +170,7 @@ pub fn layer_deviation(
                 z,
                 error,
                 at,
-                chains_a: ka.len(),
+                chains_a: layer.loops.len() + layer.open.len(),
                 chains_b: kb.len(),
             })
         })
