@@ -21,6 +21,7 @@
 #![deny(unsafe_op_in_unsafe_fn)]
 #![warn(missing_docs)]
 
+pub mod demo;
 pub mod energy;
 pub mod error;
 #[allow(unsafe_code)]
@@ -28,6 +29,7 @@ pub mod ffi;
 pub mod grasp;
 pub mod mesh;
 pub mod morph;
+pub mod report;
 pub mod slice;
 
 pub use error::{Error, Result};

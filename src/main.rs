@@ -19,6 +19,10 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Cmd {
+    /// The main job: pose the bundled hand through a grasp, sweep its grasp
+    /// space, slice it with masks, infill and supports, estimate the energy of
+    /// every pose layer by layer, and write an HTML report with plots.
+    Demo(DemoArgs),
     /// Load a mesh, validate it and print its measures.
     Inspect {
         /// Mesh file (STL binary/ASCII, OBJ, OFF; told by content).
@@ -220,6 +224,7 @@ fn out_format(path: &std::path::Path, ascii: bool) -> Option<Format> {
 
 fn run(cmd: Cmd) -> morphwatt::Result<()> {
     match cmd {
+        Cmd::Demo(a) => demo_cmd(&a),
         Cmd::GraspSpace(a) => grasp_space(&a),
         Cmd::Slice(a) => slice_cmd(&a),
         Cmd::LayerError(a) => layer_error(&a),
@@ -327,6 +332,118 @@ fn run(cmd: Cmd) -> morphwatt::Result<()> {
             m.save(&output, out_format(&output, ascii))
         }
     }
+}
+
+#[derive(clap::Args)]
+struct DemoArgs {
+    /// Folder for the report (index.html, PNG figures, report.json, the posed
+    /// meshes as STL); created if missing.
+    #[arg(long, default_value = "morphwatt-demo")]
+    out: PathBuf,
+    /// The rig preset the grasp sequence ends in.
+    #[arg(long, default_value = "power")]
+    preset: String,
+    /// Poses after the open hand (the sequence has STEPS + 1 poses).
+    #[arg(long, default_value_t = 4)]
+    steps: usize,
+    /// Filament: a built-in name (tpu, pla, petg, abs) or a JSON file.
+    #[arg(long, default_value = "tpu")]
+    material: String,
+    /// Printer: a built-in name (mk3s, cr10, corexy) or a JSON file.
+    #[arg(long, default_value = "mk3s")]
+    printer: String,
+    /// Layer height, mm.
+    #[arg(long, default_value_t = 0.2)]
+    layer_height: f64,
+    /// Side of the layer masks, pixels.
+    #[arg(long, default_value_t = 96)]
+    mask_resolution: usize,
+    /// Your own hand mesh instead of the bundled one (needs --rig), in the
+    /// rig's rest pose, frame and units.
+    #[arg(long, requires = "rig")]
+    mesh: Option<PathBuf>,
+    /// The rig of --mesh (JSON, format morphwatt-rig).
+    #[arg(long, requires = "mesh")]
+    rig: Option<PathBuf>,
+    /// Factor from the rig's units to mm (the bundled hand is in metres).
+    #[arg(long, default_value_t = 1000.0)]
+    scale: f64,
+    /// Print the report's figures as JSON on stdout.
+    #[arg(long)]
+    json: bool,
+}
+
+fn demo_cmd(a: &DemoArgs) -> morphwatt::Result<()> {
+    use indicatif::{ProgressBar, ProgressStyle};
+    use morphwatt::demo::{self, DemoSettings};
+    let material = morphwatt::energy::material::resolve(&a.material)?;
+    let printer = morphwatt::energy::printer::resolve(&a.printer)?;
+    let mut s = DemoSettings::new(material, printer);
+    s.preset = a.preset.clone();
+    s.steps = a.steps;
+    s.scale = a.scale;
+    s.print.layer_height_mm = a.layer_height;
+    s.mask_resolution = a.mask_resolution;
+    // Hidden when stderr is not a terminal (CI logs, pipes).
+    let bar = ProgressBar::new(demo::step_count(&s) as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30.cyan/blue} {pos}/{len} [{elapsed}] {msg}")
+            .expect("a valid progress template")
+            .progress_chars("=> "),
+    );
+    let mut progress = |p: demo::Progress| {
+        bar.set_position(p.done as u64);
+        bar.set_message(p.message);
+    };
+    let t0 = std::time::Instant::now();
+    let result = match (&a.mesh, &a.rig) {
+        (Some(m), Some(r)) => {
+            let rig = morphwatt::grasp::rig::Rig::load(r)?;
+            let mesh = Mesh::load(m, LoadOptions { weld: true })?;
+            demo::run(&mesh, rig, &m.display().to_string(), &s, &mut progress)
+        }
+        _ => demo::run_bundled(&s, &mut progress),
+    };
+    let d = match result {
+        Ok(d) => d,
+        Err(e) => {
+            bar.abandon();
+            return Err(e);
+        }
+    };
+    bar.set_message("writing the report");
+    let w = demo::report::write(&d, &a.out)?;
+    bar.finish_and_clear();
+    if a.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&demo::report::to_json(&d)).expect("JSON of plain values")
+        );
+        return Ok(());
+    }
+    for p in &d.poses {
+        let e = &p.estimate;
+        println!(
+            "t = {:.2}: {} layers, {:.2} h, {:.1} g, {:.1} kJ ({:.3} kWh)",
+            p.t,
+            p.layers,
+            e.time_s / 3600.0,
+            e.mass_g,
+            e.energy.total_j() / 1e3,
+            e.energy_kwh
+        );
+    }
+    println!(
+        "grasp space: {:.1} cm3 over {} ellipsoids",
+        d.space.volume_mm3 / 1e3,
+        d.space.ellipsoids.len()
+    );
+    println!(
+        "report: {} ({:.1} s)",
+        w.index.display(),
+        t0.elapsed().as_secs_f64()
+    );
+    Ok(())
 }
 
 fn inspect(path: &std::path::Path, m: &Mesh, json: bool) {
