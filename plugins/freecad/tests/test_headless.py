@@ -1,0 +1,337 @@
+"""Headless test of the FreeCAD adapter against the morphwatt CLI.
+
+Run inside FreeCAD (an uncaught exception in a script *file* exits 0, so use -c):
+
+    MORPHWATT_LIB=target/release/libmorphwatt.so MORPHWATT_CLI=target/release/morphwatt \
+    freecadcmd -c "__file__='plugins/freecad/tests/test_headless.py'; exec(open(__file__).read())"
+
+Each check compares what the adapter gives inside FreeCAD with what
+`morphwatt pose|grasp-space|slice|energy --json` gives on the same input (the
+FreeCAD mesh, which is 32-bit, written out at full precision), plus the error
+paths a user meets: bad selection, library missing, ABI mismatch. Prints
+"MORPHWATT_FREECAD_TEST PASS" as its last line when every check passed, and
+exits with status 1 (SystemExit) otherwise.
+"""
+
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+
+_HERE = os.path.dirname(os.path.abspath(__file__))
+PLUGIN = os.path.dirname(_HERE)
+REPO = os.path.normpath(os.path.join(PLUGIN, "..", ".."))
+sys.path.insert(0, PLUGIN)
+
+import FreeCAD  # noqa: E402
+import Mesh  # noqa: E402
+import Part  # noqa: E402
+
+import morphwatt as mw  # noqa: E402
+import morphwatt_freecad as mwfc  # noqa: E402
+
+HAND = os.path.join(REPO, "tests", "data", "hand_webxr_right.obj")
+RIG = os.path.join(REPO, "data", "rigs", "hand_webxr_right.rig.json")
+CLI = os.environ.get("MORPHWATT_CLI") or os.path.join(REPO, "target", "release", "morphwatt")
+
+_failures = []
+_checks = [0]
+
+
+def check(cond, what):
+    _checks[0] += 1
+    if cond:
+        print("MORPHWATT_FREECAD_TEST ok   %s" % what)
+    else:
+        print("MORPHWATT_FREECAD_TEST FAIL %s" % what)
+        _failures.append(what)
+
+
+def rel(a, b):
+    scale = max(abs(a), abs(b))
+    return 0.0 if scale == 0.0 else abs(a - b) / scale
+
+
+def close(a, b, tol, what):
+    check(rel(a, b) <= tol, "%s: %r vs %r (rel %.3g <= %g)" % (what, a, b, rel(a, b), tol))
+
+
+def cli(*args):
+    out = subprocess.run([CLI] + [str(a) for a in args], check=False, capture_output=True,
+                         text=True)
+    if out.returncode != 0:
+        raise RuntimeError("%s %s failed (%d): %s" % (CLI, " ".join(map(str, args)),
+                                                      out.returncode, out.stderr))
+    return json.loads(out.stdout)
+
+
+def max_dev(a, b):
+    """Largest |a_i - b_i| of two flat coordinate lists of equal length."""
+    return max(abs(x - y) for x, y in zip(a, b))
+
+
+def expect_raises(exc_type, fn, needles, what):
+    try:
+        fn()
+    except exc_type as e:
+        text = str(e)
+        missing = [n for n in needles if n not in text]
+        check(not missing, "%s: %s message %r names %s" % (what, exc_type.__name__, text, needles))
+        return e
+    except Exception as e:  # the wrong kind: the user would see a traceback
+        check(False, "%s: expected %s, got %s: %s" % (what, exc_type.__name__, type(e).__name__, e))
+        return None
+    check(False, "%s: expected %s, nothing raised" % (what, exc_type.__name__))
+    return None
+
+
+def main():
+    check(os.path.isfile(CLI), "CLI binary exists at %s (set MORPHWATT_CLI)" % CLI)
+    tmp = tempfile.mkdtemp(prefix="mw_freecad_")
+    try:
+        run(tmp)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def run(tmp):
+    print("MORPHWATT_FREECAD_TEST library %s, version %s" % (mw.library().path, mw.version()))
+    doc = FreeCAD.newDocument("MorphwattTest")
+    hand = doc.addObject("Mesh::Feature", "Hand")
+    hand.Mesh = Mesh.Mesh(HAND)
+    n_points = hand.Mesh.CountPoints
+
+    # The FreeCAD mesh (32-bit points) at full precision, for the CLI.
+    hand_f32 = os.path.join(tmp, "hand_f32.obj")
+    with mwfc.to_morphwatt(hand) as m:
+        check(m.vertex_count == n_points and m.face_count == hand.Mesh.CountFacets,
+              "FreeCAD mesh -> morphwatt keeps %d points, %d facets" % (m.vertex_count, m.face_count))
+        pts = [c for p in hand.Mesh.Topology[0] for c in (p.x, p.y, p.z)]
+        check(m.vertices_flat() == pts, "buffers carry FreeCAD's coordinates exactly")
+        v = m.validate()
+        check(v["watertight"] and v["manifold"], "the hand is closed and manifold")
+        close(m.measure()["volume"], hand.Mesh.Volume, 1e-6, "volume: morphwatt vs FreeCAD")
+        m.save(hand_f32)
+    with mw.Mesh.load(hand_f32, keep_vertices=True) as back:
+        check(back.vertices_flat() == pts, "OBJ written for the CLI round-trips exactly")
+
+    # ---------------- pose ----------------
+    with mw.Rig.load(RIG) as rig:
+        check(rig.dof == 20 and len(rig.joint_names()) == 20, "webxr rig has 20 joints")
+        check("power" in rig.preset_names(), "rig presets include power")
+        lim = rig.limits()
+        check(len(lim) == 20 and all(lo <= 0.0 <= hi for lo, hi in lim), "limits contain rest")
+    for t in (1.0, 0.5):
+        out = os.path.join(tmp, "cli_power_%g.obj" % t)
+        ref = cli("pose", hand_f32, "--rig", RIG, "--preset", "power", "--t", t, "--out", out,
+                  "--json")["poses"][0]
+        with mw.Mesh.load(out, keep_vertices=True) as cm:
+            cli_v, cli_f = cm.vertices_flat(), cm.faces_flat()
+        diag = math.dist(hand.Mesh.BoundBox.getPoint(0), hand.Mesh.BoundBox.getPoint(6))
+        # The wrapper in doubles: the same result as the CLI.
+        with mw.Rig.load(RIG) as rig, mwfc.to_morphwatt(hand) as m, mw.Poser(m, rig) as poser:
+            q = rig.preset("power", t)
+            close(max(abs(a - b) for a, b in zip(q, ref["angles"])) + 1.0, 1.0, 1e-12,
+                  "t=%g: preset angles equal the CLI's" % t)
+            posed, rep = poser.pose(q)
+            with posed:
+                dev = max_dev(posed.vertices_flat(), cli_v)
+                check(posed.faces_flat() == cli_f, "t=%g: posed faces equal the CLI's" % t)
+                check(dev <= 1e-9 * diag, "t=%g: wrapper vertices = CLI (max dev %.3g, diag %.3g)"
+                      % (t, dev, diag))
+                close(rep["volume_after"], ref["volume_after"], 1e-9, "t=%g: posed volume" % t)
+                close(rep["volume_before"], ref["volume_before"], 1e-9, "t=%g: rest volume" % t)
+                check(rep["clamped"] == len(ref["clamped"]) and rep["iterations"] == ref["iterations"],
+                      "t=%g: clamped %d and iterations %d match" % (t, rep["clamped"],
+                                                                    rep["iterations"]))
+        # The FreeCAD feature: the same, rounded to FreeCAD's 32-bit points.
+        feat = mwfc.pose_mesh_object(doc, hand, RIG, preset="power", t=t)
+        check(feat.TypeId == "Mesh::Feature" and feat.Mesh.CountPoints == n_points,
+              "t=%g: pose_mesh_object adds a Mesh::Feature of %d points" % (t, n_points))
+        fpts = [c for p in feat.Mesh.Topology[0] for c in (p.x, p.y, p.z)]
+        dev = max_dev(fpts, cli_v)
+        check(dev <= 1e-6 * diag, "t=%g: feature points = CLI to float32 (max dev %.3g)" % (t, dev))
+        close(feat.Mesh.Volume, ref["volume_after"], 1e-5, "t=%g: feature volume vs CLI" % t)
+        check(feat.Mesh.isSolid(), "t=%g: posed feature is a closed solid mesh" % t)
+        moved = max_dev(fpts, [c for p in hand.Mesh.Topology[0] for c in (p.x, p.y, p.z)])
+        check(moved > 0.01 * diag, "t=%g: the pose moved the fingers (%.3g m)" % (t, moved))
+
+    # Explicit angles = the preset's angles.
+    with mw.Rig.load(RIG) as rig:
+        q = rig.preset("power", 1.0)
+    a_mesh, _ = mwfc.pose_mesh(hand.Mesh, RIG, angles=q)
+    p_mesh, _ = mwfc.pose_mesh(hand.Mesh, RIG, preset="power")
+    check(a_mesh.Topology[0] == p_mesh.Topology[0], "angles=preset's angles pose the same")
+
+    # ---------------- grasp space ----------------
+    ref = cli("grasp-space", hand_f32, "--rig", RIG, "--preset", "power", "--json")
+    gs = mwfc.grasp_space_objects(doc, hand, RIG, preset="power")
+    s = gs["summary"]
+    check(s["ellipsoids"] == len(ref["ellipsoids"]) and s["poses"] == ref["poses"],
+          "grasp: %d ellipsoids over %d poses, as the CLI" % (s["ellipsoids"], s["poses"]))
+    close(s["volume"], ref["volume"], 1e-9, "grasp: hull volume")
+    close(s["area"], ref["area"], 1e-9, "grasp: hull area")
+    check(max_dev(s["centroid"], ref["centroid"]) <= 1e-12, "grasp: hull centroid")
+    check((s["hull_vertices"], s["hull_faces"]) == (ref["hull"]["vertices"], ref["hull"]["faces"]),
+          "grasp: hull size %d vertices, %d faces" % (s["hull_vertices"], s["hull_faces"]))
+    with mw.Rig.load(RIG) as rig, mwfc.to_morphwatt(hand) as m, \
+            mw.GraspSpace(m, rig, "power") as space:
+        ells = space.ellipsoids()
+    worst = max(rel(e["volume"], r["volume"]) for e, r in zip(ells, ref["ellipsoids"]))
+    check(worst <= 1e-9, "grasp: every ellipsoid volume = CLI (worst rel %.3g)" % worst)
+    worst = max(max_dev(e["center"], r["center"]) for e, r in zip(ells, ref["ellipsoids"]))
+    check(worst <= 1e-12, "grasp: every ellipsoid centre = CLI (worst %.3g m)" % worst)
+    check([e["pose"] for e in ells] == [r["pose"] for r in ref["ellipsoids"]],
+          "grasp: ellipsoid pose order")
+    check(sum(1 for e in ells if e["bone"] == -1) == 1, "grasp: one palm ellipsoid")
+    solids = gs["ellipsoids"].Shape.Solids
+    check(len(solids) == len(ref["ellipsoids"]), "grasp: %d Part ellipsoid solids" % len(solids))
+    worst = max(rel(sh.Volume, r["volume"]) for sh, r in zip(solids, ref["ellipsoids"]))
+    check(worst <= 2e-3, "grasp: Part solid volumes = CLI volumes (OCC integration, rel %.3g)"
+          % worst)
+    worst = max(max_dev(list(sh.CenterOfMass), r["center"]) / max(r["semi_axes"])
+                for sh, r in zip(solids, ref["ellipsoids"]))
+    check(worst <= 1e-3, "grasp: Part solid centres at the ellipsoid centres (rel %.3g)" % worst)
+    close(gs["hull"].Mesh.Volume, ref["volume"], 1e-5, "grasp: hull Mesh::Feature volume")
+
+    # ---------------- slice (scale 1000: metres -> mm) ----------------
+    hand_mm = os.path.join(tmp, "hand_mm.obj")
+    with mwfc.to_morphwatt(hand, scale=1000.0) as m:
+        m.save(hand_mm)
+    ref = cli("slice", hand_mm, "--layer-height", 2.0, "--json", "--points")
+    summary, layers = mwfc.slice_contours(hand.Mesh, layer_height=2.0, scale=1000.0)
+    check(summary["layers"] == len(ref["layers"]) == len(layers),
+          "slice: %d layers, as the CLI" % summary["layers"])
+    check(all(len(l["contours"]) == r["loops"] for l, r in zip(layers, ref["layers"])),
+          "slice: loops per layer match")
+    worst = max(rel(l["area"], r["area"]) for l, r in zip(layers, ref["layers"]))
+    check(worst <= 1e-9, "slice: layer areas (mm^2) = CLI (worst rel %.3g)" % worst)
+    worst = max(abs(l["z"] - r["z"]) for l, r in zip(layers, ref["layers"]))
+    check(worst <= 1e-9, "slice: layer heights = CLI")
+
+    def perimeter(points):
+        return sum(math.dist(points[i], points[(i + 1) % len(points)]) for i in range(len(points)))
+
+    cli_len = sum(perimeter(p["points"]) for r in ref["layers"] for p in r["polygons"])
+    feat = mwfc.slice_object(doc, hand, layer_height=2.0, scale=1000.0)
+    wires = feat.Shape.Wires
+    check(len(wires) == sum(r["loops"] for r in ref["layers"]),
+          "slice: one closed wire per loop (%d)" % len(wires))
+    check(all(w.isClosed() for w in wires), "slice: every wire is closed")
+    close(feat.Shape.Length * 1000.0, cli_len, 1e-6, "slice: total contour length (mm)")
+    zs = sorted({round(w.BoundBox.ZMin * 1000.0, 6) for w in wires})
+    check(abs(zs[0] - ref["layers"][0]["z"]) < 1e-3, "slice: wires sit at the cutting planes")
+
+    # ---------------- energy (scale 1000) ----------------
+    ref = cli("energy", hand_f32, "--scale", 1000, "--layer-height", 0.3, "--json")
+    rep = mwfc.estimate_energy(hand, scale=1000.0, overrides={"layer_height_mm": 0.3},
+                               per_layer=True)
+    check(rep["layers"] == len(ref["layers"]) == len(rep["layer_details"]),
+          "energy: %d layers" % rep["layers"])
+    for key in ("time_s", "heat_up_s", "print_time_s", "filament_mm", "mass_g", "volume_mm3",
+                "extrusion_mm", "energy_kwh", "cost", "mean_power_w"):
+        close(rep[key], ref[key], 1e-9, "energy: %s" % key)
+    for key in ("melting", "heat_up", "bed", "hot_end", "heaters", "motion", "idle", "total"):
+        close(rep["energy_j"][key] / 1e3, ref["energy_kj"][key], 1e-9, "energy: %s (kJ)" % key)
+    worst = max(rel(l["energy"]["total"] / 1e3, r["energy_kj"]["total"])
+                for l, r in zip(rep["layer_details"], ref["layers"]))
+    check(worst <= 1e-9, "energy: per-layer totals = CLI (worst rel %.3g)" % worst)
+    close(sum(l["time_s"] for l in rep["layer_details"]), rep["print_time_s"], 1e-9,
+          "energy: layer times add up to print_time_s")
+    text = mwfc.format_energy_report(rep)
+    check("kWh" in text and "hot end" in text and "filament" in text, "energy: text report")
+    print(text)
+    expect_raises(ValueError, lambda: mwfc.estimate_energy(hand, overrides={"speed": 3}),
+                  ["speed", "speed_mm_s"], "energy: unknown setting")
+    expect_raises(mw.MorphwattError,
+                  lambda: mwfc.estimate_energy(hand, scale=1000.0, material="wood"),
+                  ["wood", "MW_ERR_INVALID_ARGUMENT"], "energy: unknown material")
+    expect_raises(ValueError, lambda: mwfc.estimate_energy(hand, scale=-1), ["scale"],
+                  "energy: negative scale")
+
+    # ---------------- the error paths a user meets ----------------
+    box = doc.addObject("Part::Box", "Box")
+    doc.recompute()
+    obj, msg = mwfc.check_selection([])
+    check(obj is None and "nothing is selected" in msg, "selection: none -> message %r" % msg)
+    obj, msg = mwfc.check_selection([box])
+    check(obj is None and "not a Mesh object" in msg and "Part::Box" in msg,
+          "selection: a Part box -> message %r" % msg)
+    obj, msg = mwfc.check_selection([hand, box])
+    check(obj is None and "exactly one" in msg, "selection: two objects -> message")
+    obj, msg = mwfc.check_selection([hand])
+    check(obj is hand and msg is None, "selection: one mesh -> the mesh")
+    expect_raises(ValueError, lambda: mwfc.pose_mesh_object(doc, box, RIG, preset="power"),
+                  ["not a Mesh object"], "pose of a Part box")
+    expect_raises(mw.MorphwattError, lambda: mwfc.pose_mesh(hand.Mesh, RIG, preset="wave"),
+                  ["wave", "power"], "pose: unknown preset names the known ones")
+    expect_raises(ValueError, lambda: mwfc.pose_mesh(hand.Mesh, RIG), ["preset", "angles"],
+                  "pose: neither preset nor angles")
+    expect_raises(ValueError, lambda: mwfc.pose_mesh(hand.Mesh, RIG, angles=[0.1] * 3),
+                  ["20 joints", "3 angles"], "pose: wrong angle count")
+    e = expect_raises(mw.MorphwattError, lambda: mw.Rig.load(os.path.join(tmp, "none.json")),
+                      ["mw_rig_load", "MW_ERR_IO"], "rig: missing file")
+    check(e is not None and e.status == 4 and e.message, "rig: status 4 and the library's text")
+    m = mwfc.to_morphwatt(hand)
+    m.close()
+    m.close()
+    expect_raises(ValueError, lambda: m.vertex_count, ["closed"], "mesh: use after close")
+
+    # Library not found / ABI mismatch (fresh loads; the shared instance stays).
+    saved_env = os.environ.get("MORPHWATT_LIB")
+    try:
+        missing = os.path.join(tmp, "nowhere", "libmorphwatt.so")
+        os.environ["MORPHWATT_LIB"] = missing
+        expect_raises(mw.LibraryNotFoundError, mw.load_library,
+                      ["MORPHWATT_LIB=" + missing, "no such file"], "library: MORPHWATT_LIB missing")
+        del os.environ["MORPHWATT_LIB"]
+        saved_name = mw.LIB_NAME
+        mw.LIB_NAME = "libmorphwatt_not_installed.so"
+        try:
+            expect_raises(mw.LibraryNotFoundError, mw.load_library,
+                          ["MORPHWATT_LIB (not set)", PLUGIN, "find_library", "set MORPHWATT_LIB"],
+                          "library: searched places listed")
+        finally:
+            mw.LIB_NAME = saved_name
+        os.environ["MORPHWATT_LIB"] = mw.library().path
+        saved_abi = mw.ABI_VERSION
+        mw.ABI_VERSION = 99
+        try:
+            expect_raises(mw.AbiMismatchError, mw.load_library,
+                          ["ABI version 1", "version 99"], "library: ABI mismatch")
+        finally:
+            mw.ABI_VERSION = saved_abi
+        check(mw.load_library().path == mw.library().path, "library: loads again when restored")
+    finally:
+        if saved_env is None:
+            os.environ.pop("MORPHWATT_LIB", None)
+        else:
+            os.environ["MORPHWATT_LIB"] = saved_env
+
+    # The macro, headless: usage without arguments, a report with them.
+    macro = os.path.join(PLUGIN, "MorphWatt.FCMacro")
+    fc = shutil.which("freecadcmd") or "/usr/bin/freecadcmd"
+    out = subprocess.run([fc, macro], capture_output=True, text=True, stdin=subprocess.DEVNULL)
+    check("MorphWatt macro usage" in out.stdout, "macro headless without arguments prints usage")
+    out = subprocess.run([fc, macro, "energy", hand_f32, "scale=1000", "layer_height_mm=0.3"],
+                         capture_output=True, text=True, stdin=subprocess.DEVNULL)
+    total_line = "total %.1f kJ" % ref["energy_kj"]["total"]
+    check(total_line in " ".join(out.stdout.split()),
+          "macro headless energy prints %r" % total_line)
+    out = subprocess.run([fc, macro, "pose", hand_f32, "preset=bogus", "rig=" + RIG],
+                         capture_output=True, text=True, stdin=subprocess.DEVNULL)
+    check("bogus" in out.stdout and "Traceback" not in out.stdout + out.stderr,
+          "macro headless bad preset: message, no traceback")
+    FreeCAD.closeDocument(doc.Name)
+
+
+main()
+if _failures:
+    print("MORPHWATT_FREECAD_TEST FAILED %d of %d checks" % (len(_failures), _checks[0]))
+    for f in _failures:
+        print("MORPHWATT_FREECAD_TEST   failed: %s" % f)
+    raise SystemExit(1)
+print("MORPHWATT_FREECAD_TEST PASS (%d checks)" % _checks[0])
