@@ -7,15 +7,26 @@
 #                      `morphwatt ... --json`, plus the error paths. Fails (does
 #                      not skip) when freecadcmd is missing.
 #
+#   freecad_gui        plugins/freecad/tests/test_gui.py: FreeCAD's main window on
+#                      Qt's offscreen platform, MorphWatt.FCMacro run on no, a
+#                      non-mesh and a mesh selection, its task panel's buttons
+#                      clicked (message boxes recorded, not shown).
+#
+# Both run with HOME in the build tree, so FreeCAD's user settings stay there.
+#
 #   ctest --test-dir build -L freecad --output-on-failure
 
 set(MW_CLI "${MORPHWATT_CARGO_TARGET_DIR}/release/morphwatt${CMAKE_EXECUTABLE_SUFFIX}")
 
-add_test(NAME freecad_headless
-         COMMAND "${CMAKE_COMMAND}"
-                 "-DTEST_SCRIPT=${PROJECT_SOURCE_DIR}/plugins/freecad/tests/test_headless.py"
-                 -P "${CMAKE_CURRENT_SOURCE_DIR}/run_freecadcmd.cmake")
-set_tests_properties(freecad_headless PROPERTIES
-  LABELS freecad
-  TIMEOUT 900
-  ENVIRONMENT "MORPHWATT_LIB=${MW_SHARED};MORPHWATT_CLI=${MW_CLI}")
+set(MW_FC_HOME "${CMAKE_CURRENT_BINARY_DIR}/home")
+file(MAKE_DIRECTORY "${MW_FC_HOME}")
+foreach(name headless gui)
+  add_test(NAME freecad_${name}
+           COMMAND "${CMAKE_COMMAND}"
+                   "-DTEST_SCRIPT=${PROJECT_SOURCE_DIR}/plugins/freecad/tests/test_${name}.py"
+                   -P "${CMAKE_CURRENT_SOURCE_DIR}/run_freecadcmd.cmake")
+  set_tests_properties(freecad_${name} PROPERTIES
+    LABELS freecad
+    TIMEOUT 900
+    ENVIRONMENT "MORPHWATT_LIB=${MW_SHARED};MORPHWATT_CLI=${MW_CLI};HOME=${MW_FC_HOME};QT_QPA_PLATFORM=offscreen")
+endforeach()

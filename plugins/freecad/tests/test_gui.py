@@ -1,0 +1,153 @@
+"""GUI smoke test of MorphWatt.FCMacro: FreeCAD's main window on Qt's offscreen
+platform, the macro run on a selection, its task panel's buttons clicked.
+
+    QT_QPA_PLATFORM=offscreen MORPHWATT_LIB=target/release/libmorphwatt.so \
+    freecadcmd -c "__file__='plugins/freecad/tests/test_gui.py'
+    exec(open(__file__).read())"
+
+Message boxes are replaced by a recorder (a modal box would block). Checks: no
+selection and a Part box give the friendly warning and no panel; on the hand
+mesh the panel opens with the rig's presets and 20 joint sliders, and Pose,
+Grasp space, Slice and Estimate energy add the expected objects or report.
+Prints "MORPHWATT_FREECAD_TEST PASS" last when every check passed.
+"""
+
+import os
+import sys
+
+_HERE = os.path.dirname(os.path.abspath(__file__))
+PLUGIN = os.path.dirname(_HERE)
+REPO = os.path.normpath(os.path.join(PLUGIN, "..", ".."))
+sys.path.insert(0, PLUGIN)
+
+import FreeCAD  # noqa: E402
+import FreeCADGui  # noqa: E402
+
+FreeCADGui.showMainWindow()
+
+import Mesh  # noqa: E402
+from PySide import QtGui  # noqa: E402
+
+MACRO = os.path.join(PLUGIN, "MorphWatt.FCMacro")
+HAND = os.path.join(REPO, "tests", "data", "hand_webxr_right.obj")
+
+_failures = []
+_checks = [0]
+_boxes = []
+
+
+def check(cond, what):
+    _checks[0] += 1
+    print("MORPHWATT_FREECAD_TEST %s %s" % ("ok  " if cond else "FAIL", what))
+    if not cond:
+        _failures.append(what)
+
+
+def _record(kind):
+    def box(parent, title, text, *args, **kwargs):
+        _boxes.append((kind, text))
+        return QtGui.QMessageBox.Ok
+    return box
+
+
+QtGui.QMessageBox.warning = _record("warning")
+QtGui.QMessageBox.critical = _record("critical")
+QtGui.QMessageBox.information = _record("information")
+
+
+def run_macro():
+    """Run the macro as FreeCAD's macro menu does; returns its task panel or None."""
+    ns = {"__file__": MACRO, "__name__": "__main__"}
+    exec(compile(open(MACRO).read(), MACRO, "exec"), ns)
+    return ns["PANEL"]
+
+
+def button(panel, text):
+    return [b for b in panel.form.findChildren(QtGui.QPushButton) if b.text() == text][0]
+
+
+def main():
+    check(FreeCAD.GuiUp, "FreeCAD GUI is up (offscreen)")
+    # A fresh offscreen session sits in the Start workbench, where the task view
+    # does not take dialogs; users run the macro from a modelling workbench.
+    FreeCADGui.activateWorkbench("MeshWorkbench")
+    doc = FreeCAD.newDocument("MorphwattGui")
+    hand = doc.addObject("Mesh::Feature", "Hand")
+    hand.Mesh = Mesh.Mesh(HAND)
+    box = doc.addObject("Part::Box", "Box")
+    doc.recompute()
+
+    FreeCADGui.Selection.clearSelection()
+    panel = run_macro()
+    check(panel is None and _boxes and "nothing is selected" in _boxes[-1][1],
+          "no selection: a warning box, no panel (%r)" % (_boxes[-1:],))
+    FreeCADGui.Selection.addSelection(box)
+    del _boxes[:]
+    panel = run_macro()
+    check(panel is None and _boxes and "not a Mesh object" in _boxes[-1][1],
+          "Part box selected: a warning box, no panel (%r)" % (_boxes[-1:],))
+
+    FreeCADGui.Selection.clearSelection()
+    FreeCADGui.Selection.addSelection(hand)
+    del _boxes[:]
+    panel = run_macro()
+    QtGui.QApplication.processEvents()
+    check(panel is not None and FreeCADGui.Control.activeDialog(), "hand selected: task panel open")
+    presets = [panel.preset.itemText(i) for i in range(panel.preset.count())]
+    check("power" in presets and panel.preset.currentText() == "power",
+          "panel lists the rig's presets, power chosen (%s)" % presets)
+    check(len(panel.sliders) == 20, "panel has 20 joint sliders")
+    index_mcp = [s for name, s, _l in panel.sliders if name == "index.mcp_flexion"][0]
+    check(index_mcp.value() > 0, "the power preset set the sliders (index.mcp_flexion %d deg)"
+          % index_mcp.value())
+
+    before = len(doc.Objects)
+    button(panel, "Pose").click()
+    posed = doc.Objects[before:] if len(doc.Objects) > before else []
+    check(len(posed) == 1 and posed[0].TypeId == "Mesh::Feature"
+          and posed[0].Mesh.CountPoints == hand.Mesh.CountPoints,
+          "Pose adds one Mesh::Feature")
+    check(not _boxes, "Pose: no error box (%r)" % _boxes)
+
+    panel.preset.setCurrentIndex(0)  # joint sliders
+    before = len(doc.Objects)
+    button(panel, "Pose").click()
+    check(len(doc.Objects) == before + 1 and "angles" in doc.Objects[-1].Label,
+          "Pose from the joint sliders adds a mesh (%s)" % doc.Objects[-1].Label)
+
+    before = len(doc.Objects)
+    button(panel, "Grasp space").click()
+    new = doc.Objects[before:]
+    check(len(new) == 2 and new[0].TypeId == "Part::Feature" and new[1].TypeId == "Mesh::Feature",
+          "Grasp space adds the ellipsoids compound and the hull")
+
+    panel.print_scale.setText("1000")
+    panel.layer.setText("2")
+    before = len(doc.Objects)
+    button(panel, "Slice").click()
+    new = doc.Objects[before:]
+    check(len(new) == 1 and len(new[0].Shape.Wires) > 10, "Slice adds a compound of layer wires")
+
+    panel.layer.setText("0.3")
+    button(panel, "Estimate energy").click()
+    text = panel.out.toPlainText()
+    check("kWh" in text and "hot end" in text, "Estimate energy shows the report")
+    check(not _boxes, "no error box so far (%r)" % _boxes)
+
+    panel.print_scale.setText("1")  # a 0.2 mm hand cannot take 0.3 mm layers
+    button(panel, "Slice").click()
+    check(_boxes and "morphwatt" in panel.out.toPlainText(),
+          "a library error becomes a message box and panel text (%r)" % (_boxes[-1:],))
+    panel.layer.setText("abc")
+    del _boxes[:]
+    button(panel, "Estimate energy").click()
+    check(_boxes and "not a number" in _boxes[-1][1], "a bad number becomes a message box")
+    panel.reject()
+    check(not FreeCADGui.Control.activeDialog(), "Close closes the panel")
+
+
+main()
+if _failures:
+    print("MORPHWATT_FREECAD_TEST FAILED %d of %d checks" % (len(_failures), _checks[0]))
+    raise SystemExit(1)
+print("MORPHWATT_FREECAD_TEST PASS (%d checks)" % _checks[0])
