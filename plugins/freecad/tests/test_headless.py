@@ -241,6 +241,21 @@ def run(tmp):
     check(worst <= 1e-9, "energy: per-layer totals = CLI (worst rel %.3g)" % worst)
     close(sum(l["time_s"] for l in rep["layer_details"]), rep["print_time_s"], 1e-9,
           "energy: layer times add up to print_time_s")
+    # Struct layouts: lookups against the documented values.
+    tpu = mw.material_lookup("tpu")
+    close(rep["mass_g"], tpu.density_kg_m3 * rep["volume_mm3"] * 1e-6, 1e-9,
+          "energy: mass = TPU density x deposited volume")
+    mk3s = mw.printer_lookup("mk3s")
+    check(list(mk3s.bed_size_mm) == [250.0, 210.0] and mk3s.bed.max_power_w == 220.0
+          and mk3s.kinematics == 0 and 0.0 < mk3s.psu_efficiency <= 1.0,
+          "printer mk3s: 250 x 210 mm bed of 220 W, bed-slinger (%s)" % mk3s.to_dict())
+    d = mw.print_settings_default("tpu")
+    check((d.layer_height_mm, d.speed_mm_s, d.travel_speed_mm_s, d.filament_diameter_mm,
+           d.min_layer_time_s, d.price_per_kwh, d.infill.pattern, d.infill.density,
+           d.infill.line_width, d.infill.perimeters, d.supports)
+          == (0.2, 50.0, 150.0, 1.75, 5.0, 0.30, mw.MW_INFILL_TRIANGLES, 0.2, 0.4, 2, 0)
+          and d.nozzle_temp_k == tpu.nozzle_temp_k, "default print settings as documented")
+    check(rep["settings"]["layer_height_mm"] == 0.3, "energy: the override reached the settings")
     text = mwfc.format_energy_report(rep)
     check("kWh" in text and "hot end" in text and "filament" in text, "energy: text report")
     print(text)
@@ -275,6 +290,27 @@ def run(tmp):
     e = expect_raises(mw.MorphwattError, lambda: mw.Rig.load(os.path.join(tmp, "none.json")),
                       ["mw_rig_load", "MW_ERR_IO"], "rig: missing file")
     check(e is not None and e.status == 4 and e.message, "rig: status 4 and the library's text")
+    expect_raises(mw.MorphwattError,
+                  lambda: mw.Mesh.from_buffers([(0, 0, 0), (1, 0, 0), (0, float("nan"), 0)],
+                                               [(0, 1, 2)]),
+                  ["MW_ERR_NON_FINITE"], "mesh: NaN coordinate")
+    expect_raises(mw.MorphwattError,
+                  lambda: mw.Mesh.from_buffers([(0, 0, 0), (1, 0, 0), (0, 1, 0)], [(0, 1, 7)]),
+                  ["MW_ERR_INDEX_OUT_OF_RANGE"], "mesh: face index out of range")
+    expect_raises(ValueError, lambda: mw.Mesh.from_buffers([(0, 0)], []), ["triples"],
+                  "mesh: a point of two coordinates")
+    with mw.Rig.load(RIG) as rig, mwfc.to_morphwatt(hand) as m, \
+            mw.GraspSpace(m, rig, "power") as space:
+        fit = space.fit(m.vertices())
+        with space.hull() as h:
+            hull_fit = space.fit(h.vertices())
+        far = space.fit([(1.0, 1.0, 1.0)])
+    # The hull is inscribed in the ellipsoids (sampled), so a few surface
+    # vertices of the rest hand may poke out by a fraction of a millimetre.
+    check(fit["total"] == n_points and fit["fraction"] > 0.95 and fit["max_outside"] < 1e-3,
+          "grasp: the rest hand lies in its grasp space up to the hull's sampling (%s)" % fit)
+    check(hull_fit["fraction"] == 1.0 and far["inside"] == 0 and far["max_outside"] > 0.5,
+          "grasp: fit counts hull vertices in, a point 1 m away out")
     m = mwfc.to_morphwatt(hand)
     m.close()
     m.close()
