@@ -28,6 +28,7 @@ Example::
         print(m.measure()["volume"])            # mm^3
 """
 
+import array
 import ctypes
 import ctypes.util
 import os
@@ -486,6 +487,10 @@ def _flatten3(seq, what):
     return out
 
 
+# array.array typecode of a 32-bit unsigned integer (vertex indices).
+_U32_CODE = "I" if array.array("I").itemsize == 4 else "L"
+
+
 def _triples(buf):
     return [tuple(buf[i:i + 3]) for i in range(0, len(buf), 3)]
 
@@ -550,10 +555,13 @@ class Mesh(_Handle):
         xyz = _flatten3(points, "points")
         tri = _flatten3(faces, "faces")
         try:
-            cx = (c_double * len(xyz))(*xyz)
-            ct = (c_uint32 * len(tri))(*tri)
+            ax = array.array("d", xyz)
+            at = array.array(_U32_CODE, tri)
         except (TypeError, OverflowError) as e:
             raise ValueError("mesh buffers: %s" % e) from None
+        # Views on the arrays (no copy); empty arrays cannot be viewed.
+        cx = (c_double * len(ax)).from_buffer(ax) if len(ax) else None
+        ct = (c_uint32 * len(at)).from_buffer(at) if len(at) else None
         flags = MW_BUFFERS_WELD if weld else 0
         return cls(_new_handle("mw_mesh_from_buffers", cx, len(xyz), ct, len(tri), flags))
 
@@ -575,14 +583,14 @@ class Mesh(_Handle):
         n = 3 * self.vertex_count
         buf = (c_double * n)()
         _call("mw_mesh_copy_vertices", self.handle, buf, n, None)
-        return list(buf)
+        return memoryview(buf).cast("B").cast("d").tolist()
 
     def faces_flat(self):
         """i0, j0, k0, i1, ... as a list of ints (3 * face_count)."""
         n = 3 * self.face_count
         buf = (c_uint32 * n)()
         _call("mw_mesh_copy_faces", self.handle, buf, n, None)
-        return list(buf)
+        return memoryview(buf).cast("B").cast(_U32_CODE).tolist()
 
     def vertices(self):
         """Vertex positions as a list of (x, y, z) tuples."""
