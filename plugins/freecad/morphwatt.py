@@ -36,7 +36,7 @@ import sys
 
 __all__ = [
     "ABI_VERSION", "MorphwattError", "LibraryNotFoundError", "AbiMismatchError",
-    "load_library", "library", "version",
+    "load_library", "library", "add_search_dir", "version",
     "Mesh", "Rig", "Poser", "GraspSpace", "Slices", "EnergyEstimate",
     "MorphSettings", "PrintSettings", "InfillSettings",
     "slice_mesh", "material_lookup", "printer_lookup", "print_settings_default",

@@ -28,7 +28,6 @@ sys.path.insert(0, PLUGIN)
 
 import FreeCAD  # noqa: E402
 import Mesh  # noqa: E402
-import Part  # noqa: E402
 
 import morphwatt as mw  # noqa: E402
 import morphwatt_freecad as mwfc  # noqa: E402
