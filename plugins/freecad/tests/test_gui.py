@@ -68,8 +68,9 @@ def button(panel, text):
 
 def main():
     check(FreeCAD.GuiUp, "FreeCAD GUI is up (offscreen)")
-    # A fresh offscreen session sits in the Start workbench, where the task view
-    # does not take dialogs; users run the macro from a modelling workbench.
+    # A main window opened from freecadcmd has no workbench active
+    # ("NoneWorkbench") and so no task view to take the dialog; a FreeCAD
+    # session always has one. Users run the macro on a mesh, from Mesh Design.
     FreeCADGui.activateWorkbench("MeshWorkbench")
     doc = FreeCAD.newDocument("MorphwattGui")
     hand = doc.addObject("Mesh::Feature", "Hand")
