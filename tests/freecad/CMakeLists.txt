@@ -12,15 +12,17 @@
 #                      non-mesh and a mesh selection, its task panel's buttons
 #                      clicked (message boxes recorded, not shown).
 #
-# Both run with HOME in the build tree, so FreeCAD's user settings stay there.
+# Each runs with its own HOME in the build tree, so FreeCAD's user settings stay there.
 #
 #   ctest --test-dir build -L freecad --output-on-failure
 
 set(MW_CLI "${MORPHWATT_CARGO_TARGET_DIR}/release/morphwatt${CMAKE_EXECUTABLE_SUFFIX}")
 
-set(MW_FC_HOME "${CMAKE_CURRENT_BINARY_DIR}/home")
-file(MAKE_DIRECTORY "${MW_FC_HOME}")
 foreach(name headless gui)
+  # One HOME per test: ctest -j runs them at once, and FreeCAD rewrites its
+  # user.cfg on exit.
+  set(MW_FC_HOME "${CMAKE_CURRENT_BINARY_DIR}/home_${name}")
+  file(MAKE_DIRECTORY "${MW_FC_HOME}")
   add_test(NAME freecad_${name}
            COMMAND "${CMAKE_COMMAND}"
                    "-DTEST_SCRIPT=${PROJECT_SOURCE_DIR}/plugins/freecad/tests/test_${name}.py"
