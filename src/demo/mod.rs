@@ -112,6 +112,9 @@ impl DemoSettings {
                 self.mask_layers
             )));
         }
+        self.material.validate()?;
+        self.printer.validate()?;
+        self.print.validate(&self.material)?;
         if self.iterations == 0 {
             return Err(Error::InvalidArgument(
                 "ARAP iterations must be at least 1".into(),

@@ -90,6 +90,18 @@ pub fn write(demo: &Demo, dir: &Path) -> Result<Written> {
     Ok(Written { index, json, poses })
 }
 
+/// The largest share, over the kept masks of `p`, of a section's signed area
+/// (Eq 31) that its coverage mask does not count: where loops overlap, the sum
+/// of signed areas counts the overlap twice and the mask (clamped to one per
+/// pixel) once.
+pub fn overlap(p: &PoseRun) -> f64 {
+    p.masks
+        .iter()
+        .filter(|m| m.area_mm2 > 0.0)
+        .map(|m| ((m.area_mm2 - m.mask.area()) / m.area_mm2).max(0.0))
+        .fold(0.0, f64::max)
+}
+
 fn pose_label(p: &PoseRun) -> String {
     format!("t = {:.2}", p.t)
 }
@@ -136,6 +148,7 @@ pub fn sections(demo: &Demo, dir: &Path) -> Result<Vec<Section>> {
                 format!("{:.3}", e.cost),
                 format!("{:.1}", e.mean_power_w),
                 e.support_columns.to_string(),
+                format!("{:.2}", 100.0 * overlap(p)),
             ]
         })
         .collect();
@@ -145,7 +158,10 @@ pub fn sections(demo: &Demo, dir: &Path) -> Result<Vec<Section>> {
                 "Each pose of the sequence open → {} is posed by ARAP from the rig's joint angles, \
                  scaled by {} to mm, sliced at {} mm and estimated on the {} profile with {}: \
                  print time, filament and energy (Eq 27-28 and the printer's heater, motor and \
-                 idle model). Volume change is against the rest mesh (a rigid motion keeps it).",
+                 idle model). Volume change is against the rest mesh (a rigid motion keeps it). \
+                 Section overlap is the largest share of a masked layer's section area that \
+                 lies under two sheets of the surface: non-zero where the pose self-intersects \
+                 (fingertips pressed into the palm), which a printer prints once.",
                 demo.settings.preset,
                 demo.settings.scale,
                 demo.settings.print.layer_height_mm,
@@ -166,6 +182,7 @@ pub fn sections(demo: &Demo, dir: &Path) -> Result<Vec<Section>> {
                     "cost",
                     "mean power (W)",
                     "support columns",
+                    "section overlap (%)",
                 ],
                 rows,
             ),
@@ -420,6 +437,7 @@ pub fn to_json(demo: &Demo) -> serde_json::Value {
                 "extent_mm": p.extent_mm,
                 "lift_mm": p.lift_mm,
                 "layers": p.layers,
+                "section_overlap": overlap(p),
                 "masks": p.masks.iter().map(|m| serde_json::json!({
                     "layer": m.layer, "z": m.z, "area_mm2": m.area_mm2,
                     "mask_area_mm2": m.mask.area(),

@@ -99,7 +99,10 @@ impl PrintSettings {
         }
     }
 
-    fn validate(&self, material: &Material) -> Result<()> {
+    /// Check every setting (positive lengths and speeds, temperatures above
+    /// ambient and the nozzle at or above `material`'s melting point); the
+    /// error names the setting. [`estimate`] calls it first.
+    pub fn validate(&self, material: &Material) -> Result<()> {
         let pos = [
             ("layer height", self.layer_height_mm, "mm"),
             ("speed", self.speed_mm_s, "mm/s"),
