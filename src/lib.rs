@@ -28,6 +28,7 @@ pub mod ffi;
 pub mod grasp;
 pub mod mesh;
 pub mod morph;
+pub mod scad;
 pub mod slice;
 
 pub use error::{Error, Result};
