@@ -178,6 +178,14 @@ enum Cmd {
         #[arg(long)]
         json: bool,
     },
+    /// The OpenSCAD adapter: pose a hand mesh by its rig (as `pose`; or take
+    /// any mesh as it is, without --rig), scale it to the output units (mm),
+    /// and write OUT/NAME.stl, optionally the grasp-space hull
+    /// OUT/NAME_hull.stl (as `grasp-space`), and OUT/NAME.scad: the
+    /// parameters as OpenSCAD variables and modules NAME() and NAME_hull()
+    /// that import() the files. `openscad -o part.stl OUT/NAME.scad` renders
+    /// the part; `use <OUT/NAME.scad>` gives the modules.
+    Scad(ScadArgs),
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -228,6 +236,7 @@ fn run(cmd: Cmd) -> morphwatt::Result<()> {
         Cmd::Meter(a) => meter_cmd(&a),
         Cmd::Integrate(a) => integrate_cmd(&a),
         Cmd::Pose(a) => pose(&a),
+        Cmd::Scad(a) => scad_cmd(&a),
         Cmd::Fk { dh, q, json } => fk(&dh, &q, json),
         Cmd::Morph {
             mesh,
@@ -2017,5 +2026,281 @@ fn gcode_cmd(a: &GcodeArgs) -> morphwatt::Result<()> {
         e.unknown_words,
         if e.truncated { "; TRUNCATED" } else { "" }
     );
+    Ok(())
+}
+
+#[derive(clap::Args)]
+struct ScadArgs {
+    /// Mesh file (STL, OBJ, OFF; welded on load). With --rig: a hand in the
+    /// rig's rest pose, frame and units.
+    mesh: PathBuf,
+    /// Rig file (JSON, format morphwatt-rig; see data/rigs/). Without it the
+    /// mesh is written as it is (scaled).
+    #[arg(long)]
+    rig: Option<PathBuf>,
+    /// Named preset (open, claw, capisce, power, pinch, tripod, ...).
+    #[arg(long, conflicts_with = "angles", requires = "rig")]
+    preset: Option<String>,
+    /// Joint angles a,b,... in rig order (radians; degrees with --degrees).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        requires = "rig"
+    )]
+    angles: Option<Vec<f64>>,
+    /// --angles are in degrees.
+    #[arg(long, requires = "angles")]
+    degrees: bool,
+    /// Time along the sequence from open (0) to the pose (1; the default).
+    #[arg(long)]
+    t: Option<f64>,
+    /// Factor from the mesh's units to the output units: OpenSCAD and
+    /// slicers work in mm, so 1000 for a rig in metres (hand_webxr_right).
+    #[arg(long, default_value_t = 1.0)]
+    scale: f64,
+    /// Also write the grasp-space hull swept from open to the pose:
+    /// NAME_hull.stl and module NAME_hull().
+    #[arg(long, requires = "rig")]
+    hull: bool,
+    /// Hull: poses of the sweep after open (default 4).
+    #[arg(long)]
+    steps: Option<usize>,
+    /// Hull: leave the palm's ellipsoid out.
+    #[arg(long, requires = "hull")]
+    no_palm: bool,
+    /// Refuse angles outside the joint limits instead of clamping them.
+    #[arg(long, requires = "rig")]
+    strict: bool,
+    /// ARAP iterations (most; stops early at relative change 1e-4).
+    #[arg(long, default_value_t = 10)]
+    iterations: u32,
+    /// Module name and file stem (ASCII letters, digits, _; default: the
+    /// mesh file's stem made into one).
+    #[arg(long)]
+    name: Option<String>,
+    /// Output folder (created if missing).
+    #[arg(long)]
+    out: PathBuf,
+    /// Print JSON instead of a summary.
+    #[arg(long)]
+    json: bool,
+}
+
+/// This process's command line, quoted for a POSIX shell.
+fn shell_command_line() -> String {
+    std::env::args_os()
+        .enumerate()
+        .map(|(i, a)| {
+            let a = if i == 0 {
+                "morphwatt".to_string()
+            } else {
+                a.to_string_lossy().into_owned()
+            };
+            let plain = !a.is_empty()
+                && a.chars()
+                    .all(|c| c.is_ascii_alphanumeric() || "-_./,=:+@%".contains(c));
+            if plain {
+                a
+            } else {
+                format!("'{}'", a.replace('\'', r"'\''"))
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+fn scad_cmd(a: &ScadArgs) -> morphwatt::Result<()> {
+    use morphwatt::grasp::kinematics::LimitPolicy;
+    use morphwatt::grasp::pose::{PoseSettings, Poser};
+    use morphwatt::grasp::rig::Rig;
+    use morphwatt::grasp::space::{GraspSpace, SpaceSettings, MAX_STEPS};
+    use morphwatt::scad::{self, Part, Value};
+    let bad = |m: String| Err(morphwatt::Error::InvalidArgument(m));
+    let name = match &a.name {
+        Some(n) => {
+            scad::check_name(n)?;
+            n.clone()
+        }
+        None => scad::name_from_stem(
+            &a.mesh
+                .file_stem()
+                .map_or_else(String::new, |s| s.to_string_lossy().into_owned()),
+        ),
+    };
+    if !(a.scale.is_finite() && a.scale > 0.0) {
+        return bad(format!(
+            "--scale {} must be a positive finite factor",
+            a.scale
+        ));
+    }
+    if a.rig.is_none() && a.t.is_some() {
+        return bad("--t needs --rig (it is the time along a pose sequence)".into());
+    }
+    if !a.hull && a.steps.is_some() {
+        return bad("--steps needs --hull (it is the hull's sweep)".into());
+    }
+    let t = a.t.unwrap_or(1.0);
+    if !(0.0..=1.0).contains(&t) {
+        return bad(format!("--t {t} is outside [0, 1]"));
+    }
+    let steps = a.steps.unwrap_or(4);
+    if steps == 0 || steps > MAX_STEPS {
+        return bad(format!(
+            "--steps {steps}: a sequence needs 1 to {MAX_STEPS} steps"
+        ));
+    }
+    if a.iterations == 0 {
+        return bad("--iterations must be at least 1".into());
+    }
+    let s3 = a.scale.powi(3);
+    let mut params: Vec<(String, Value)> =
+        vec![("source".into(), Value::Str(a.mesh.display().to_string()))];
+    let mut summary = serde_json::json!({});
+    let (part, hull) = match &a.rig {
+        None => (Mesh::load(&a.mesh, LoadOptions { weld: true })?, None),
+        Some(rig_path) => {
+            let rig = Rig::load(rig_path)?;
+            let target = match (&a.preset, &a.angles) {
+                (Some(p), _) => rig.preset(p)?,
+                (None, Some(q)) if a.degrees => q.iter().map(|v| v.to_radians()).collect(),
+                (None, Some(q)) => q.clone(),
+                (None, None) => return bad("--rig needs --preset NAME or --angles a,b,...".into()),
+            };
+            let policy = if a.strict {
+                LimitPolicy::Error
+            } else {
+                LimitPolicy::Clamp
+            };
+            // Check the target once up front, so a bad angle fails before any work.
+            let (_, clamped) = rig.check_angles(&target, policy)?;
+            let names = rig.joint_names();
+            for &j in &clamped {
+                eprintln!(
+                    "morphwatt: warning: joint {} ({}) clamped to its limits {:?}",
+                    j,
+                    names[j],
+                    rig.limits()[j]
+                );
+            }
+            let m = Mesh::load(&a.mesh, LoadOptions { weld: true })?;
+            let mut settings = PoseSettings {
+                limits: policy,
+                ..PoseSettings::default()
+            };
+            settings.morph.iterations = a.iterations;
+            let q: Vec<f64> = target.iter().map(|v| v * t).collect();
+            let mut poser = Poser::new(&m, rig, &settings)?;
+            let posed = poser.pose(&q)?;
+            // The hull is swept from open to the pose written (clamped angles).
+            let hull = if a.hull {
+                let poses: Vec<Vec<f64>> = (0..=steps)
+                    .map(|k| {
+                        let f = k as f64 / steps as f64;
+                        posed.angles.iter().map(|v| v * f).collect()
+                    })
+                    .collect();
+                let ss = SpaceSettings {
+                    include_palm: !a.no_palm,
+                    ..SpaceSettings::default()
+                };
+                Some(GraspSpace::sweep(&m, poser.rig(), poser.binding(), &poses, &ss)?.hull)
+            } else {
+                None
+            };
+            let rig = poser.rig();
+            let degrees: Vec<f64> = posed.angles.iter().map(|v| v.to_degrees()).collect();
+            let clamped_names: Vec<&str> =
+                posed.clamped.iter().map(|&j| names[j].as_str()).collect();
+            params.extend([
+                ("rig".to_string(), Value::Str(rig.name.clone())),
+                (
+                    "rig_file".into(),
+                    Value::Str(rig_path.display().to_string()),
+                ),
+                ("rig_units".into(), Value::Str(rig.units.clone())),
+                (
+                    "preset".into(),
+                    a.preset.clone().map_or(Value::Undef, Value::Str),
+                ),
+                ("t".into(), Value::Num(t)),
+                ("joints".into(), Value::strs(&names)),
+                ("angles_deg".into(), Value::nums(&degrees)),
+                ("clamped".into(), Value::strs(&clamped_names)),
+                ("rest_volume".into(), Value::Num(posed.volume_before * s3)),
+            ]);
+            if a.hull {
+                params.push(("hull_steps".into(), Value::Int(steps as i64)));
+                params.push(("hull_palm".into(), Value::Bool(!a.no_palm)));
+            }
+            summary = serde_json::json!({
+                "rig": rig.name,
+                "preset": a.preset,
+                "t": t,
+                "joints": names,
+                "angles": posed.angles,
+                "clamped": posed.clamped,
+                "iterations": posed.morph.iterations,
+                "rest_volume": posed.volume_before * s3,
+            });
+            (posed.mesh, hull)
+        }
+    };
+    let w = scad::write_part(
+        &a.out,
+        &Part {
+            name: name.clone(),
+            mesh: &part,
+            hull: hull.as_ref(),
+            scale: a.scale,
+            params,
+            command: Some(shell_command_line()),
+        },
+    )?;
+    if a.json {
+        let file = |f: &scad::MeshFile, p: &std::path::Path| {
+            serde_json::json!({
+                "path": p.display().to_string(),
+                "faces": f.faces,
+                "volume": f.volume,
+                "area": f.area,
+                "bbox": f.bbox,
+                "closed": f.closed,
+            })
+        };
+        summary["name"] = name.into();
+        summary["scad"] = w.scad.display().to_string().into();
+        summary["scale"] = a.scale.into();
+        summary["mesh"] = file(&w.mesh, &w.mesh_path);
+        summary["hull"] = match (&w.hull, &w.hull_path) {
+            (Some(h), Some(p)) => file(h, p),
+            _ => serde_json::Value::Null,
+        };
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&summary).expect("JSON of plain values")
+        );
+    } else {
+        println!(
+            "{}: module {name}() imports {} ({} faces, volume {:.6e}, area {:.6e}, closed {})",
+            w.scad.display(),
+            w.mesh.file,
+            w.mesh.faces,
+            w.mesh.volume,
+            w.mesh.area,
+            w.mesh.closed
+        );
+        if let Some(h) = &w.hull {
+            println!(
+                "{}: module {name}_hull() imports {} ({} faces, volume {:.6e}, area {:.6e})",
+                w.scad.display(),
+                h.file,
+                h.faces,
+                h.volume,
+                h.area
+            );
+        }
+        println!("render: openscad -o {name}.stl {}", w.scad.display());
+    }
     Ok(())
 }
