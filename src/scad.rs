@@ -47,8 +47,9 @@ use std::path::{Path, PathBuf};
 /// The `NAME_format` value of a generated file.
 pub const SCAD_FORMAT: &str = "morphwatt-scad";
 
-/// The `NAME_format_version` of the files this version writes.
-pub const SCAD_FORMAT_VERSION: u32 = 1;
+/// The `NAME_format_version` of the files this version writes (1). Not
+/// `pub`: cbindgen would put a public integer constant in the C header.
+pub(crate) const SCAD_FORMAT_VERSION: u32 = 1;
 
 /// OpenSCAD's reserved words (2021.01), which cannot name a module or variable.
 const KEYWORDS: [&str; 16] = [
