@@ -558,3 +558,74 @@ fn hostile_parameter_text_stays_inside_its_string() {
     let p = render(d, &d.join("e/hand.scad"));
     assert!(rel(p.measures().volume, part) < 1e-5);
 }
+
+/// `--angles --degrees` poses as the preset with the same angles; angles
+/// beyond a limit are clamped, warned about and listed in `NAME_clamped`.
+#[test]
+fn angles_in_degrees_match_the_preset_and_clamping_is_recorded() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let scad = |extra: &[&str], out: &str| {
+        ok(bin()
+            .arg("scad")
+            .arg(data("hand_webxr_right.obj"))
+            .arg("--rig")
+            .arg(webxr_rig())
+            .args(["--scale", "1000", "--name", "hand", "--json"])
+            .args(extra)
+            .arg("--out")
+            .arg(d.join(out)))
+    };
+    let preset = json(&scad(&["--preset", "power"], "p"));
+    let finger = "0,60,75,45";
+    let power = format!("35,40,30,35,{finger},{finger},{finger},{finger}");
+    let o = scad(&["--angles", &power, "--degrees"], "a");
+    let by_angles = json(&o);
+    let (pa, aa) = (
+        preset["angles"].as_array().unwrap(),
+        by_angles["angles"].as_array().unwrap(),
+    );
+    assert_eq!(pa.len(), 20);
+    for (p, a) in pa.iter().zip(aa) {
+        assert!((p.as_f64().unwrap() - a.as_f64().unwrap()).abs() < 1e-12);
+    }
+    let (vp, va) = (
+        preset["mesh"]["volume"].as_f64().unwrap(),
+        by_angles["mesh"]["volume"].as_f64().unwrap(),
+    );
+    assert!(rel(vp, va) < 1e-9, "{vp} vs {va}");
+    let text = std::fs::read_to_string(d.join("a/hand.scad")).unwrap();
+    assert!(text.contains("hand_preset = undef;"), "{text}");
+    assert!(text.contains("hand_clamped = [];"));
+
+    // index.pip_flexion (joint 6) far beyond its limit.
+    let bent = format!("35,40,30,35,0,60,400,45,{finger},{finger},{finger}");
+    let o = scad(&["--angles", &bent, "--degrees"], "c");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("warning: joint 6 (index.pip_flexion) clamped"),
+        "{err}"
+    );
+    let v = json(&o);
+    assert_eq!(v["clamped"], serde_json::json!([6]));
+    let text = std::fs::read_to_string(d.join("c/hand.scad")).unwrap();
+    assert!(
+        text.contains("hand_clamped = [\"index.pip_flexion\"];"),
+        "{text}"
+    );
+    // --strict refuses it instead.
+    let o = bin()
+        .arg("scad")
+        .arg(data("hand_webxr_right.obj"))
+        .arg("--rig")
+        .arg(webxr_rig())
+        .args(["--angles", &bent, "--degrees", "--strict", "--out"])
+        .arg(d.join("s"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(!d.join("s/hand_webxr_right.scad").exists());
+    // And the clamped hand renders in OpenSCAD.
+    let m = render(d, &d.join("c/hand.scad"));
+    assert!(rel(m.measures().volume, v["mesh"]["volume"].as_f64().unwrap()) < 1e-5);
+}
