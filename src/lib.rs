@@ -30,6 +30,7 @@ pub mod grasp;
 pub mod mesh;
 pub mod morph;
 pub mod report;
+pub mod scad;
 pub mod slice;
 
 pub use error::{Error, Result};
