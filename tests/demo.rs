@@ -158,7 +158,11 @@ fn the_demo_report_agrees_with_the_standalone_commands() {
                 &format!("pose {k} energy {key} vs morphwatt energy"),
             );
         }
-        assert_eq!(pose["layers"], e["layers"], "pose {k} layers");
+        assert_eq!(
+            pose["layers"].as_u64().unwrap() as usize,
+            e["layers"].as_array().unwrap().len(),
+            "pose {k} layers"
+        );
         // The print sits on the bed.
         let m = morphwatt::Mesh::load(&stl, morphwatt::LoadOptions { weld: true }).unwrap();
         assert!(m.measures().aabb.min[2].abs() < 1e-4, "pose {k} is not on the bed");
