@@ -377,6 +377,9 @@ struct DemoArgs {
     /// Factor from the rig's units to mm (the bundled hand is in metres).
     #[arg(long, default_value_t = 1000.0)]
     scale: f64,
+    /// Leave the palm's ellipsoid out of the grasp space.
+    #[arg(long)]
+    no_palm: bool,
     /// Print the report's figures as JSON on stdout.
     #[arg(long)]
     json: bool,
@@ -393,6 +396,7 @@ fn demo_cmd(a: &DemoArgs) -> morphwatt::Result<()> {
     s.scale = a.scale;
     s.print.layer_height_mm = a.layer_height;
     s.mask_resolution = a.mask_resolution;
+    s.include_palm = !a.no_palm;
     // Hidden when stderr is not a terminal (CI logs, pipes).
     let bar = ProgressBar::new(demo::step_count(&s) as u64);
     bar.set_style(
@@ -2204,23 +2208,27 @@ struct ScadArgs {
     json: bool,
 }
 
+/// `a` quoted for a POSIX shell (as it is when it needs no quotes).
+fn shell_quote(a: &str) -> String {
+    let plain = !a.is_empty()
+        && a.chars()
+            .all(|c| c.is_ascii_alphanumeric() || "-_./,=:+@%".contains(c));
+    if plain {
+        a.to_string()
+    } else {
+        format!("'{}'", a.replace('\'', r"'\''"))
+    }
+}
+
 /// This process's command line, quoted for a POSIX shell.
 fn shell_command_line() -> String {
     std::env::args_os()
         .enumerate()
         .map(|(i, a)| {
-            let a = if i == 0 {
+            if i == 0 {
                 "morphwatt".to_string()
             } else {
-                a.to_string_lossy().into_owned()
-            };
-            let plain = !a.is_empty()
-                && a.chars()
-                    .all(|c| c.is_ascii_alphanumeric() || "-_./,=:+@%".contains(c));
-            if plain {
-                a
-            } else {
-                format!("'{}'", a.replace('\'', r"'\''"))
+                shell_quote(&a.to_string_lossy())
             }
         })
         .collect::<Vec<_>>()
@@ -2417,7 +2425,13 @@ fn scad_cmd(a: &ScadArgs) -> morphwatt::Result<()> {
                 h.area
             );
         }
-        println!("render: openscad -o {name}.stl {}", w.scad.display());
+        // Not NAME.stl: run from the output folder, that would overwrite the
+        // part the module imports.
+        println!(
+            "render: openscad -o {} {}",
+            shell_quote(&format!("{name}_render.stl")),
+            shell_quote(&w.scad.display().to_string())
+        );
     }
     Ok(())
 }

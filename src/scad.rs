@@ -71,6 +71,111 @@ const KEYWORDS: [&str; 16] = [
     "assign",
 ];
 
+/// OpenSCAD's built-in modules and functions (2021.01). A generated module
+/// with one of these names would shadow it in every design that `use`s the
+/// file (and `import` would call itself), so they are refused as names.
+const BUILTINS: [&str; 80] = [
+    // modules
+    "cube",
+    "sphere",
+    "cylinder",
+    "polyhedron",
+    "square",
+    "circle",
+    "polygon",
+    "text",
+    "import",
+    "surface",
+    "projection",
+    "linear_extrude",
+    "rotate_extrude",
+    "translate",
+    "rotate",
+    "scale",
+    "resize",
+    "mirror",
+    "multmatrix",
+    "color",
+    "offset",
+    "hull",
+    "minkowski",
+    "union",
+    "difference",
+    "intersection",
+    "render",
+    "children",
+    "group",
+    "parent_module",
+    "import_stl",
+    "import_off",
+    "import_dxf",
+    "dxf_linear_extrude",
+    "dxf_rotate_extrude",
+    // functions
+    "abs",
+    "sign",
+    "sin",
+    "cos",
+    "tan",
+    "acos",
+    "asin",
+    "atan",
+    "atan2",
+    "floor",
+    "round",
+    "ceil",
+    "ln",
+    "len",
+    "log",
+    "pow",
+    "sqrt",
+    "exp",
+    "min",
+    "max",
+    "norm",
+    "cross",
+    "concat",
+    "lookup",
+    "str",
+    "chr",
+    "ord",
+    "search",
+    "version",
+    "version_num",
+    "rands",
+    "is_undef",
+    "is_bool",
+    "is_num",
+    "is_string",
+    "is_list",
+    "is_function",
+    "dxf_dim",
+    "dxf_cross",
+    "roof",
+    "fill",
+    "textmetrics",
+    "fontmetrics",
+    "object",
+    "has_key",
+];
+
+/// The prefix of `plugins/openscad/morphwatt.scad`'s own modules and
+/// functions, refused as a generated name so the two cannot clash.
+const LIBRARY_PREFIX: &str = "morphwatt_";
+
+/// Whether `name` is a keyword, a built-in or in the library's namespace.
+fn reserved(name: &str) -> Option<&'static str> {
+    if KEYWORDS.contains(&name) {
+        Some("it is an OpenSCAD keyword")
+    } else if BUILTINS.contains(&name) {
+        Some("it is an OpenSCAD built-in module or function, which it would shadow")
+    } else if name.starts_with(LIBRARY_PREFIX) {
+        Some("names starting with morphwatt_ belong to plugins/openscad/morphwatt.scad")
+    } else {
+        None
+    }
+}
+
 /// An OpenSCAD value, as a generated variable holds it.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Value {
@@ -188,8 +293,8 @@ pub fn check_name(name: &str) -> Result<()> {
     if name.as_bytes()[0].is_ascii_digit() {
         return bad("it starts with a digit");
     }
-    if KEYWORDS.contains(&name) {
-        return bad("it is an OpenSCAD keyword");
+    if let Some(why) = reserved(name) {
+        return bad(why);
     }
     Ok(())
 }
@@ -211,7 +316,7 @@ pub fn name_from_stem(stem: &str) -> String {
     if n.is_empty() {
         return "part".to_string();
     }
-    if n.as_bytes()[0].is_ascii_digit() || KEYWORDS.contains(&n.as_str()) {
+    if n.as_bytes()[0].is_ascii_digit() || reserved(&n).is_some() {
         n.insert_str(0, "part_");
     }
     n.truncate(64);
@@ -227,6 +332,18 @@ pub fn scaled(mesh: &Mesh, scale: f64) -> Result<Mesh> {
     if !(scale.is_finite() && scale > 0.0) {
         return Err(Error::InvalidArgument(format!(
             "--scale {scale} must be a positive finite factor"
+        )));
+    }
+    let largest = mesh
+        .positions()
+        .iter()
+        .flat_map(|p| p.iter())
+        .fold(0.0f64, |m, c| m.max(c.abs()))
+        * scale;
+    if largest > f32::MAX as f64 {
+        return Err(Error::InvalidArgument(format!(
+            "--scale {scale} makes the largest coordinate {largest:.3e}, beyond the float32 \
+             range of the binary STL files OpenSCAD imports"
         )));
     }
     if scale == 1.0 {
@@ -617,6 +734,21 @@ mod tests {
         assert_eq!(name_from_stem("my hand.v2"), "my_hand_v2");
         assert_eq!(name_from_stem("3d-hand"), "part_3d_hand");
         assert_eq!(name_from_stem("module"), "part_module");
+        // Built-ins would shadow OpenSCAD's own (`import` would recurse), and
+        // the library's prefix is its own.
+        for b in [
+            "import",
+            "cube",
+            "children",
+            "render",
+            "translate",
+            "len",
+            "morphwatt_part",
+        ] {
+            assert!(check_name(b).is_err(), "{b:?} accepted");
+            assert_eq!(name_from_stem(b), format!("part_{b}"));
+        }
+        assert!(check_name("cube2").is_ok());
         assert_eq!(name_from_stem(""), "part");
         for s in ["x y", "1", "use", "ü", &"b".repeat(80)] {
             check_name(&name_from_stem(s)).unwrap();

@@ -44,7 +44,15 @@ const LAYER: &str = "0.4";
 
 fn run_demo(out: &Path) -> serde_json::Value {
     ok(&bin()
-        .args(["demo", "--steps", STEPS, "--layer-height", LAYER, "--json", "--out"])
+        .args([
+            "demo",
+            "--steps",
+            STEPS,
+            "--layer-height",
+            LAYER,
+            "--json",
+            "--out",
+        ])
         .arg(out)
         .output()
         .unwrap())
@@ -70,7 +78,13 @@ fn the_demo_report_agrees_with_the_standalone_commands() {
         let img = image::open(out.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
         assert!(img.width() >= 100 && img.height() >= 20, "{f}");
     }
-    for id in ["figures", "energy-per-layer", "breakdown", "masks", "grasp-space"] {
+    for id in [
+        "figures",
+        "energy-per-layer",
+        "breakdown",
+        "masks",
+        "grasp-space",
+    ] {
         assert!(html.contains(&format!("id=\"{id}\"")), "section {id}");
     }
 
@@ -80,11 +94,17 @@ fn the_demo_report_agrees_with_the_standalone_commands() {
     assert_eq!(ts, [0.0, 0.5, 1.0]);
 
     // t = 0 is the rest mesh: trimesh's volume, in mm³.
-    let stats: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(root().join("tests/data/stats.json")).unwrap())
-            .unwrap();
+    let stats: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(root().join("tests/data/stats.json")).unwrap(),
+    )
+    .unwrap();
     let v_trimesh = stats["hand_webxr_right.obj"]["volume"].as_f64().unwrap() * 1e9;
-    close(poses[0]["volume_mm3"].as_f64().unwrap(), v_trimesh, 1e-9, "open pose volume");
+    close(
+        poses[0]["volume_mm3"].as_f64().unwrap(),
+        v_trimesh,
+        1e-9,
+        "open pose volume",
+    );
     // ...and its layers are simple: each kept mask covers the section's area.
     for m in poses[0]["masks"].as_array().unwrap() {
         close(
@@ -165,7 +185,10 @@ fn the_demo_report_agrees_with_the_standalone_commands() {
         );
         // The print sits on the bed.
         let m = morphwatt::Mesh::load(&stl, morphwatt::LoadOptions { weld: true }).unwrap();
-        assert!(m.measures().aabb.min[2].abs() < 1e-4, "pose {k} is not on the bed");
+        assert!(
+            m.measures().aabb.min[2].abs() < 1e-4,
+            "pose {k} is not on the bed"
+        );
     }
 }
 
@@ -181,18 +204,30 @@ fn the_bundled_hand_is_the_test_hand() {
 fn bad_arguments_are_named_and_write_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("r");
-    let cases: [(&[&str], &str); 5] = [
+    let cases: [(&[&str], &str); 6] = [
+        (&["--mask-resolution", "4096"], "mask resolution"),
         (&["--preset", "fist"], "fist"),
         (&["--steps", "0"], "steps"),
         (&["--layer-height=-0.2"], "layer height"),
         (&["--material", "unobtainium"], "unobtainium"),
         (
-            &["--mesh", "/nonexistent/hand.obj", "--rig", "/nonexistent/r.json"],
+            &[
+                "--mesh",
+                "/nonexistent/hand.obj",
+                "--rig",
+                "/nonexistent/r.json",
+            ],
             "/nonexistent/",
         ),
     ];
     for (args, needle) in cases {
-        let o = bin().arg("demo").args(args).arg("--out").arg(&out).output().unwrap();
+        let o = bin()
+            .arg("demo")
+            .args(args)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(!o.status.success(), "{args:?} succeeded");
         assert!(err.contains(needle), "{args:?}: {err}");

@@ -30,7 +30,7 @@ use crate::grasp::pose::{PoseSettings, Poser};
 use crate::grasp::rig::Rig;
 use crate::grasp::space::{GraspSpace, SpaceSettings, MAX_STEPS};
 use crate::mesh::Mesh;
-use crate::slice::mask::{self, Mask, MaskMode, MAX_RESOLUTION};
+use crate::slice::mask::{self, Mask, MaskMode};
 use crate::slice::{self, SliceSettings};
 use crate::{Error, Result};
 use std::time::Instant;
@@ -52,14 +52,22 @@ pub struct DemoSettings {
     pub printer: Printer,
     /// Print settings (default: the material's, with supports at 45°).
     pub print: PrintSettings,
-    /// Side of each layer mask in pixels (default 96).
+    /// Side of each layer mask in pixels (default 96; 2 to 1024: every kept
+    /// mask is held, and the montage is drawn at this size).
     pub mask_resolution: usize,
     /// Layers per pose whose masks are kept, evenly spread over the height
     /// (default 8).
     pub mask_layers: usize,
     /// Most ARAP iterations per pose (default 10).
     pub iterations: u32,
+    /// Include the palm's ellipsoid in the grasp space (default true; a rig
+    /// whose palm vertices are coplanar, like the soft finger's, needs false).
+    pub include_palm: bool,
 }
+
+/// Largest mask side the demo keeps (a 5-pose, 8-layer montage at 1024 is
+/// 8 K x 5 K pixels).
+const MAX_MASK_RESOLUTION: usize = 1024;
 
 impl DemoSettings {
     /// The defaults listed on each field, for `material` and `printer`.
@@ -76,6 +84,7 @@ impl DemoSettings {
             mask_resolution: 96,
             mask_layers: 8,
             iterations: 10,
+            include_palm: true,
         }
     }
 
@@ -100,9 +109,9 @@ impl DemoSettings {
                 self.scale
             )));
         }
-        if !(2..=MAX_RESOLUTION).contains(&self.mask_resolution) {
+        if !(2..=MAX_MASK_RESOLUTION).contains(&self.mask_resolution) {
             return Err(Error::InvalidArgument(format!(
-                "mask resolution {} must be 2 to {MAX_RESOLUTION} pixels",
+                "mask resolution {} must be 2 to {MAX_MASK_RESOLUTION} pixels",
                 self.mask_resolution
             )));
         }
@@ -282,13 +291,27 @@ pub fn run(
 
     step(&mut done, "sweeping the grasp space".into());
     let t2 = Instant::now();
+    let space_settings = SpaceSettings {
+        include_palm: settings.include_palm,
+        ..SpaceSettings::default()
+    };
     let gs = GraspSpace::sweep(
         poser.rest(),
         poser.rig(),
         poser.binding(),
         &joint_vectors,
-        &SpaceSettings::default(),
-    )?;
+        &space_settings,
+    )
+    .map_err(|e| match e {
+        Error::InvalidArgument(m) | Error::Singular(m)
+            if m.contains("palm") && settings.include_palm =>
+        {
+            Error::InvalidArgument(format!(
+                "{m} (leave the palm out of the grasp space with --no-palm)"
+            ))
+        }
+        other => other,
+    })?;
     let space = Space {
         hull: scaled(&gs.hull, s)?,
         ellipsoids: gs
