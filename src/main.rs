@@ -838,18 +838,52 @@ fn numbered(path: &std::path::Path, k: usize) -> PathBuf {
     path.with_file_name(name)
 }
 
-fn pose(a: &PoseArgs) -> morphwatt::Result<()> {
+/// The joint target of `--preset` or `--angles` (radians; degrees with
+/// `--degrees`), checked once against the rig's limits so a bad angle fails
+/// before any work: `--strict` refuses it, otherwise it is clamped with a
+/// warning per joint. Returns the target and the policy to pose with.
+fn joint_target(
+    rig: &morphwatt::grasp::rig::Rig,
+    preset: &Option<String>,
+    angles: &Option<Vec<f64>>,
+    degrees: bool,
+    strict: bool,
+) -> morphwatt::Result<(Vec<f64>, morphwatt::grasp::kinematics::LimitPolicy)> {
     use morphwatt::grasp::kinematics::LimitPolicy;
+    let target = match (preset, angles) {
+        (Some(p), _) => rig.preset(p)?,
+        (None, Some(q)) if degrees => q.iter().map(|v| v.to_radians()).collect(),
+        (None, Some(q)) => q.clone(),
+        (None, None) => {
+            return Err(morphwatt::Error::InvalidArgument(
+                "--rig needs --preset NAME or --angles a,b,...".into(),
+            ))
+        }
+    };
+    let policy = if strict {
+        LimitPolicy::Error
+    } else {
+        LimitPolicy::Clamp
+    };
+    let (_, clamped) = rig.check_angles(&target, policy)?;
+    let names = rig.joint_names();
+    for &j in &clamped {
+        eprintln!(
+            "morphwatt: warning: joint {} ({}) clamped to its limits {:?}",
+            j,
+            names[j],
+            rig.limits()[j]
+        );
+    }
+    Ok((target, policy))
+}
+
+fn pose(a: &PoseArgs) -> morphwatt::Result<()> {
     use morphwatt::grasp::pose::{PoseSettings, Poser};
     use morphwatt::grasp::rig::Rig;
     use std::time::Instant;
     let rig = Rig::load(&a.rig)?;
-    let target = match (&a.preset, &a.angles) {
-        (Some(p), _) => rig.preset(p)?,
-        (None, Some(q)) if a.degrees => q.iter().map(|v| v.to_radians()).collect(),
-        (None, Some(q)) => q.clone(),
-        (None, None) => unreachable!("clap requires --preset or --angles"),
-    };
+    let (target, policy) = joint_target(&rig, &a.preset, &a.angles, a.degrees, a.strict)?;
     if !(0.0..=1.0).contains(&a.t) {
         return Err(morphwatt::Error::InvalidArgument(format!(
             "--t {} is outside [0, 1]",
@@ -864,22 +898,7 @@ fn pose(a: &PoseArgs) -> morphwatt::Result<()> {
             )));
         }
     }
-    let policy = if a.strict {
-        LimitPolicy::Error
-    } else {
-        LimitPolicy::Clamp
-    };
-    // Check the target once up front, so a bad angle fails before any work.
-    let (_, clamped) = rig.check_angles(&target, policy)?;
     let names = rig.joint_names();
-    for &j in &clamped {
-        eprintln!(
-            "morphwatt: warning: joint {} ({}) clamped to its limits {:?}",
-            j,
-            names[j],
-            rig.limits()[j]
-        );
-    }
     let m = Mesh::load(&a.mesh, LoadOptions { weld: true })?;
     let t0 = Instant::now();
     let mut settings = PoseSettings {
@@ -2236,7 +2255,6 @@ fn shell_command_line() -> String {
 }
 
 fn scad_cmd(a: &ScadArgs) -> morphwatt::Result<()> {
-    use morphwatt::grasp::kinematics::LimitPolicy;
     use morphwatt::grasp::pose::{PoseSettings, Poser};
     use morphwatt::grasp::rig::Rig;
     use morphwatt::grasp::space::{GraspSpace, SpaceSettings, MAX_STEPS};
@@ -2286,28 +2304,8 @@ fn scad_cmd(a: &ScadArgs) -> morphwatt::Result<()> {
         None => (Mesh::load(&a.mesh, LoadOptions { weld: true })?, None),
         Some(rig_path) => {
             let rig = Rig::load(rig_path)?;
-            let target = match (&a.preset, &a.angles) {
-                (Some(p), _) => rig.preset(p)?,
-                (None, Some(q)) if a.degrees => q.iter().map(|v| v.to_radians()).collect(),
-                (None, Some(q)) => q.clone(),
-                (None, None) => return bad("--rig needs --preset NAME or --angles a,b,...".into()),
-            };
-            let policy = if a.strict {
-                LimitPolicy::Error
-            } else {
-                LimitPolicy::Clamp
-            };
-            // Check the target once up front, so a bad angle fails before any work.
-            let (_, clamped) = rig.check_angles(&target, policy)?;
+            let (target, policy) = joint_target(&rig, &a.preset, &a.angles, a.degrees, a.strict)?;
             let names = rig.joint_names();
-            for &j in &clamped {
-                eprintln!(
-                    "morphwatt: warning: joint {} ({}) clamped to its limits {:?}",
-                    j,
-                    names[j],
-                    rig.limits()[j]
-                );
-            }
             let m = Mesh::load(&a.mesh, LoadOptions { weld: true })?;
             let mut settings = PoseSettings {
                 limits: policy,
