@@ -355,7 +355,13 @@ class Library:
     def __init__(self, cdll, path):
         self.path = path
         self._cdll = cdll
-        abi_fn = cdll.mw_abi_version
+        try:
+            abi_fn = cdll.mw_abi_version
+        except AttributeError:
+            raise AbiMismatchError(
+                "%s is not a morphwatt library: it has no mw_abi_version(). Point "
+                "MORPHWATT_LIB at libmorphwatt.so (built by `cargo build --release` in "
+                "target/release/)" % path) from None
         abi_fn.restype, abi_fn.argtypes = c_uint32, []
         abi = abi_fn()
         if abi != ABI_VERSION:

@@ -87,6 +87,20 @@ def expect_raises(exc_type, fn, needles, what):
     return None
 
 
+def _loaded_library(stem):
+    """The path of a shared library this process has mapped whose name starts with
+    ``stem`` (e.g. libm.so), from /proc/self/maps; None if there is none."""
+    try:
+        with open("/proc/self/maps") as f:
+            for line in f:
+                path = line.split()[-1]
+                if os.path.basename(path).startswith(stem) and os.path.isfile(path):
+                    return path
+    except OSError:
+        pass
+    return None
+
+
 def main():
     check(os.path.isfile(CLI), "CLI binary exists at %s (set MORPHWATT_CLI)" % CLI)
     tmp = tempfile.mkdtemp(prefix="mw_freecad_")
@@ -340,6 +354,15 @@ def run(tmp):
         finally:
             mw.ABI_VERSION = saved_abi
         check(mw.load_library().path == mw.library().path, "library: loads again when restored")
+        # A shared library that is not morphwatt (libm): a clear error, not a bare
+        # AttributeError about an undefined symbol.
+        libm = _loaded_library("libm.so")
+        check(libm is not None, "a libm to load as a non-morphwatt library (%s)" % libm)
+        if libm:
+            os.environ["MORPHWATT_LIB"] = libm
+            expect_raises(mw.AbiMismatchError, mw.load_library,
+                          ["not a morphwatt library", libm, "mw_abi_version"],
+                          "library: MORPHWATT_LIB=libm")
     finally:
         if saved_env is None:
             os.environ.pop("MORPHWATT_LIB", None)
