@@ -31,6 +31,8 @@ Example::
 import array
 import ctypes
 import ctypes.util
+import numbers
+import operator
 import os
 import sys
 
@@ -477,20 +479,66 @@ def _cstr(s):
     return os.fsencode(s) if isinstance(s, os.PathLike) else str(s).encode("utf-8")
 
 
-def _flatten3(seq, what):
-    """A sequence of triples (or a flat sequence) as a flat list."""
+def _scalar(item, integer):
+    """``item`` as a Python int (``integer``) or float when it is one number
+    (Python or numpy scalar), else None (a triple or other sequence)."""
+    if integer:
+        try:
+            return operator.index(item)  # int, bool, numpy integers
+        except TypeError:
+            return None
+    if isinstance(item, numbers.Real):  # float, int, numpy floating and integer scalars
+        return float(item)
+    return None
+
+
+def _flatten3(seq, what, integer=False):
+    """A sequence of triples (or a flat sequence) as a flat list of Python floats,
+    or with ``integer`` of non-negative Python ints (vertex indices). numpy arrays
+    and numpy scalars work; anything else raises ValueError naming ``what``."""
     out = []
+
+    def add(v):
+        x = _scalar(v, integer)
+        if x is None:
+            raise ValueError("%s: %r is not %s" % (what, v, "an integer vertex index" if integer
+                                                   else "a number"))
+        if integer and x < 0:
+            raise ValueError("%s: vertex index %d is negative" % (what, x))
+        out.append(x)
+
     for item in seq:
-        if isinstance(item, (int, float)):
-            out.append(item)
-        else:
+        if _scalar(item, integer) is not None:
+            add(item)
+            continue
+        try:
             t = tuple(item)
-            if len(t) != 3:
-                raise ValueError("%s: expected triples, got an item of length %d" % (what, len(t)))
-            out.extend(t)
+        except TypeError:
+            add(item)  # raises: neither a number nor a triple
+        if len(t) != 3:
+            raise ValueError("%s: expected triples, got an item of length %d" % (what, len(t)))
+        for v in t:
+            add(v)
     if len(out) % 3:
         raise ValueError("%s: %d values is not a multiple of 3" % (what, len(out)))
     return out
+
+
+_SIZE_MAX = 2 ** (8 * ctypes.sizeof(ctypes.c_size_t)) - 1
+
+
+def _size(value, what):
+    """``value`` as a Python int for a size_t argument: a non-negative integer
+    (Python or numpy), else ValueError naming ``what``."""
+    try:
+        n = operator.index(value)
+    except TypeError:
+        raise ValueError("%s = %r is not an integer" % (what, value)) from None
+    if n < 0:
+        raise ValueError("%s = %d must be non-negative" % (what, n))
+    if n > _SIZE_MAX:
+        raise ValueError("%s = %d is too large" % (what, n))
+    return n
 
 
 # array.array typecode of a 32-bit unsigned integer (vertex indices).
@@ -555,11 +603,13 @@ class Mesh(_Handle):
 
     @classmethod
     def from_buffers(cls, points, faces, weld=False):
-        """Build from ``points`` (x, y, z triples or a flat sequence) and ``faces``
-        (vertex index triples, counter-clockwise from outside, or flat). With
-        ``weld``, coincident vertices are merged and unused ones dropped."""
+        """Build from ``points`` (x, y, z triples or a flat sequence, in the
+        caller's units) and ``faces`` (vertex index triples, counter-clockwise from
+        outside, or flat). Lists, tuples and numpy arrays (flat or (n, 3), any
+        integer or float dtype) work. With ``weld``, coincident vertices are merged
+        and unused ones dropped. A negative or fractional index raises ValueError."""
         xyz = _flatten3(points, "points")
-        tri = _flatten3(faces, "faces")
+        tri = _flatten3(faces, "faces", integer=True)
         try:
             ax = array.array("d", xyz)
             at = array.array(_U32_CODE, tri)
@@ -695,7 +745,7 @@ class GraspSpace(_Handle):
 
     def __init__(self, mesh, rig, preset=None, steps=4, tolerance=1e-7, include_palm=True):
         super().__init__(_new_handle("mw_grasp_space", mesh.handle, rig.handle, _cstr(preset),
-                                     int(steps), float(tolerance), bool(include_palm)))
+                                     _size(steps, "steps"), float(tolerance), bool(include_palm)))
 
     def summary(self):
         """Hull centroid (units), area (units^2), volume (units^3) and counts."""
@@ -707,8 +757,8 @@ class GraspSpace(_Handle):
         """Ellipsoid ``index`` as a dict (center, matrix, semi_axes, rotation, angles,
         volume) plus its ``pose`` index and ``bone`` (rig bone order, -1: palm)."""
         e, pose, bone = Ellipsoid(), c_size_t(), c_int64()
-        _call("mw_grasp_space_ellipsoid", self.handle, index, ctypes.byref(e),
-              ctypes.byref(pose), ctypes.byref(bone))
+        _call("mw_grasp_space_ellipsoid", self.handle, _size(index, "ellipsoid index"),
+              ctypes.byref(e), ctypes.byref(pose), ctypes.byref(bone))
         d = e.to_dict()
         d["pose"], d["bone"] = pose.value, bone.value
         return d
@@ -743,7 +793,7 @@ class Slices(_Handle):
     def layer(self, index):
         """Layer ``index`` (0 at the bottom): z, thickness, h_n, signed area, counts."""
         info = LayerInfo()
-        _call("mw_slices_layer", self.handle, index, ctypes.byref(info))
+        _call("mw_slices_layer", self.handle, _size(index, "layer"), ctypes.byref(info))
         return info.to_dict()
 
     def layers(self):
@@ -752,6 +802,7 @@ class Slices(_Handle):
     def loop(self, layer, index):
         """Loop ``index`` of ``layer``: (info dict with points, area, depth;
         list of (x, y)). Outer loops counter-clockwise, holes clockwise."""
+        layer, index = _size(layer, "layer"), _size(index, "loop index")
         info, needed = LoopInfo(), c_size_t()
         st = self._lib.mw_slices_loop(self.handle, layer, index, ctypes.byref(info), None, 0,
                                       ctypes.byref(needed))
@@ -827,7 +878,7 @@ class EnergyEstimate(_Handle):
         """Layer ``index``: z, thickness (mm), nozzle_temp_k, extrusion/travel/filament
         (mm), volume_mm3, time_s, turning_points, energy (J per line)."""
         l = EnergyLayer()
-        _call("mw_energy_layer", self.handle, index, ctypes.byref(l))
+        _call("mw_energy_layer", self.handle, _size(index, "layer index"), ctypes.byref(l))
         return l.to_dict()
 
     def layers(self):

@@ -87,6 +87,14 @@ def expect_raises(exc_type, fn, needles, what):
     return None
 
 
+def _cube(side):
+    """An axis-aligned cube [0, side]^3 (mm): 8 points, 12 outward triangles."""
+    pts = [(x * side, y * side, z * side) for z in (0, 1) for y in (0, 1) for x in (0, 1)]
+    tri = [(0, 2, 1), (1, 2, 3), (4, 5, 6), (5, 7, 6), (0, 1, 4), (1, 5, 4),
+           (2, 6, 3), (3, 6, 7), (0, 4, 2), (2, 4, 6), (1, 3, 5), (3, 7, 5)]
+    return pts, tri
+
+
 def _loaded_library(stem):
     """The path of a shared library this process has mapped whose name starts with
     ``stem`` (e.g. libm.so), from /proc/self/maps; None if there is none."""
@@ -312,6 +320,47 @@ def run(tmp):
                   ["MW_ERR_INDEX_OUT_OF_RANGE"], "mesh: face index out of range")
     expect_raises(ValueError, lambda: mw.Mesh.from_buffers([(0, 0)], []), ["triples"],
                   "mesh: a point of two coordinates")
+    # numpy buffers and flat sequences, as the from_buffers docstring promises.
+    import numpy as np
+    cube_pts, cube_tri = _cube(10.0)
+    with mw.Mesh.from_buffers(cube_pts, cube_tri) as ref_cube:
+        ref_v, ref_f = ref_cube.vertices_flat(), ref_cube.faces_flat()
+    for label, pts_in, tri_in in (
+            ("flat numpy int64 faces", cube_pts, np.array(cube_tri, dtype=np.int64).ravel()),
+            ("(n, 3) numpy int32 faces", cube_pts, np.array(cube_tri, dtype=np.int32)),
+            ("numpy float32 points, uint32 faces", np.array(cube_pts, dtype=np.float32),
+             np.array(cube_tri, dtype=np.uint32)),
+            ("flat Python lists", [c for p in cube_pts for c in p],
+             [i for t in cube_tri for i in t])):
+        try:
+            with mw.Mesh.from_buffers(pts_in, tri_in) as cm:
+                same = cm.vertices_flat() == ref_v and cm.faces_flat() == ref_f
+                check(same and abs(cm.measure()["volume"] - 1000.0) < 1e-9,
+                      "mesh from %s: the same cube of 1000 mm^3" % label)
+        except Exception as e:  # noqa: BLE001 - the failure to report
+            check(False, "mesh from %s: %s: %s" % (label, type(e).__name__, e))
+    expect_raises(ValueError, lambda: mw.Mesh.from_buffers(cube_pts, [(0, 1, -2)] + cube_tri[1:]),
+                  ["faces", "-2", "negative"], "mesh: negative face index")
+    expect_raises(ValueError, lambda: mw.Mesh.from_buffers(cube_pts, [(0, 1, 2.5)] + cube_tri[1:]),
+                  ["faces", "2.5", "integer"], "mesh: fractional face index")
+    # Negative indices and counts where the C function takes size_t: a ValueError
+    # naming the argument, not a wrap-around to 18446744073709551615.
+    with mw.Mesh.from_buffers(cube_pts, cube_tri) as cm, mw.slice_mesh(cm, 1.0) as sl:
+        check(sl.layer(np.int64(0))["area"] > 0, "slices: a numpy integer layer index works")
+        expect_raises(ValueError, lambda: sl.layer(-1), ["layer", "-1", "non-negative"],
+                      "slices: layer(-1)")
+        expect_raises(ValueError, lambda: sl.loop(0, -1), ["index", "-1"], "slices: loop(0, -1)")
+        expect_raises(ValueError, lambda: sl.loops(-3), ["layer", "-3"], "slices: loops(-3)")
+        expect_raises(ValueError, lambda: sl.layer(1.5), ["layer", "1.5", "integer"],
+                      "slices: layer(1.5)")
+        with mw.estimate_energy(cm) as est:
+            expect_raises(ValueError, lambda: est.layer(-1), ["index", "-1"], "energy: layer(-1)")
+    with mw.Rig.load(RIG) as rig, mwfc.to_morphwatt(hand) as m:
+        expect_raises(ValueError, lambda: mw.GraspSpace(m, rig, "power", steps=-1),
+                      ["steps", "-1", "non-negative"], "grasp: steps=-1")
+        with mw.GraspSpace(m, rig, "power", steps=1) as space:
+            expect_raises(ValueError, lambda: space.ellipsoid(-1), ["index", "-1"],
+                          "grasp: ellipsoid(-1)")
     with mw.Rig.load(RIG) as rig, mwfc.to_morphwatt(hand) as m, \
             mw.GraspSpace(m, rig, "power") as space:
         fit = space.fit(m.vertices())
