@@ -432,6 +432,24 @@ def run(tmp):
                          capture_output=True, text=True, stdin=subprocess.DEVNULL)
     check("bogus" in out.stdout and "Traceback" not in out.stdout + out.stderr,
           "macro headless bad preset: message, no traceback")
+    # Unknown key=value options fail for every action, naming the key and the
+    # valid ones (a typo must not silently fall back to a default).
+    for action, args, bad, valid in (
+            ("slice", ["layer_height=2", "layer_hieght=5", "scal=1000"],
+             ["layer_hieght", "scal"], ["layer_height", "scale", "out"]),
+            ("pose", ["rig=" + RIG, "preset=power", "tt=0.5"], ["tt"], ["rig", "preset", "t"]),
+            ("grasp", ["rig=" + RIG, "step=2"], ["step"], ["steps", "preset"]),
+            ("energy", ["scale=1000", "speed=40"], ["speed"], ["speed_mm_s", "material"]),
+            ("energy", ["scale=1000", "out=/tmp/x.txt"], ["out"], ["layer_height_mm"])):
+        out = subprocess.run([fc, macro, action, hand_f32] + args, capture_output=True,
+                             text=True, stdin=subprocess.DEVNULL)
+        text = out.stdout + out.stderr
+        missing = [w for w in bad + valid if w not in text]
+        check(out.returncode != 0 and not missing and "Traceback" not in text
+              and "wrote" not in text,
+              "macro headless %s %s: status %d, message names %s (missing %s): %r"
+              % (action, " ".join(args[-1:]), out.returncode, bad + valid, missing,
+                 text[-300:]))
     FreeCAD.closeDocument(doc.Name)
 
 
