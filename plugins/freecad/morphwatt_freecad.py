@@ -122,6 +122,19 @@ def _add_mesh_feature(doc, fc_mesh, name, label):
 # ---------------------------------------------------------------------------
 # Posing.
 
+def slider_range_deg(lower, upper):
+    """The whole-degree slider range ``(lo, hi)`` for a joint with limits ``lower``,
+    ``upper`` (radians, as :meth:`morphwatt.Rig.limits` gives them): the limits
+    rounded to degrees within [-180, 180]; a limit that is not finite (a joint
+    without limits has +-inf) becomes -180 or 180."""
+    def deg(a, bound):
+        a = float(a)
+        if not math.isfinite(a):
+            return bound
+        return max(-180, min(180, int(round(math.degrees(a)))))
+    return deg(lower, -180), deg(upper, 180)
+
+
 def pose_angles(rig, preset=None, angles=None, t=1.0):
     """Joint angles (radians) for a :class:`morphwatt.Rig`: preset ``preset`` at time
     ``t`` of its sequence from open, or the explicit ``angles`` (rig order,

@@ -12,8 +12,10 @@ Grasp space, Slice and Estimate energy add the expected objects or report.
 Prints "MORPHWATT_FREECAD_TEST PASS" last when every check passed.
 """
 
+import json
 import os
 import sys
+import tempfile
 
 _HERE = os.path.dirname(os.path.abspath(__file__))
 PLUGIN = os.path.dirname(_HERE)
@@ -30,6 +32,7 @@ from PySide import QtGui  # noqa: E402
 
 MACRO = os.path.join(PLUGIN, "MorphWatt.FCMacro")
 HAND = os.path.join(REPO, "tests", "data", "hand_webxr_right.obj")
+RIG = os.path.join(REPO, "data", "rigs", "hand_webxr_right.rig.json")
 
 _failures = []
 _checks = [0]
@@ -143,6 +146,34 @@ def main():
     del _boxes[:]
     button(panel, "Estimate energy").click()
     check(_boxes and "not a number" in _boxes[-1][1], "a bad number becomes a message box")
+    # A rig whose joints have no limits (allowed: mw_rig_limits gives +-inf):
+    # the sliders span +-180 degrees, and no exception escapes the panel.
+    with open(RIG) as f:
+        rig = json.load(f)
+    for finger in rig["fingers"]:
+        for joint in finger["joints"]:
+            joint.pop("limits", None)
+    free_rig = os.path.join(tempfile.mkdtemp(prefix="mw_fc_gui_"), "free.rig.json")
+    with open(free_rig, "w") as f:
+        json.dump(rig, f)
+    del _boxes[:]
+    panel.out.setPlainText("")
+    panel.rig.setText(free_rig)
+    try:
+        panel._load_rig()
+        raised = None
+    except Exception as e:  # noqa: BLE001 - FreeCAD would show this as a traceback
+        raised = "%s: %s" % (type(e).__name__, e)
+    check(raised is None, "a rig without limits loads in the panel (%s)" % raised)
+    ranges = {(s.minimum(), s.maximum()) for _n, s, _l in panel.sliders}
+    check(len(panel.sliders) == 20 and ranges == {(-180, 180)},
+          "joints without limits get sliders of -180..180 deg (%s)" % sorted(ranges))
+    check("morphwatt" not in panel.out.toPlainText() and not _boxes,
+          "no error for a rig without limits (%r)" % panel.out.toPlainText()[:200])
+    panel.rig.setText(RIG)
+    panel._load_rig()
+    check(len(panel.sliders) == 20 and index_mcp is not None, "the webxr rig loads again")
+
     panel.reject()
     check(not FreeCADGui.Control.activeDialog(), "Close closes the panel")
 

@@ -180,6 +180,14 @@ def run(tmp):
         moved = max_dev(fpts, [c for p in hand.Mesh.Topology[0] for c in (p.x, p.y, p.z)])
         check(moved > 0.01 * diag, "t=%g: the pose moved the fingers (%.3g m)" % (t, moved))
 
+    # Joint slider ranges (degrees), including joints without limits (+-inf).
+    inf = float("inf")
+    for lo, hi, want in ((-inf, inf, (-180, 180)), (-0.5, inf, (-29, 180)),
+                         (-inf, 1.0, (-180, 57)), (-10.0, 10.0, (-180, 180)),
+                         (-0.3490658503988659, 1.6580627893946132, (-20, 95))):
+        got = mwfc.slider_range_deg(lo, hi)
+        check(got == want, "slider range of limits (%r, %r) rad: %s deg" % (lo, hi, got))
+
     # Explicit angles = the preset's angles.
     with mw.Rig.load(RIG) as rig:
         q = rig.preset("power", 1.0)
