@@ -31,15 +31,18 @@ Example::
 import array
 import ctypes
 import ctypes.util
+import math
 import numbers
 import operator
 import os
+import struct
 import sys
+import zlib
 
 __all__ = [
     "ABI_VERSION", "MorphwattError", "LibraryNotFoundError", "AbiMismatchError",
     "load_library", "library", "add_search_dir", "version",
-    "Mesh", "Rig", "Poser", "GraspSpace", "Slices", "EnergyEstimate",
+    "Mesh", "Rig", "Poser", "GraspSpace", "Slices", "LayerMask", "EnergyEstimate",
     "MorphSettings", "PrintSettings", "InfillSettings",
     "slice_mesh", "material_lookup", "printer_lookup", "print_settings_default",
     "estimate_energy",
@@ -76,6 +79,10 @@ MW_FORMAT_AUTO, MW_FORMAT_STL, MW_FORMAT_STL_ASCII, MW_FORMAT_OBJ, MW_FORMAT_OFF
 MW_MORPH_LAPLACIAN, MW_MORPH_ARAP = 0, 1
 MW_WEIGHTS_UNIFORM, MW_WEIGHTS_COTAN, MW_WEIGHTS_GAUSS = 0, 1, 2
 MW_INFILL_LINES, MW_INFILL_GRID, MW_INFILL_TRIANGLES, MW_INFILL_TRIHEXAGON = 0, 1, 2, 3
+MW_MASK_FRAME_MODEL, MW_MASK_FRAME_LAYER = 0, 1
+MW_MASK_COVERAGE, MW_MASK_BINARY = 0, 1
+#: mw_slices_mask's resolution limit (pixels per side).
+MASK_MAX_RESOLUTION = 16384
 
 
 class MorphwattError(Exception):
@@ -276,6 +283,12 @@ class LayerInfo(_Struct):
                 ("points", c_size_t)]
 
 
+class MaskFrame(_Struct):
+    """MwMaskFrame: lower-left corner (x0, y0) of the square mask frame and the
+    pixel side p (mesh units, mm for printing)."""
+    _fields_ = [("origin", _d(2)), ("pixel", c_double)]
+
+
 class LoopInfo(_Struct):
     """MwLoopInfo: point count, signed area (units^2), nesting depth."""
     _fields_ = [("points", c_size_t), ("area", c_double), ("depth", c_size_t)]
@@ -290,6 +303,7 @@ _str = ctypes.c_char_p
 _pd = ctypes.POINTER(c_double)
 _pu32 = ctypes.POINTER(c_uint32)
 _psz = ctypes.POINTER(c_size_t)
+_pf = ctypes.POINTER(ctypes.c_float)
 
 
 def _ptr(t):
@@ -338,6 +352,8 @@ _PROTOTYPES = {
     "mw_slices_summary": (_S, [_P, _ptr(SlicesSummary)]),
     "mw_slices_layer": (_S, [_P, c_size_t, _ptr(LayerInfo)]),
     "mw_slices_loop": (_S, [_P, c_size_t, c_size_t, _ptr(LoopInfo), _pd, c_size_t, _psz]),
+    "mw_slices_mask": (_S, [_P, c_size_t, c_size_t, c_uint32, c_uint32, _pf, c_size_t, _psz,
+                            _ptr(MaskFrame)]),
     "mw_slices_free": (None, [_P]),
     # energy
     "mw_material_lookup": (_S, [_str, _ptr(Material)]),
@@ -816,6 +832,114 @@ class Slices(_Handle):
     def loops(self, layer):
         """Every loop of ``layer`` (see :meth:`loop`)."""
         return [self.loop(layer, k) for k in range(self.layer(layer)["loops"])]
+
+    def mask(self, layer, resolution=32, frame="model", mode="coverage"):
+        """The ``resolution`` x ``resolution`` Layer Customised Mask of ``layer``
+        (mw_slices_mask) as a :class:`LayerMask`.
+
+        ``frame``: "model" (MW_MASK_FRAME_MODEL, the model's XY box, the same for
+        every layer; the CLI's default) or "layer" (the layer's own XY box); the
+        frame is the square centred on that box with its longer side. ``mode``:
+        "coverage" (each pixel's exact covered area fraction in [0, 1], so the
+        pixels times the pixel area sum to the layer's area up to float32
+        rounding) or "binary" (1 where the pixel centre is inside, else 0). The
+        MW_MASK_* constants work too. ``resolution`` is 1 to 16384."""
+        layer, n = _size(layer, "layer"), _size(resolution, "resolution")
+        fr = _choice(frame, "frame", {"model": MW_MASK_FRAME_MODEL, "layer": MW_MASK_FRAME_LAYER})
+        md = _choice(mode, "mode", {"coverage": MW_MASK_COVERAGE, "binary": MW_MASK_BINARY})
+        if not 1 <= n <= MASK_MAX_RESOLUTION:
+            raise ValueError("resolution = %d must be 1 to %d pixels per side"
+                             % (n, MASK_MAX_RESOLUTION))
+        buf = (ctypes.c_float * (n * n))()
+        out = MaskFrame()
+        _call("mw_slices_mask", self.handle, layer, n, fr, md, buf, n * n, None,
+              ctypes.byref(out))
+        pixels = memoryview(buf).cast("B").cast("f").tolist()
+        return LayerMask(layer, n, pixels, tuple(out.origin), out.pixel,
+                         "model" if fr == MW_MASK_FRAME_MODEL else "layer",
+                         "coverage" if md == MW_MASK_COVERAGE else "binary")
+
+
+def _choice(value, what, names):
+    """``value`` (a name of ``names`` or one of its constants) as the constant."""
+    if isinstance(value, str) and value in names:
+        return names[value]
+    try:
+        if operator.index(value) in names.values():
+            return operator.index(value)
+    except TypeError:
+        pass
+    raise ValueError("%s = %r: expected one of %s (or MW_MASK_* %s)"
+                     % (what, value, ", ".join(sorted(names)),
+                        ", ".join(str(v) for v in sorted(names.values()))))
+
+
+class LayerMask:
+    """One layer's mask from :meth:`Slices.mask`.
+
+    ``pixels`` is a flat list of ``n * n`` floats, row-major, row 0 at the top
+    (largest y). Pixel (i, j) covers x in [x0 + j p, x0 + (j+1) p] and y in
+    [y1 - (i+1) p, y1 - i p] with ``origin`` = (x0, y0), ``pixel`` = p and
+    y1 = y0 + n p, in mesh units (mm for printing). ``frame`` is "model" or
+    "layer", ``mode`` "coverage" or "binary"; ``layer`` the layer index."""
+
+    def __init__(self, layer, n, pixels, origin, pixel, frame, mode):
+        self.layer, self.n, self.pixels = layer, n, pixels
+        self.origin, self.pixel, self.frame, self.mode = origin, pixel, frame, mode
+
+    @property
+    def side(self):
+        """Side of the square frame, n p (mesh units)."""
+        return self.n * self.pixel
+
+    @property
+    def center(self):
+        """Centre (x, y) of the frame (mesh units)."""
+        h = 0.5 * self.side
+        return (self.origin[0] + h, self.origin[1] + h)
+
+    def rows(self):
+        """The pixels as n lists of n floats, top row first."""
+        n = self.n
+        return [self.pixels[i * n:(i + 1) * n] for i in range(n)]
+
+    def to_numpy(self):
+        """The pixels as an (n, n) numpy float32 array, row 0 at the top (needs numpy)."""
+        import numpy
+        return numpy.array(self.pixels, dtype=numpy.float32).reshape(self.n, self.n)
+
+    def area(self):
+        """Sum of the pixels times the pixel area (mesh units^2; mm^2 for printing).
+        For a coverage mask this is the layer's section area up to float32 rounding."""
+        return math.fsum(self.pixels) * self.pixel * self.pixel
+
+    def gray_bytes(self):
+        """The pixels as 8-bit grey levels, row 0 first: round(clamp(v, 0, 1) * 255)
+        in float32, half away from zero, exactly as the CLI's ``--masks`` PNGs."""
+        scaled = array.array("f", [min(max(v, 0.0), 1.0) * 255.0 for v in self.pixels])
+        return bytes(int(math.floor(v + 0.5)) for v in scaled)
+
+    def png_bytes(self):
+        """An 8-bit greyscale PNG of the mask (see :meth:`gray_bytes`), as bytes."""
+        n, g = self.n, self.gray_bytes()
+        raw = b"".join(b"\x00" + g[i * n:(i + 1) * n] for i in range(n))
+
+        def chunk(kind, data):
+            body = kind + data
+            return struct.pack(">I", len(data)) + body + struct.pack(">I", zlib.crc32(body))
+
+        return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", n, n, 8, 0, 0, 0, 0))
+                + chunk(b"IDAT", zlib.compress(raw, 6)) + chunk(b"IEND", b""))
+
+    def save_png(self, path):
+        """Write :meth:`png_bytes` to ``path``."""
+        with open(path, "wb") as f:
+            f.write(self.png_bytes())
+
+    def __repr__(self):
+        return ("LayerMask(layer=%d, n=%d, frame=%s, mode=%s, origin=%r, pixel=%r, area=%r)"
+                % (self.layer, self.n, self.frame, self.mode, self.origin, self.pixel,
+                   self.area()))
 
 
 def slice_mesh(mesh, layer_height=None, adaptive=None, cusp=None):

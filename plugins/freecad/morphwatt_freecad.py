@@ -288,6 +288,73 @@ def slice_object(doc, obj, layer_height=None, adaptive=None, cusp=None, scale=1.
 
 
 # ---------------------------------------------------------------------------
+# Layer masks.
+
+def layer_mask(fc_mesh, layer=None, resolution=256, layer_height=None, adaptive=None, cusp=None,
+               scale=1.0, frame="model", mode="coverage"):
+    """Slice a FreeCAD mesh (object units times ``scale`` = mm; ``layer_height``,
+    ``adaptive`` and ``cusp`` in mm as in :func:`slice_contours`) and return
+    ``(mask, info)``: the :class:`morphwatt.LayerMask` of layer ``layer`` (None:
+    the middle layer) at ``resolution`` pixels per side, in mm (``mask.origin``,
+    ``mask.pixel``, ``mask.area()`` in mm^2), and the layer's info dict (mm).
+    ``frame`` and ``mode`` as in :meth:`morphwatt.Slices.mask`."""
+    scale = _check_scale(scale)
+    with to_morphwatt(fc_mesh, scale) as m, \
+            mw.slice_mesh(m, layer_height, adaptive, cusp) as sl:
+        count = sl.summary()["layers"]
+        if layer is None:
+            layer = count // 2
+        elif isinstance(layer, int) and not 0 <= layer < count:
+            raise ValueError("layer %d does not exist: the slice has %d layers (0 to %d)"
+                             % (layer, count, count - 1))
+        mask = sl.mask(layer, resolution, frame, mode)
+        return mask, sl.layer(mask.layer)
+
+
+def mask_object(doc, obj, layer=None, resolution=256, layer_height=None, adaptive=None,
+                cusp=None, scale=1.0, frame="model", mode="coverage", folder=None,
+                name="MorphwattMask"):
+    """Add the mask of one layer of Mesh object ``obj`` (see :func:`layer_mask`) to
+    ``doc`` as an Image::ImagePlane: an 8-bit greyscale PNG (white = covered,
+    the CLI's ``--masks`` format) lying in the layer's cutting plane over the
+    mask's square frame, in object units. The PNG is written to ``folder``
+    (None: a temporary folder, removed afterwards) and included in the
+    document, so it is saved inside the .FCStd. Returns the feature; its
+    ``Label2`` gives the mask area and the layer's section area (mm^2)."""
+    import shutil
+    import tempfile
+    import Image  # noqa: F401 - registers Image::ImagePlane (works headless)
+
+    scale = _check_scale(scale)
+    mask, info = layer_mask(_mesh_of(obj), layer, resolution, layer_height, adaptive, cusp,
+                            scale, frame, mode)
+    tmp = None
+    if folder is None:
+        folder = tmp = tempfile.mkdtemp(prefix="morphwatt_mask_")
+    try:
+        png = os.path.join(folder, "%s_layer_%04d.png" % (obj.Name, mask.layer))
+        mask.save_png(png)
+        feat = doc.addObject("Image::ImagePlane", name)
+        feat.ImageFile = png  # PropertyFileIncluded: copied into the document
+    finally:
+        if tmp:
+            shutil.rmtree(tmp, ignore_errors=True)
+    side = mask.side / scale
+    feat.XSize = side
+    feat.YSize = side
+    cx, cy = mask.center
+    feat.Placement = FreeCAD.Placement(Vector(cx / scale, cy / scale, info["z"] / scale),
+                                       FreeCAD.Rotation())
+    feat.Label = "%s_mask_%04d" % (obj.Label, mask.layer)
+    feat.Label2 = ("morphwatt mask: layer %d of z %.6g mm, %d x %d %s pixels of %.6g mm "
+                   "(%s frame), area %.6g mm^2 (section %.6g mm^2)"
+                   % (mask.layer, info["z"], mask.n, mask.n, mask.mode, mask.pixel, mask.frame,
+                      mask.area(), info["area"]))
+    doc.recompute()
+    return feat
+
+
+# ---------------------------------------------------------------------------
 # Energy.
 
 def apply_overrides(settings, overrides):

@@ -8,7 +8,8 @@ platform, the macro run on a selection, its task panel's buttons clicked.
 Message boxes are replaced by a recorder (a modal box would block). Checks: no
 selection and a Part box give the friendly warning and no panel; on the hand
 mesh the panel opens with the rig's presets and 20 joint sliders, and Pose,
-Grasp space, Slice and Estimate energy add the expected objects or report.
+Grasp space, Slice, Layer mask and Estimate energy add the expected objects or
+report; a rig without joint limits loads with sliders of +-180 degrees.
 Prints "MORPHWATT_FREECAD_TEST PASS" last when every check passed.
 """
 
@@ -131,6 +132,19 @@ def main():
     button(panel, "Slice").click()
     new = doc.Objects[before:]
     check(len(new) == 1 and len(new[0].Shape.Wires) > 10, "Slice adds a compound of layer wires")
+
+    before = len(doc.Objects)
+    panel.mask_res.setValue(32)
+    button(panel, "Layer mask").click()
+    new = doc.Objects[before:]
+    check(len(new) == 1 and new[0].TypeId == "Image::ImagePlane"
+          and os.path.isfile(new[0].ImageFile) and "mask" in panel.out.toPlainText(),
+          "Layer mask adds an image plane of the middle layer (%s)" % panel.out.toPlainText())
+    panel.mask_layer.setValue(5000)
+    button(panel, "Layer mask").click()
+    check(_boxes and "layer 5000" in _boxes[-1][1],
+          "a layer beyond the slice becomes a message (%r)" % (_boxes[-1:],))
+    del _boxes[:]
 
     panel.layer.setText("0.3")
     button(panel, "Estimate energy").click()

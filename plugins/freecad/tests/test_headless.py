@@ -28,6 +28,7 @@ sys.path.insert(0, PLUGIN)
 
 import FreeCAD  # noqa: E402
 import Mesh  # noqa: E402
+import numpy as np  # noqa: E402 - FreeCAD's Python has numpy
 
 import morphwatt as mw  # noqa: E402
 import morphwatt_freecad as mwfc  # noqa: E402
@@ -93,6 +94,56 @@ def _cube(side):
     tri = [(0, 2, 1), (1, 2, 3), (4, 5, 6), (5, 7, 6), (0, 1, 4), (1, 5, 4),
            (2, 6, 3), (3, 6, 7), (0, 4, 2), (2, 4, 6), (1, 3, 5), (3, 7, 5)]
     return pts, tri
+
+
+def _read_gray_png_bytes(data):
+    """(side, grey bytes row by row) of an 8-bit greyscale, square, non-interlaced
+    PNG (the CLI's masks), undoing the five PNG row filters."""
+    import struct
+    import zlib
+    assert data[:8] == b"\x89PNG\r\n\x1a\n", "not a PNG"
+    pos, idat, size = 8, b"", None
+    while pos < len(data):
+        (length,) = struct.unpack(">I", data[pos:pos + 4])
+        kind, body = data[pos + 4:pos + 8], data[pos + 8:pos + 8 + length]
+        pos += 12 + length
+        if kind == b"IHDR":
+            w, h, depth, color, _c, _f, interlace = struct.unpack(">IIBBBBB", body)
+            assert (depth, color, interlace) == (8, 0, 0) and w == h, (depth, color, w, h)
+            size = w
+        elif kind == b"IDAT":
+            idat += body
+    raw, out, prev = zlib.decompress(idat), bytearray(), bytearray(size)
+    for r in range(size):
+        f, line = raw[r * (size + 1)], bytearray(raw[r * (size + 1) + 1:(r + 1) * (size + 1)])
+        for i in range(size):
+            a = line[i - 1] if i else 0
+            b, c = prev[i], (prev[i - 1] if i else 0)
+            if f == 1:
+                line[i] = (line[i] + a) & 255
+            elif f == 2:
+                line[i] = (line[i] + b) & 255
+            elif f == 3:
+                line[i] = (line[i] + (a + b) // 2) & 255
+            elif f == 4:
+                p = a + b - c
+                pa, pb, pc = abs(p - a), abs(p - b), abs(p - c)
+                pred = a if pa <= pb and pa <= pc else (b if pb <= pc else c)
+                line[i] = (line[i] + pred) & 255
+        out += line
+        prev = line
+    return size, bytes(out)
+
+
+def _read_gray_png(path):
+    with open(path, "rb") as f:
+        return _read_gray_png_bytes(f.read())
+
+
+def sl_mask_bytes(mesh_path, layer, layer_height=2.0, n=64):
+    """The grey levels of ``layer``'s n x n coverage mask of the mesh file (wrapper)."""
+    with mw.Mesh.load(mesh_path) as m, mw.slice_mesh(m, layer_height) as sl:
+        return sl.mask(layer, n).gray_bytes()
 
 
 def _loaded_library(stem):
@@ -254,6 +305,74 @@ def run(tmp):
     zs = sorted({round(w.BoundBox.ZMin * 1000.0, 6) for w in wires})
     check(abs(zs[0] - ref["layers"][0]["z"]) < 1e-3, "slice: wires sit at the cutting planes")
 
+    # ---------------- layer masks (Eq 31: coverage is exact up to float32) ----------------
+    mask, info = mwfc.layer_mask(hand.Mesh, layer_height=2.0, scale=1000.0, resolution=256)
+    check(mask.n == 256 and len(mask.pixels) == 256 * 256 and info["loops"] >= 1,
+          "mask: the middle layer (%d) as 256 x 256 pixels" % mask.layer)
+    check(all(-1e-6 <= v <= 1.0 + 1e-6 for v in mask.pixels), "mask: coverage in [0, 1]")
+    close(mask.area(), info["area"], 1e-5, "mask: pixels x pixel area = the section area (mm^2)")
+    close(mask.area(), layers[mask.layer]["area"], 1e-5,
+          "mask: area = slice_contours' layer area")
+    arr = mask.to_numpy()
+    check(arr.shape == (256, 256) and abs(float(arr.sum(dtype=np.float64)) * mask.pixel ** 2
+                                          - mask.area()) <= 1e-9 * mask.area(),
+          "mask: to_numpy() is the same (256, 256) mask")
+    with mw.Mesh.load(hand_mm) as mm_mesh, mw.slice_mesh(mm_mesh, 2.0) as sl:
+        worst = max(rel(sl.mask(k, 64).area(), l["area"]) for k, l in enumerate(sl.layers()))
+        check(worst <= 1e-5, "mask: every layer's 64 x 64 coverage area = its area (rel %.3g)"
+              % worst)
+        mid = sl.summary()["layers"] // 2
+        own = sl.mask(mid, 64, frame="layer")
+        model = sl.mask(mid, 64)
+        check(own.side < model.side and own.frame == "layer" and model.frame == "model",
+              "mask: the layer frame is smaller than the model frame")
+        close(own.area(), sl.layer(mid)["area"], 1e-5, "mask: layer-frame coverage area")
+        binary = sl.mask(mid, 64, mode=mw.MW_MASK_BINARY)
+        check(set(binary.pixels) <= {0.0, 1.0} and binary.mode == "binary",
+              "mask: binary pixels are 0 or 1")
+        expect_raises(mw.MorphwattError, lambda: sl.mask(10 ** 6, 8),
+                      ["mw_slices_mask", "MW_ERR_INVALID_ARGUMENT"], "mask: no such layer")
+        expect_raises(ValueError, lambda: sl.mask(0, 0), ["resolution", "16384"],
+                      "mask: resolution 0")
+        expect_raises(ValueError, lambda: sl.mask(0, -4), ["resolution", "-4"],
+                      "mask: resolution -4")
+        expect_raises(ValueError, lambda: sl.mask(0, 8, frame="box"), ["frame", "model", "layer"],
+                      "mask: unknown frame")
+        expect_raises(ValueError, lambda: sl.mask(0, 8, mode=7), ["mode", "coverage", "binary"],
+                      "mask: unknown mode")
+        # The CLI's PNGs: the same grey levels, pixel for pixel.
+        png_dir = os.path.join(tmp, "masks")
+        cli("slice", hand_mm, "--layer-height", 2.0, "--masks", png_dir, "--resolution", 64,
+            "--json")
+        names = sorted(os.listdir(png_dir))
+        check(len(names) == sl.summary()["layers"], "mask: the CLI wrote %d PNGs" % len(names))
+        bad = [n for k, n in enumerate(names)
+               if _read_gray_png(os.path.join(png_dir, n)) != (64, sl.mask(k, 64).gray_bytes())]
+        check(not bad, "mask: every layer's grey levels = the CLI's PNG (differ: %s)" % bad[:5])
+        check(_read_gray_png(os.path.join(png_dir, names[mid]))
+              == _read_gray_png_bytes(sl.mask(mid, 64).png_bytes()),
+              "mask: png_bytes() decodes to the CLI's PNG")
+    # The FreeCAD object: an image plane in the layer's plane over the mask's frame.
+    plane = mwfc.mask_object(doc, hand, layer_height=2.0, scale=1000.0, resolution=64)
+    check(plane.TypeId == "Image::ImagePlane" and os.path.isfile(plane.ImageFile),
+          "mask_object adds an Image::ImagePlane with its PNG (%s)" % plane.ImageFile)
+    check(_read_gray_png(plane.ImageFile) == (64, sl_mask_bytes(hand_mm, mid)),
+          "mask_object's PNG = the wrapper's mask of that layer (= the CLI's, above)")
+    close(plane.XSize.Value * 1000.0, model.side, 1e-9, "mask_object: plane side = frame side (mm)")
+    close(plane.Placement.Base.z * 1000.0, info["z"], 1e-9, "mask_object: plane at the layer's z")
+    close(plane.Placement.Base.x * 1000.0, model.center[0], 1e-9,
+          "mask_object: plane centred on the frame")
+    check("area" in plane.Label2 and "section" in plane.Label2, "mask_object: Label2 %r"
+          % plane.Label2)
+    keep = os.path.join(tmp, "kept")
+    os.makedirs(keep)
+    mwfc.mask_object(doc, hand, layer=3, layer_height=2.0, scale=1000.0, resolution=16,
+                     folder=keep, mode="binary")
+    check(os.listdir(keep) == ["Hand_layer_0003.png"], "mask_object keeps the PNG in folder=")
+    expect_raises(ValueError, lambda: mwfc.layer_mask(hand, layer=999, layer_height=2.0,
+                                                      scale=1000.0),
+                  ["layer 999", "layers"], "mask: layer beyond the slice")
+
     # ---------------- energy (scale 1000) ----------------
     ref = cli("energy", hand_f32, "--scale", 1000, "--layer-height", 0.3, "--json")
     rep = mwfc.estimate_energy(hand, scale=1000.0, overrides={"layer_height_mm": 0.3},
@@ -329,7 +448,6 @@ def run(tmp):
     expect_raises(ValueError, lambda: mw.Mesh.from_buffers([(0, 0)], []), ["triples"],
                   "mesh: a point of two coordinates")
     # numpy buffers and flat sequences, as the from_buffers docstring promises.
-    import numpy as np
     cube_pts, cube_tri = _cube(10.0)
     with mw.Mesh.from_buffers(cube_pts, cube_tri) as ref_cube:
         ref_v, ref_f = ref_cube.vertices_flat(), ref_cube.faces_flat()
