@@ -9,7 +9,8 @@ Message boxes are replaced by a recorder (a modal box would block). Checks: no
 selection and a Part box give the friendly warning and no panel; on the hand
 mesh the panel opens with the rig's presets and 20 joint sliders, and Pose,
 Grasp space, Slice, Layer mask and Estimate energy add the expected objects or
-report; a rig without joint limits loads with sliders of +-180 degrees.
+report; a rig without joint limits loads with sliders of +-180 degrees; a second
+run remembers the fields of the first.
 Prints "MORPHWATT_FREECAD_TEST PASS" last when every check passed.
 """
 
@@ -82,6 +83,8 @@ def main():
     box = doc.addObject("Part::Box", "Box")
     doc.recompute()
 
+    # Start from the defaults: the panel remembers its fields between runs.
+    FreeCAD.ParamGet("User parameter:BaseApp/Preferences/Macros").RemGroup("MorphWatt")
     FreeCADGui.Selection.clearSelection()
     panel = run_macro()
     check(panel is None and _boxes and "nothing is selected" in _boxes[-1][1],
@@ -190,6 +193,36 @@ def main():
 
     panel.reject()
     check(not FreeCADGui.Control.activeDialog(), "Close closes the panel")
+
+    # The next run remembers the rig, scales, layer height, material, printer and
+    # mask resolution of the last one.
+    panel = run_macro()
+    QtGui.QApplication.processEvents()
+    panel.rig.setText(free_rig)
+    panel._load_rig()
+    for field, text in ((panel.pose_scale, "0.001"), (panel.print_scale, "1000"),
+                        (panel.layer, "0.25")):
+        field.setText(text)
+    panel.material.setCurrentIndex(panel.material.findText("petg"))
+    panel.printer.setCurrentIndex(panel.printer.findText("cr10"))
+    panel.mask_res.setValue(48)
+    panel.reject()
+    panel = run_macro()
+    QtGui.QApplication.processEvents()
+    got = (panel.rig.text(), panel.pose_scale.text(), panel.print_scale.text(),
+           panel.layer.text(), panel.material.currentText(), panel.printer.currentText(),
+           panel.mask_res.value(), len(panel.sliders))
+    check(got == (free_rig, "0.001", "1000", "0.25", "petg", "cr10", 48, 20),
+          "the panel remembers its fields from the last run (%s)" % (got,))
+    panel.reject()
+    os.remove(free_rig)
+    panel = run_macro()
+    QtGui.QApplication.processEvents()
+    check(panel.rig.text() == RIG and len(panel.sliders) == 20,
+          "a remembered rig file that is gone falls back to the default rig (%s)"
+          % panel.rig.text())
+    panel.reject()
+    FreeCAD.ParamGet("User parameter:BaseApp/Preferences/Macros").RemGroup("MorphWatt")
 
 
 main()
