@@ -3,14 +3,16 @@
 # CMakeLists.txt when MORPHWATT_BUILD_TESTS is ON).
 #
 #   freecad_headless   plugins/freecad/tests/test_headless.py inside freecadcmd:
-#                      pose, grasp space, slice and energy compared with
-#                      `morphwatt ... --json`, plus the error paths. Fails (does
+#                      pose, grasp space, slice, layer masks and energy compared
+#                      with `morphwatt ...` (--json, --masks PNGs), plus the
+#                      error paths. Fails (does
 #                      not skip) when freecadcmd is missing.
 #
 #   freecad_gui        plugins/freecad/tests/test_gui.py: FreeCAD's main window on
 #                      Qt's offscreen platform, MorphWatt.FCMacro run on no, a
 #                      non-mesh and a mesh selection, its task panel's buttons
-#                      clicked (message boxes recorded, not shown).
+#                      clicked (message boxes recorded, not shown), a rig
+#                      without joint limits, the fields remembered between runs.
 #
 # Each runs with its own HOME in the build tree, so FreeCAD's user settings stay there.
 #

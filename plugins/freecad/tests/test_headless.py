@@ -558,6 +558,19 @@ def run(tmp):
                          capture_output=True, text=True, stdin=subprocess.DEVNULL)
     check("bogus" in out.stdout and "Traceback" not in out.stdout + out.stderr,
           "macro headless bad preset: message, no traceback")
+    # The macro's mask action writes the CLI's PNG of that layer.
+    png = os.path.join(tmp, "macro_mask.png")
+    out = subprocess.run([fc, macro, "mask", hand_mm, "layer_height=2", "layer=%d" % mid,
+                          "resolution=64", "out=" + png], capture_output=True, text=True,
+                         stdin=subprocess.DEVNULL)
+    check(out.returncode == 0 and os.path.isfile(png)
+          and _read_gray_png(png) == _read_gray_png(os.path.join(png_dir, names[mid]))
+          and "area" in out.stdout,
+          "macro headless mask writes the CLI's PNG of layer %d (%r)" % (mid, out.stdout[-200:]))
+    out = subprocess.run([fc, macro, "mask", hand_mm, "layer_height=2", "layer=9999"],
+                         capture_output=True, text=True, stdin=subprocess.DEVNULL)
+    check(out.returncode == 1 and "layer 9999" in out.stdout and "Traceback" not in out.stdout,
+          "macro headless mask of a missing layer: status 1 and a message")
     # Unknown key=value options fail for every action, naming the key and the
     # valid ones (a typo must not silently fall back to a default).
     for action, args, bad, valid in (
@@ -566,11 +579,13 @@ def run(tmp):
             ("pose", ["rig=" + RIG, "preset=power", "tt=0.5"], ["tt"], ["rig", "preset", "t"]),
             ("grasp", ["rig=" + RIG, "step=2"], ["step"], ["steps", "preset"]),
             ("energy", ["scale=1000", "speed=40"], ["speed"], ["speed_mm_s", "material"]),
-            ("energy", ["scale=1000", "out=/tmp/x.txt"], ["out"], ["layer_height_mm"])):
+            ("energy", ["scale=1000", "out=/tmp/x.txt"], ["out"], ["layer_height_mm"]),
+            ("mask", ["layer_height=2", "resolutoin=8"], ["resolutoin"], ["resolution", "frame"])):
         out = subprocess.run([fc, macro, action, hand_f32] + args, capture_output=True,
                              text=True, stdin=subprocess.DEVNULL)
         text = out.stdout + out.stderr
-        missing = [w for w in bad + valid if w not in text]
+        line = [l for l in text.splitlines() if l.startswith("morphwatt: unknown option")]
+        missing = [w for w in bad + valid if not line or w not in line[0]]
         check(out.returncode != 0 and not missing and "Traceback" not in text
               and "wrote" not in text,
               "macro headless %s %s: status %d, message names %s (missing %s): %r"
