@@ -346,12 +346,18 @@ def mask_object(doc, obj, layer=None, resolution=256, layer_height=None, adaptiv
     feat.Placement = FreeCAD.Placement(Vector(cx / scale, cy / scale, info["z"] / scale),
                                        FreeCAD.Rotation())
     feat.Label = "%s_mask_%04d" % (obj.Label, mask.layer)
-    feat.Label2 = ("morphwatt mask: layer %d of z %.6g mm, %d x %d %s pixels of %.6g mm "
-                   "(%s frame), area %.6g mm^2 (section %.6g mm^2)"
-                   % (mask.layer, info["z"], mask.n, mask.n, mask.mode, mask.pixel, mask.frame,
-                      mask.area(), info["area"]))
+    feat.Label2 = format_mask(mask, info)
     doc.recompute()
     return feat
+
+
+def format_mask(mask, info):
+    """One line on :func:`layer_mask`'s result: the layer, its z (mm), the pixels
+    and their side (mm), and the mask's area next to the section area (mm^2)."""
+    return ("morphwatt mask: layer %d of z %.6g mm, %d x %d %s pixels of %.6g mm (%s frame), "
+            "area %.6g mm^2 (section %.6g mm^2)"
+            % (mask.layer, info["z"], mask.n, mask.n, mask.mode, mask.pixel, mask.frame,
+               mask.area(), info["area"]))
 
 
 # ---------------------------------------------------------------------------
