@@ -31,13 +31,18 @@ Example::
 import array
 import ctypes
 import ctypes.util
+import math
+import numbers
+import operator
 import os
+import struct
 import sys
+import zlib
 
 __all__ = [
     "ABI_VERSION", "MorphwattError", "LibraryNotFoundError", "AbiMismatchError",
     "load_library", "library", "add_search_dir", "version",
-    "Mesh", "Rig", "Poser", "GraspSpace", "Slices", "EnergyEstimate",
+    "Mesh", "Rig", "Poser", "GraspSpace", "Slices", "LayerMask", "EnergyEstimate",
     "MorphSettings", "PrintSettings", "InfillSettings",
     "slice_mesh", "material_lookup", "printer_lookup", "print_settings_default",
     "estimate_energy",
@@ -74,6 +79,10 @@ MW_FORMAT_AUTO, MW_FORMAT_STL, MW_FORMAT_STL_ASCII, MW_FORMAT_OBJ, MW_FORMAT_OFF
 MW_MORPH_LAPLACIAN, MW_MORPH_ARAP = 0, 1
 MW_WEIGHTS_UNIFORM, MW_WEIGHTS_COTAN, MW_WEIGHTS_GAUSS = 0, 1, 2
 MW_INFILL_LINES, MW_INFILL_GRID, MW_INFILL_TRIANGLES, MW_INFILL_TRIHEXAGON = 0, 1, 2, 3
+MW_MASK_FRAME_MODEL, MW_MASK_FRAME_LAYER = 0, 1
+MW_MASK_COVERAGE, MW_MASK_BINARY = 0, 1
+#: mw_slices_mask's resolution limit (pixels per side).
+MASK_MAX_RESOLUTION = 16384
 
 
 class MorphwattError(Exception):
@@ -274,6 +283,12 @@ class LayerInfo(_Struct):
                 ("points", c_size_t)]
 
 
+class MaskFrame(_Struct):
+    """MwMaskFrame: lower-left corner (x0, y0) of the square mask frame and the
+    pixel side p (mesh units, mm for printing)."""
+    _fields_ = [("origin", _d(2)), ("pixel", c_double)]
+
+
 class LoopInfo(_Struct):
     """MwLoopInfo: point count, signed area (units^2), nesting depth."""
     _fields_ = [("points", c_size_t), ("area", c_double), ("depth", c_size_t)]
@@ -288,6 +303,7 @@ _str = ctypes.c_char_p
 _pd = ctypes.POINTER(c_double)
 _pu32 = ctypes.POINTER(c_uint32)
 _psz = ctypes.POINTER(c_size_t)
+_pf = ctypes.POINTER(ctypes.c_float)
 
 
 def _ptr(t):
@@ -336,6 +352,8 @@ _PROTOTYPES = {
     "mw_slices_summary": (_S, [_P, _ptr(SlicesSummary)]),
     "mw_slices_layer": (_S, [_P, c_size_t, _ptr(LayerInfo)]),
     "mw_slices_loop": (_S, [_P, c_size_t, c_size_t, _ptr(LoopInfo), _pd, c_size_t, _psz]),
+    "mw_slices_mask": (_S, [_P, c_size_t, c_size_t, c_uint32, c_uint32, _pf, c_size_t, _psz,
+                            _ptr(MaskFrame)]),
     "mw_slices_free": (None, [_P]),
     # energy
     "mw_material_lookup": (_S, [_str, _ptr(Material)]),
@@ -355,7 +373,13 @@ class Library:
     def __init__(self, cdll, path):
         self.path = path
         self._cdll = cdll
-        abi_fn = cdll.mw_abi_version
+        try:
+            abi_fn = cdll.mw_abi_version
+        except AttributeError:
+            raise AbiMismatchError(
+                "%s is not a morphwatt library: it has no mw_abi_version(). Point "
+                "MORPHWATT_LIB at libmorphwatt.so (built by `cargo build --release` in "
+                "target/release/)" % path) from None
         abi_fn.restype, abi_fn.argtypes = c_uint32, []
         abi = abi_fn()
         if abi != ABI_VERSION:
@@ -471,20 +495,66 @@ def _cstr(s):
     return os.fsencode(s) if isinstance(s, os.PathLike) else str(s).encode("utf-8")
 
 
-def _flatten3(seq, what):
-    """A sequence of triples (or a flat sequence) as a flat list."""
+def _scalar(item, integer):
+    """``item`` as a Python int (``integer``) or float when it is one number
+    (Python or numpy scalar), else None (a triple or other sequence)."""
+    if integer:
+        try:
+            return operator.index(item)  # int, bool, numpy integers
+        except TypeError:
+            return None
+    if isinstance(item, numbers.Real):  # float, int, numpy floating and integer scalars
+        return float(item)
+    return None
+
+
+def _flatten3(seq, what, integer=False):
+    """A sequence of triples (or a flat sequence) as a flat list of Python floats,
+    or with ``integer`` of non-negative Python ints (vertex indices). numpy arrays
+    and numpy scalars work; anything else raises ValueError naming ``what``."""
     out = []
+
+    def add(v):
+        x = _scalar(v, integer)
+        if x is None:
+            raise ValueError("%s: %r is not %s" % (what, v, "an integer vertex index" if integer
+                                                   else "a number"))
+        if integer and x < 0:
+            raise ValueError("%s: vertex index %d is negative" % (what, x))
+        out.append(x)
+
     for item in seq:
-        if isinstance(item, (int, float)):
-            out.append(item)
-        else:
+        if _scalar(item, integer) is not None:
+            add(item)
+            continue
+        try:
             t = tuple(item)
-            if len(t) != 3:
-                raise ValueError("%s: expected triples, got an item of length %d" % (what, len(t)))
-            out.extend(t)
+        except TypeError:
+            add(item)  # raises: neither a number nor a triple
+        if len(t) != 3:
+            raise ValueError("%s: expected triples, got an item of length %d" % (what, len(t)))
+        for v in t:
+            add(v)
     if len(out) % 3:
         raise ValueError("%s: %d values is not a multiple of 3" % (what, len(out)))
     return out
+
+
+_SIZE_MAX = 2 ** (8 * ctypes.sizeof(ctypes.c_size_t)) - 1
+
+
+def _size(value, what):
+    """``value`` as a Python int for a size_t argument: a non-negative integer
+    (Python or numpy), else ValueError naming ``what``."""
+    try:
+        n = operator.index(value)
+    except TypeError:
+        raise ValueError("%s = %r is not an integer" % (what, value)) from None
+    if n < 0:
+        raise ValueError("%s = %d must be non-negative" % (what, n))
+    if n > _SIZE_MAX:
+        raise ValueError("%s = %d is too large" % (what, n))
+    return n
 
 
 # array.array typecode of a 32-bit unsigned integer (vertex indices).
@@ -549,11 +619,13 @@ class Mesh(_Handle):
 
     @classmethod
     def from_buffers(cls, points, faces, weld=False):
-        """Build from ``points`` (x, y, z triples or a flat sequence) and ``faces``
-        (vertex index triples, counter-clockwise from outside, or flat). With
-        ``weld``, coincident vertices are merged and unused ones dropped."""
+        """Build from ``points`` (x, y, z triples or a flat sequence, in the
+        caller's units) and ``faces`` (vertex index triples, counter-clockwise from
+        outside, or flat). Lists, tuples and numpy arrays (flat or (n, 3), any
+        integer or float dtype) work. With ``weld``, coincident vertices are merged
+        and unused ones dropped. A negative or fractional index raises ValueError."""
         xyz = _flatten3(points, "points")
-        tri = _flatten3(faces, "faces")
+        tri = _flatten3(faces, "faces", integer=True)
         try:
             ax = array.array("d", xyz)
             at = array.array(_U32_CODE, tri)
@@ -689,7 +761,7 @@ class GraspSpace(_Handle):
 
     def __init__(self, mesh, rig, preset=None, steps=4, tolerance=1e-7, include_palm=True):
         super().__init__(_new_handle("mw_grasp_space", mesh.handle, rig.handle, _cstr(preset),
-                                     int(steps), float(tolerance), bool(include_palm)))
+                                     _size(steps, "steps"), float(tolerance), bool(include_palm)))
 
     def summary(self):
         """Hull centroid (units), area (units^2), volume (units^3) and counts."""
@@ -701,8 +773,8 @@ class GraspSpace(_Handle):
         """Ellipsoid ``index`` as a dict (center, matrix, semi_axes, rotation, angles,
         volume) plus its ``pose`` index and ``bone`` (rig bone order, -1: palm)."""
         e, pose, bone = Ellipsoid(), c_size_t(), c_int64()
-        _call("mw_grasp_space_ellipsoid", self.handle, index, ctypes.byref(e),
-              ctypes.byref(pose), ctypes.byref(bone))
+        _call("mw_grasp_space_ellipsoid", self.handle, _size(index, "ellipsoid index"),
+              ctypes.byref(e), ctypes.byref(pose), ctypes.byref(bone))
         d = e.to_dict()
         d["pose"], d["bone"] = pose.value, bone.value
         return d
@@ -737,7 +809,7 @@ class Slices(_Handle):
     def layer(self, index):
         """Layer ``index`` (0 at the bottom): z, thickness, h_n, signed area, counts."""
         info = LayerInfo()
-        _call("mw_slices_layer", self.handle, index, ctypes.byref(info))
+        _call("mw_slices_layer", self.handle, _size(index, "layer"), ctypes.byref(info))
         return info.to_dict()
 
     def layers(self):
@@ -746,6 +818,7 @@ class Slices(_Handle):
     def loop(self, layer, index):
         """Loop ``index`` of ``layer``: (info dict with points, area, depth;
         list of (x, y)). Outer loops counter-clockwise, holes clockwise."""
+        layer, index = _size(layer, "layer"), _size(index, "loop index")
         info, needed = LoopInfo(), c_size_t()
         st = self._lib.mw_slices_loop(self.handle, layer, index, ctypes.byref(info), None, 0,
                                       ctypes.byref(needed))
@@ -759,6 +832,114 @@ class Slices(_Handle):
     def loops(self, layer):
         """Every loop of ``layer`` (see :meth:`loop`)."""
         return [self.loop(layer, k) for k in range(self.layer(layer)["loops"])]
+
+    def mask(self, layer, resolution=32, frame="model", mode="coverage"):
+        """The ``resolution`` x ``resolution`` Layer Customised Mask of ``layer``
+        (mw_slices_mask) as a :class:`LayerMask`.
+
+        ``frame``: "model" (MW_MASK_FRAME_MODEL, the model's XY box, the same for
+        every layer; the CLI's default) or "layer" (the layer's own XY box); the
+        frame is the square centred on that box with its longer side. ``mode``:
+        "coverage" (each pixel's exact covered area fraction in [0, 1], so the
+        pixels times the pixel area sum to the layer's area up to float32
+        rounding) or "binary" (1 where the pixel centre is inside, else 0). The
+        MW_MASK_* constants work too. ``resolution`` is 1 to 16384."""
+        layer, n = _size(layer, "layer"), _size(resolution, "resolution")
+        fr = _choice(frame, "frame", {"model": MW_MASK_FRAME_MODEL, "layer": MW_MASK_FRAME_LAYER})
+        md = _choice(mode, "mode", {"coverage": MW_MASK_COVERAGE, "binary": MW_MASK_BINARY})
+        if not 1 <= n <= MASK_MAX_RESOLUTION:
+            raise ValueError("resolution = %d must be 1 to %d pixels per side"
+                             % (n, MASK_MAX_RESOLUTION))
+        buf = (ctypes.c_float * (n * n))()
+        out = MaskFrame()
+        _call("mw_slices_mask", self.handle, layer, n, fr, md, buf, n * n, None,
+              ctypes.byref(out))
+        pixels = memoryview(buf).cast("B").cast("f").tolist()
+        return LayerMask(layer, n, pixels, tuple(out.origin), out.pixel,
+                         "model" if fr == MW_MASK_FRAME_MODEL else "layer",
+                         "coverage" if md == MW_MASK_COVERAGE else "binary")
+
+
+def _choice(value, what, names):
+    """``value`` (a name of ``names`` or one of its constants) as the constant."""
+    if isinstance(value, str) and value in names:
+        return names[value]
+    try:
+        if operator.index(value) in names.values():
+            return operator.index(value)
+    except TypeError:
+        pass
+    raise ValueError("%s = %r: expected one of %s (or MW_MASK_* %s)"
+                     % (what, value, ", ".join(sorted(names)),
+                        ", ".join(str(v) for v in sorted(names.values()))))
+
+
+class LayerMask:
+    """One layer's mask from :meth:`Slices.mask`.
+
+    ``pixels`` is a flat list of ``n * n`` floats, row-major, row 0 at the top
+    (largest y). Pixel (i, j) covers x in [x0 + j p, x0 + (j+1) p] and y in
+    [y1 - (i+1) p, y1 - i p] with ``origin`` = (x0, y0), ``pixel`` = p and
+    y1 = y0 + n p, in mesh units (mm for printing). ``frame`` is "model" or
+    "layer", ``mode`` "coverage" or "binary"; ``layer`` the layer index."""
+
+    def __init__(self, layer, n, pixels, origin, pixel, frame, mode):
+        self.layer, self.n, self.pixels = layer, n, pixels
+        self.origin, self.pixel, self.frame, self.mode = origin, pixel, frame, mode
+
+    @property
+    def side(self):
+        """Side of the square frame, n p (mesh units)."""
+        return self.n * self.pixel
+
+    @property
+    def center(self):
+        """Centre (x, y) of the frame (mesh units)."""
+        h = 0.5 * self.side
+        return (self.origin[0] + h, self.origin[1] + h)
+
+    def rows(self):
+        """The pixels as n lists of n floats, top row first."""
+        n = self.n
+        return [self.pixels[i * n:(i + 1) * n] for i in range(n)]
+
+    def to_numpy(self):
+        """The pixels as an (n, n) numpy float32 array, row 0 at the top (needs numpy)."""
+        import numpy
+        return numpy.array(self.pixels, dtype=numpy.float32).reshape(self.n, self.n)
+
+    def area(self):
+        """Sum of the pixels times the pixel area (mesh units^2; mm^2 for printing).
+        For a coverage mask this is the layer's section area up to float32 rounding."""
+        return math.fsum(self.pixels) * self.pixel * self.pixel
+
+    def gray_bytes(self):
+        """The pixels as 8-bit grey levels, row 0 first: round(clamp(v, 0, 1) * 255)
+        in float32, half away from zero, exactly as the CLI's ``--masks`` PNGs."""
+        scaled = array.array("f", [min(max(v, 0.0), 1.0) * 255.0 for v in self.pixels])
+        return bytes(int(math.floor(v + 0.5)) for v in scaled)
+
+    def png_bytes(self):
+        """An 8-bit greyscale PNG of the mask (see :meth:`gray_bytes`), as bytes."""
+        n, g = self.n, self.gray_bytes()
+        raw = b"".join(b"\x00" + g[i * n:(i + 1) * n] for i in range(n))
+
+        def chunk(kind, data):
+            body = kind + data
+            return struct.pack(">I", len(data)) + body + struct.pack(">I", zlib.crc32(body))
+
+        return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", n, n, 8, 0, 0, 0, 0))
+                + chunk(b"IDAT", zlib.compress(raw, 6)) + chunk(b"IEND", b""))
+
+    def save_png(self, path):
+        """Write :meth:`png_bytes` to ``path``."""
+        with open(path, "wb") as f:
+            f.write(self.png_bytes())
+
+    def __repr__(self):
+        return ("LayerMask(layer=%d, n=%d, frame=%s, mode=%s, origin=%r, pixel=%r, area=%r)"
+                % (self.layer, self.n, self.frame, self.mode, self.origin, self.pixel,
+                   self.area()))
 
 
 def slice_mesh(mesh, layer_height=None, adaptive=None, cusp=None):
@@ -821,7 +1002,7 @@ class EnergyEstimate(_Handle):
         """Layer ``index``: z, thickness (mm), nozzle_temp_k, extrusion/travel/filament
         (mm), volume_mm3, time_s, turning_points, energy (J per line)."""
         l = EnergyLayer()
-        _call("mw_energy_layer", self.handle, index, ctypes.byref(l))
+        _call("mw_energy_layer", self.handle, _size(index, "layer index"), ctypes.byref(l))
         return l.to_dict()
 
     def layers(self):

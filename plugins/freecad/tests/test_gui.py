@@ -8,12 +8,16 @@ platform, the macro run on a selection, its task panel's buttons clicked.
 Message boxes are replaced by a recorder (a modal box would block). Checks: no
 selection and a Part box give the friendly warning and no panel; on the hand
 mesh the panel opens with the rig's presets and 20 joint sliders, and Pose,
-Grasp space, Slice and Estimate energy add the expected objects or report.
+Grasp space, Slice, Layer mask and Estimate energy add the expected objects or
+report; a rig without joint limits loads with sliders of +-180 degrees; a second
+run remembers the fields of the first.
 Prints "MORPHWATT_FREECAD_TEST PASS" last when every check passed.
 """
 
+import json
 import os
 import sys
+import tempfile
 
 _HERE = os.path.dirname(os.path.abspath(__file__))
 PLUGIN = os.path.dirname(_HERE)
@@ -30,6 +34,7 @@ from PySide import QtGui  # noqa: E402
 
 MACRO = os.path.join(PLUGIN, "MorphWatt.FCMacro")
 HAND = os.path.join(REPO, "tests", "data", "hand_webxr_right.obj")
+RIG = os.path.join(REPO, "data", "rigs", "hand_webxr_right.rig.json")
 
 _failures = []
 _checks = [0]
@@ -78,6 +83,8 @@ def main():
     box = doc.addObject("Part::Box", "Box")
     doc.recompute()
 
+    # Start from the defaults: the panel remembers its fields between runs.
+    FreeCAD.ParamGet("User parameter:BaseApp/Preferences/Macros").RemGroup("MorphWatt")
     FreeCADGui.Selection.clearSelection()
     panel = run_macro()
     check(panel is None and _boxes and "nothing is selected" in _boxes[-1][1],
@@ -129,6 +136,19 @@ def main():
     new = doc.Objects[before:]
     check(len(new) == 1 and len(new[0].Shape.Wires) > 10, "Slice adds a compound of layer wires")
 
+    before = len(doc.Objects)
+    panel.mask_res.setValue(32)
+    button(panel, "Layer mask").click()
+    new = doc.Objects[before:]
+    check(len(new) == 1 and new[0].TypeId == "Image::ImagePlane"
+          and os.path.isfile(new[0].ImageFile) and "mask" in panel.out.toPlainText(),
+          "Layer mask adds an image plane of the middle layer (%s)" % panel.out.toPlainText())
+    panel.mask_layer.setValue(5000)
+    button(panel, "Layer mask").click()
+    check(_boxes and "layer 5000" in _boxes[-1][1],
+          "a layer beyond the slice becomes a message (%r)" % (_boxes[-1:],))
+    del _boxes[:]
+
     panel.layer.setText("0.3")
     button(panel, "Estimate energy").click()
     text = panel.out.toPlainText()
@@ -143,8 +163,66 @@ def main():
     del _boxes[:]
     button(panel, "Estimate energy").click()
     check(_boxes and "not a number" in _boxes[-1][1], "a bad number becomes a message box")
+    # A rig whose joints have no limits (allowed: mw_rig_limits gives +-inf):
+    # the sliders span +-180 degrees, and no exception escapes the panel.
+    with open(RIG) as f:
+        rig = json.load(f)
+    for finger in rig["fingers"]:
+        for joint in finger["joints"]:
+            joint.pop("limits", None)
+    free_rig = os.path.join(tempfile.mkdtemp(prefix="mw_fc_gui_"), "free.rig.json")
+    with open(free_rig, "w") as f:
+        json.dump(rig, f)
+    del _boxes[:]
+    panel.out.setPlainText("")
+    panel.rig.setText(free_rig)
+    try:
+        panel._load_rig()
+        raised = None
+    except Exception as e:  # noqa: BLE001 - FreeCAD would show this as a traceback
+        raised = "%s: %s" % (type(e).__name__, e)
+    check(raised is None, "a rig without limits loads in the panel (%s)" % raised)
+    ranges = {(s.minimum(), s.maximum()) for _n, s, _l in panel.sliders}
+    check(len(panel.sliders) == 20 and ranges == {(-180, 180)},
+          "joints without limits get sliders of -180..180 deg (%s)" % sorted(ranges))
+    check("morphwatt" not in panel.out.toPlainText() and not _boxes,
+          "no error for a rig without limits (%r)" % panel.out.toPlainText()[:200])
+    panel.rig.setText(RIG)
+    panel._load_rig()
+    check(len(panel.sliders) == 20 and index_mcp is not None, "the webxr rig loads again")
+
     panel.reject()
     check(not FreeCADGui.Control.activeDialog(), "Close closes the panel")
+
+    # The next run remembers the rig, scales, layer height, material, printer and
+    # mask resolution of the last one.
+    panel = run_macro()
+    QtGui.QApplication.processEvents()
+    panel.rig.setText(free_rig)
+    panel._load_rig()
+    for field, text in ((panel.pose_scale, "0.001"), (panel.print_scale, "1000"),
+                        (panel.layer, "0.25")):
+        field.setText(text)
+    panel.material.setCurrentIndex(panel.material.findText("petg"))
+    panel.printer.setCurrentIndex(panel.printer.findText("cr10"))
+    panel.mask_res.setValue(48)
+    panel.reject()
+    panel = run_macro()
+    QtGui.QApplication.processEvents()
+    got = (panel.rig.text(), panel.pose_scale.text(), panel.print_scale.text(),
+           panel.layer.text(), panel.material.currentText(), panel.printer.currentText(),
+           panel.mask_res.value(), len(panel.sliders))
+    check(got == (free_rig, "0.001", "1000", "0.25", "petg", "cr10", 48, 20),
+          "the panel remembers its fields from the last run (%s)" % (got,))
+    panel.reject()
+    os.remove(free_rig)
+    panel = run_macro()
+    QtGui.QApplication.processEvents()
+    check(panel.rig.text() == RIG and len(panel.sliders) == 20,
+          "a remembered rig file that is gone falls back to the default rig (%s)"
+          % panel.rig.text())
+    panel.reject()
+    FreeCAD.ParamGet("User parameter:BaseApp/Preferences/Macros").RemGroup("MorphWatt")
 
 
 main()

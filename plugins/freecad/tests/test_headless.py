@@ -28,6 +28,7 @@ sys.path.insert(0, PLUGIN)
 
 import FreeCAD  # noqa: E402
 import Mesh  # noqa: E402
+import numpy as np  # noqa: E402 - FreeCAD's Python has numpy
 
 import morphwatt as mw  # noqa: E402
 import morphwatt_freecad as mwfc  # noqa: E402
@@ -84,6 +85,78 @@ def expect_raises(exc_type, fn, needles, what):
         check(False, "%s: expected %s, got %s: %s" % (what, exc_type.__name__, type(e).__name__, e))
         return None
     check(False, "%s: expected %s, nothing raised" % (what, exc_type.__name__))
+    return None
+
+
+def _cube(side):
+    """An axis-aligned cube [0, side]^3 (mm): 8 points, 12 outward triangles."""
+    pts = [(x * side, y * side, z * side) for z in (0, 1) for y in (0, 1) for x in (0, 1)]
+    tri = [(0, 2, 1), (1, 2, 3), (4, 5, 6), (5, 7, 6), (0, 1, 4), (1, 5, 4),
+           (2, 6, 3), (3, 6, 7), (0, 4, 2), (2, 4, 6), (1, 3, 5), (3, 7, 5)]
+    return pts, tri
+
+
+def _read_gray_png_bytes(data):
+    """(side, grey bytes row by row) of an 8-bit greyscale, square, non-interlaced
+    PNG (the CLI's masks), undoing the five PNG row filters."""
+    import struct
+    import zlib
+    assert data[:8] == b"\x89PNG\r\n\x1a\n", "not a PNG"
+    pos, idat, size = 8, b"", None
+    while pos < len(data):
+        (length,) = struct.unpack(">I", data[pos:pos + 4])
+        kind, body = data[pos + 4:pos + 8], data[pos + 8:pos + 8 + length]
+        pos += 12 + length
+        if kind == b"IHDR":
+            w, h, depth, color, _c, _f, interlace = struct.unpack(">IIBBBBB", body)
+            assert (depth, color, interlace) == (8, 0, 0) and w == h, (depth, color, w, h)
+            size = w
+        elif kind == b"IDAT":
+            idat += body
+    raw, out, prev = zlib.decompress(idat), bytearray(), bytearray(size)
+    for r in range(size):
+        f, line = raw[r * (size + 1)], bytearray(raw[r * (size + 1) + 1:(r + 1) * (size + 1)])
+        for i in range(size):
+            a = line[i - 1] if i else 0
+            b, c = prev[i], (prev[i - 1] if i else 0)
+            if f == 1:
+                line[i] = (line[i] + a) & 255
+            elif f == 2:
+                line[i] = (line[i] + b) & 255
+            elif f == 3:
+                line[i] = (line[i] + (a + b) // 2) & 255
+            elif f == 4:
+                p = a + b - c
+                pa, pb, pc = abs(p - a), abs(p - b), abs(p - c)
+                pred = a if pa <= pb and pa <= pc else (b if pb <= pc else c)
+                line[i] = (line[i] + pred) & 255
+        out += line
+        prev = line
+    return size, bytes(out)
+
+
+def _read_gray_png(path):
+    with open(path, "rb") as f:
+        return _read_gray_png_bytes(f.read())
+
+
+def sl_mask_bytes(mesh_path, layer, layer_height=2.0, n=64):
+    """The grey levels of ``layer``'s n x n coverage mask of the mesh file (wrapper)."""
+    with mw.Mesh.load(mesh_path) as m, mw.slice_mesh(m, layer_height) as sl:
+        return sl.mask(layer, n).gray_bytes()
+
+
+def _loaded_library(stem):
+    """The path of a shared library this process has mapped whose name starts with
+    ``stem`` (e.g. libm.so), from /proc/self/maps; None if there is none."""
+    try:
+        with open("/proc/self/maps") as f:
+            for line in f:
+                path = line.split()[-1]
+                if os.path.basename(path).startswith(stem) and os.path.isfile(path):
+                    return path
+    except OSError:
+        pass
     return None
 
 
@@ -158,6 +231,14 @@ def run(tmp):
         moved = max_dev(fpts, [c for p in hand.Mesh.Topology[0] for c in (p.x, p.y, p.z)])
         check(moved > 0.01 * diag, "t=%g: the pose moved the fingers (%.3g m)" % (t, moved))
 
+    # Joint slider ranges (degrees), including joints without limits (+-inf).
+    inf = float("inf")
+    for lo, hi, want in ((-inf, inf, (-180, 180)), (-0.5, inf, (-29, 180)),
+                         (-inf, 1.0, (-180, 57)), (-10.0, 10.0, (-180, 180)),
+                         (-0.3490658503988659, 1.6580627893946132, (-20, 95))):
+        got = mwfc.slider_range_deg(lo, hi)
+        check(got == want, "slider range of limits (%r, %r) rad: %s deg" % (lo, hi, got))
+
     # Explicit angles = the preset's angles.
     with mw.Rig.load(RIG) as rig:
         q = rig.preset("power", 1.0)
@@ -223,6 +304,74 @@ def run(tmp):
     close(feat.Shape.Length * 1000.0, cli_len, 1e-6, "slice: total contour length (mm)")
     zs = sorted({round(w.BoundBox.ZMin * 1000.0, 6) for w in wires})
     check(abs(zs[0] - ref["layers"][0]["z"]) < 1e-3, "slice: wires sit at the cutting planes")
+
+    # ---------------- layer masks (Eq 31: coverage is exact up to float32) ----------------
+    mask, info = mwfc.layer_mask(hand.Mesh, layer_height=2.0, scale=1000.0, resolution=256)
+    check(mask.n == 256 and len(mask.pixels) == 256 * 256 and info["loops"] >= 1,
+          "mask: the middle layer (%d) as 256 x 256 pixels" % mask.layer)
+    check(all(-1e-6 <= v <= 1.0 + 1e-6 for v in mask.pixels), "mask: coverage in [0, 1]")
+    close(mask.area(), info["area"], 1e-5, "mask: pixels x pixel area = the section area (mm^2)")
+    close(mask.area(), layers[mask.layer]["area"], 1e-5,
+          "mask: area = slice_contours' layer area")
+    arr = mask.to_numpy()
+    check(arr.shape == (256, 256) and abs(float(arr.sum(dtype=np.float64)) * mask.pixel ** 2
+                                          - mask.area()) <= 1e-9 * mask.area(),
+          "mask: to_numpy() is the same (256, 256) mask")
+    with mw.Mesh.load(hand_mm) as mm_mesh, mw.slice_mesh(mm_mesh, 2.0) as sl:
+        worst = max(rel(sl.mask(k, 64).area(), l["area"]) for k, l in enumerate(sl.layers()))
+        check(worst <= 1e-5, "mask: every layer's 64 x 64 coverage area = its area (rel %.3g)"
+              % worst)
+        mid = sl.summary()["layers"] // 2
+        own = sl.mask(mid, 64, frame="layer")
+        model = sl.mask(mid, 64)
+        check(own.side < model.side and own.frame == "layer" and model.frame == "model",
+              "mask: the layer frame is smaller than the model frame")
+        close(own.area(), sl.layer(mid)["area"], 1e-5, "mask: layer-frame coverage area")
+        binary = sl.mask(mid, 64, mode=mw.MW_MASK_BINARY)
+        check(set(binary.pixels) <= {0.0, 1.0} and binary.mode == "binary",
+              "mask: binary pixels are 0 or 1")
+        expect_raises(mw.MorphwattError, lambda: sl.mask(10 ** 6, 8),
+                      ["mw_slices_mask", "MW_ERR_INVALID_ARGUMENT"], "mask: no such layer")
+        expect_raises(ValueError, lambda: sl.mask(0, 0), ["resolution", "16384"],
+                      "mask: resolution 0")
+        expect_raises(ValueError, lambda: sl.mask(0, -4), ["resolution", "-4"],
+                      "mask: resolution -4")
+        expect_raises(ValueError, lambda: sl.mask(0, 8, frame="box"), ["frame", "model", "layer"],
+                      "mask: unknown frame")
+        expect_raises(ValueError, lambda: sl.mask(0, 8, mode=7), ["mode", "coverage", "binary"],
+                      "mask: unknown mode")
+        # The CLI's PNGs: the same grey levels, pixel for pixel.
+        png_dir = os.path.join(tmp, "masks")
+        cli("slice", hand_mm, "--layer-height", 2.0, "--masks", png_dir, "--resolution", 64,
+            "--json")
+        names = sorted(os.listdir(png_dir))
+        check(len(names) == sl.summary()["layers"], "mask: the CLI wrote %d PNGs" % len(names))
+        bad = [n for k, n in enumerate(names)
+               if _read_gray_png(os.path.join(png_dir, n)) != (64, sl.mask(k, 64).gray_bytes())]
+        check(not bad, "mask: every layer's grey levels = the CLI's PNG (differ: %s)" % bad[:5])
+        check(_read_gray_png(os.path.join(png_dir, names[mid]))
+              == _read_gray_png_bytes(sl.mask(mid, 64).png_bytes()),
+              "mask: png_bytes() decodes to the CLI's PNG")
+    # The FreeCAD object: an image plane in the layer's plane over the mask's frame.
+    plane = mwfc.mask_object(doc, hand, layer_height=2.0, scale=1000.0, resolution=64)
+    check(plane.TypeId == "Image::ImagePlane" and os.path.isfile(plane.ImageFile),
+          "mask_object adds an Image::ImagePlane with its PNG (%s)" % plane.ImageFile)
+    check(_read_gray_png(plane.ImageFile) == (64, sl_mask_bytes(hand_mm, mid)),
+          "mask_object's PNG = the wrapper's mask of that layer (= the CLI's, above)")
+    close(plane.XSize.Value * 1000.0, model.side, 1e-9, "mask_object: plane side = frame side (mm)")
+    close(plane.Placement.Base.z * 1000.0, info["z"], 1e-9, "mask_object: plane at the layer's z")
+    close(plane.Placement.Base.x * 1000.0, model.center[0], 1e-9,
+          "mask_object: plane centred on the frame")
+    check("area" in plane.Label2 and "section" in plane.Label2, "mask_object: Label2 %r"
+          % plane.Label2)
+    keep = os.path.join(tmp, "kept")
+    os.makedirs(keep)
+    mwfc.mask_object(doc, hand, layer=3, layer_height=2.0, scale=1000.0, resolution=16,
+                     folder=keep, mode="binary")
+    check(os.listdir(keep) == ["Hand_layer_0003.png"], "mask_object keeps the PNG in folder=")
+    expect_raises(ValueError, lambda: mwfc.layer_mask(hand, layer=999, layer_height=2.0,
+                                                      scale=1000.0),
+                  ["layer 999", "layers"], "mask: layer beyond the slice")
 
     # ---------------- energy (scale 1000) ----------------
     ref = cli("energy", hand_f32, "--scale", 1000, "--layer-height", 0.3, "--json")
@@ -298,6 +447,46 @@ def run(tmp):
                   ["MW_ERR_INDEX_OUT_OF_RANGE"], "mesh: face index out of range")
     expect_raises(ValueError, lambda: mw.Mesh.from_buffers([(0, 0)], []), ["triples"],
                   "mesh: a point of two coordinates")
+    # numpy buffers and flat sequences, as the from_buffers docstring promises.
+    cube_pts, cube_tri = _cube(10.0)
+    with mw.Mesh.from_buffers(cube_pts, cube_tri) as ref_cube:
+        ref_v, ref_f = ref_cube.vertices_flat(), ref_cube.faces_flat()
+    for label, pts_in, tri_in in (
+            ("flat numpy int64 faces", cube_pts, np.array(cube_tri, dtype=np.int64).ravel()),
+            ("(n, 3) numpy int32 faces", cube_pts, np.array(cube_tri, dtype=np.int32)),
+            ("numpy float32 points, uint32 faces", np.array(cube_pts, dtype=np.float32),
+             np.array(cube_tri, dtype=np.uint32)),
+            ("flat Python lists", [c for p in cube_pts for c in p],
+             [i for t in cube_tri for i in t])):
+        try:
+            with mw.Mesh.from_buffers(pts_in, tri_in) as cm:
+                same = cm.vertices_flat() == ref_v and cm.faces_flat() == ref_f
+                check(same and abs(cm.measure()["volume"] - 1000.0) < 1e-9,
+                      "mesh from %s: the same cube of 1000 mm^3" % label)
+        except Exception as e:  # noqa: BLE001 - the failure to report
+            check(False, "mesh from %s: %s: %s" % (label, type(e).__name__, e))
+    expect_raises(ValueError, lambda: mw.Mesh.from_buffers(cube_pts, [(0, 1, -2)] + cube_tri[1:]),
+                  ["faces", "-2", "negative"], "mesh: negative face index")
+    expect_raises(ValueError, lambda: mw.Mesh.from_buffers(cube_pts, [(0, 1, 2.5)] + cube_tri[1:]),
+                  ["faces", "2.5", "integer"], "mesh: fractional face index")
+    # Negative indices and counts where the C function takes size_t: a ValueError
+    # naming the argument, not a wrap-around to 18446744073709551615.
+    with mw.Mesh.from_buffers(cube_pts, cube_tri) as cm, mw.slice_mesh(cm, 1.0) as sl:
+        check(sl.layer(np.int64(0))["area"] > 0, "slices: a numpy integer layer index works")
+        expect_raises(ValueError, lambda: sl.layer(-1), ["layer", "-1", "non-negative"],
+                      "slices: layer(-1)")
+        expect_raises(ValueError, lambda: sl.loop(0, -1), ["index", "-1"], "slices: loop(0, -1)")
+        expect_raises(ValueError, lambda: sl.loops(-3), ["layer", "-3"], "slices: loops(-3)")
+        expect_raises(ValueError, lambda: sl.layer(1.5), ["layer", "1.5", "integer"],
+                      "slices: layer(1.5)")
+        with mw.estimate_energy(cm) as est:
+            expect_raises(ValueError, lambda: est.layer(-1), ["index", "-1"], "energy: layer(-1)")
+    with mw.Rig.load(RIG) as rig, mwfc.to_morphwatt(hand) as m:
+        expect_raises(ValueError, lambda: mw.GraspSpace(m, rig, "power", steps=-1),
+                      ["steps", "-1", "non-negative"], "grasp: steps=-1")
+        with mw.GraspSpace(m, rig, "power", steps=1) as space:
+            expect_raises(ValueError, lambda: space.ellipsoid(-1), ["index", "-1"],
+                          "grasp: ellipsoid(-1)")
     with mw.Rig.load(RIG) as rig, mwfc.to_morphwatt(hand) as m, \
             mw.GraspSpace(m, rig, "power") as space:
         fit = space.fit(m.vertices())
@@ -340,6 +529,15 @@ def run(tmp):
         finally:
             mw.ABI_VERSION = saved_abi
         check(mw.load_library().path == mw.library().path, "library: loads again when restored")
+        # A shared library that is not morphwatt (libm): a clear error, not a bare
+        # AttributeError about an undefined symbol.
+        libm = _loaded_library("libm.so")
+        check(libm is not None, "a libm to load as a non-morphwatt library (%s)" % libm)
+        if libm:
+            os.environ["MORPHWATT_LIB"] = libm
+            expect_raises(mw.AbiMismatchError, mw.load_library,
+                          ["not a morphwatt library", libm, "mw_abi_version"],
+                          "library: MORPHWATT_LIB=libm")
     finally:
         if saved_env is None:
             os.environ.pop("MORPHWATT_LIB", None)
@@ -360,6 +558,39 @@ def run(tmp):
                          capture_output=True, text=True, stdin=subprocess.DEVNULL)
     check("bogus" in out.stdout and "Traceback" not in out.stdout + out.stderr,
           "macro headless bad preset: message, no traceback")
+    # The macro's mask action writes the CLI's PNG of that layer.
+    png = os.path.join(tmp, "macro_mask.png")
+    out = subprocess.run([fc, macro, "mask", hand_mm, "layer_height=2", "layer=%d" % mid,
+                          "resolution=64", "out=" + png], capture_output=True, text=True,
+                         stdin=subprocess.DEVNULL)
+    check(out.returncode == 0 and os.path.isfile(png)
+          and _read_gray_png(png) == _read_gray_png(os.path.join(png_dir, names[mid]))
+          and "area" in out.stdout,
+          "macro headless mask writes the CLI's PNG of layer %d (%r)" % (mid, out.stdout[-200:]))
+    out = subprocess.run([fc, macro, "mask", hand_mm, "layer_height=2", "layer=9999"],
+                         capture_output=True, text=True, stdin=subprocess.DEVNULL)
+    check(out.returncode == 1 and "layer 9999" in out.stdout and "Traceback" not in out.stdout,
+          "macro headless mask of a missing layer: status 1 and a message")
+    # Unknown key=value options fail for every action, naming the key and the
+    # valid ones (a typo must not silently fall back to a default).
+    for action, args, bad, valid in (
+            ("slice", ["layer_height=2", "layer_hieght=5", "scal=1000"],
+             ["layer_hieght", "scal"], ["layer_height", "scale", "out"]),
+            ("pose", ["rig=" + RIG, "preset=power", "tt=0.5"], ["tt"], ["rig", "preset", "t"]),
+            ("grasp", ["rig=" + RIG, "step=2"], ["step"], ["steps", "preset"]),
+            ("energy", ["scale=1000", "speed=40"], ["speed"], ["speed_mm_s", "material"]),
+            ("energy", ["scale=1000", "out=/tmp/x.txt"], ["out"], ["layer_height_mm"]),
+            ("mask", ["layer_height=2", "resolutoin=8"], ["resolutoin"], ["resolution", "frame"])):
+        out = subprocess.run([fc, macro, action, hand_f32] + args, capture_output=True,
+                             text=True, stdin=subprocess.DEVNULL)
+        text = out.stdout + out.stderr
+        line = [l for l in text.splitlines() if l.startswith("morphwatt: unknown option")]
+        missing = [w for w in bad + valid if not line or w not in line[0]]
+        check(out.returncode != 0 and not missing and "Traceback" not in text
+              and "wrote" not in text,
+              "macro headless %s %s: status %d, message names %s (missing %s): %r"
+              % (action, " ".join(args[-1:]), out.returncode, bad + valid, missing,
+                 text[-300:]))
     FreeCAD.closeDocument(doc.Name)
 
 
