@@ -90,6 +90,17 @@ fn the_demo_report_agrees_with_the_standalone_commands() {
 
     let poses = d["poses"].as_array().unwrap();
     assert_eq!(poses.len(), 3);
+    // A rerun with fewer poses leaves no pose file the report does not list.
+    let names = |dir: &Path| {
+        let mut v: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| n.starts_with("pose_"))
+            .collect();
+        v.sort();
+        v
+    };
+    assert_eq!(names(&out), ["pose_00.stl", "pose_01.stl", "pose_02.stl"]);
     let ts: Vec<f64> = poses.iter().map(|p| p["t"].as_f64().unwrap()).collect();
     assert_eq!(ts, [0.0, 0.5, 1.0]);
 

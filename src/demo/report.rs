@@ -58,6 +58,19 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> Error + '_ {
 /// Write the whole report of `demo` into `dir` (created if missing).
 pub fn write(demo: &Demo, dir: &Path) -> Result<Written> {
     std::fs::create_dir_all(dir).map_err(io(dir))?;
+    // An earlier run with more poses left pose files this one does not list.
+    for entry in std::fs::read_dir(dir).map_err(io(dir))? {
+        let path = entry.map_err(io(dir))?.path();
+        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
+        let stale = name
+            .strip_prefix("pose_")
+            .and_then(|r| r.strip_suffix(".stl"))
+            .and_then(|k| k.parse::<usize>().ok())
+            .is_some_and(|k| k >= demo.poses.len() && name == pose_file(k));
+        if stale {
+            std::fs::remove_file(&path).map_err(io(&path))?;
+        }
+    }
     let mut poses = Vec::new();
     for (k, p) in demo.poses.iter().enumerate() {
         let path = dir.join(pose_file(k));
@@ -69,7 +82,7 @@ pub fn write(demo: &Demo, dir: &Path) -> Result<Written> {
         .save(dir.join(files::HULL), Some(Format::Stl))?;
     let json = dir.join(files::JSON);
     let text = serde_json::to_string_pretty(&to_json(demo)).expect("JSON of plain values");
-    std::fs::write(&json, text).map_err(io(&json))?;
+    crate::report::write_atomic(&json, text.as_bytes())?;
     let report = Report {
         title: "morphwatt: print energy of a hand through a grasp".into(),
         subtitle: format!(

@@ -208,12 +208,27 @@ impl Report {
         }
         let html = self.to_html()?;
         let path = dir.join(name);
-        std::fs::write(&path, html).map_err(|source| Error::Io {
-            path: path.clone(),
-            source,
-        })?;
+        write_atomic(&path, html.as_bytes())?;
         Ok(path)
     }
+}
+
+/// Write `bytes` to `path` through a temporary file beside it, renamed into
+/// place: a reader sees the old file or the whole new one, never a part.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let name = path
+        .file_name()
+        .ok_or_else(|| Error::InvalidArgument(format!("{} names no file", path.display())))?;
+    let tmp = path.with_file_name(format!(".{}.tmp", name.to_string_lossy()));
+    let io = |p: &Path| {
+        let p = p.to_path_buf();
+        move |source| Error::Io { path: p, source }
+    };
+    std::fs::write(&tmp, bytes).map_err(io(&tmp))?;
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        io(path)(e)
+    })
 }
 
 #[cfg(test)]
