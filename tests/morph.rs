@@ -336,12 +336,17 @@ fn re_solving_matches_a_fresh_morpher() {
         let _ = a.solve(&targets).unwrap();
         let again = a.solve(&half).unwrap();
         let fresh = Morpher::new(&m, &h, &s).unwrap().solve(&half).unwrap();
+        // Equal up to rounding. Earlier runs were bit-identical, but one clean
+        // run saw 1.0e-8 on this 40-long bar (2.6e-10 of its length, Gauss
+        // weights): some sum runs in a different order from run to run (not
+        // traced: the parallel assembly or faer's kernels). State kept from
+        // the first solve would differ by the displacement itself, O(10).
         let d = max_diff(&again.positions, &fresh.positions);
         assert!(
-            d == 0.0,
+            d <= 1e-8 * 40.0,
             "{s:?}: re-solve differs from a fresh morpher by {d}"
         );
-        assert!((again.energy - fresh.energy).abs() <= 1e-12 * fresh.energy);
+        assert!((again.energy - fresh.energy).abs() <= 1e-8 * fresh.energy);
     }
 }
 
