@@ -17,7 +17,18 @@ set(MORPHWATT_CARGO_TARGET_DIR "${CMAKE_CURRENT_SOURCE_DIR}/target" CACHE PATH
 find_program(CARGO cargo HINTS "$ENV{HOME}/.cargo/bin" REQUIRED)
 include(GNUInstallDirs)
 
-set(MW_LIB_DIR "${MORPHWATT_CARGO_TARGET_DIR}/release")
+# The cargo profile of the library (and of the CLI the tests use). tests/run
+# passes `ci`, the profile its cargo build and cargo test already used, so the
+# library is not compiled a second time; installs keep the default `release`.
+set(MORPHWATT_CARGO_PROFILE "release" CACHE STRING "cargo profile to build the library with (release, ci, dev)")
+if(MORPHWATT_CARGO_PROFILE STREQUAL "dev")
+  set(MW_PROFILE_DIR debug)   # cargo's directory for the dev profile
+else()
+  set(MW_PROFILE_DIR "${MORPHWATT_CARGO_PROFILE}")
+endif()
+set(MW_LIB_DIR "${MORPHWATT_CARGO_TARGET_DIR}/${MW_PROFILE_DIR}")
+# The CLI of the same build (built by tests/cpp, used by the peer and FreeCAD tests).
+set(MW_CLI "${MW_LIB_DIR}/morphwatt${CMAKE_EXECUTABLE_SUFFIX}")
 set(MW_SHARED "${MW_LIB_DIR}/${CMAKE_SHARED_LIBRARY_PREFIX}morphwatt${CMAKE_SHARED_LIBRARY_SUFFIX}")
 set(MW_STATIC "${MW_LIB_DIR}/${CMAKE_STATIC_LIBRARY_PREFIX}morphwatt${CMAKE_STATIC_LIBRARY_SUFFIX}")
 file(GLOB_RECURSE MW_RUST_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.rs")
@@ -26,12 +37,12 @@ file(GLOB_RECURSE MW_RUST_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}
 # tells CMake when to ask it.
 add_custom_command(
   OUTPUT "${MW_SHARED}" "${MW_STATIC}"
-  COMMAND "${CARGO}" build --release --lib --locked
+  COMMAND "${CARGO}" build --profile "${MORPHWATT_CARGO_PROFILE}" --lib --locked
           --manifest-path "${CMAKE_CURRENT_SOURCE_DIR}/Cargo.toml"
           --target-dir "${MORPHWATT_CARGO_TARGET_DIR}"
   DEPENDS ${MW_RUST_SOURCES} "${CMAKE_CURRENT_SOURCE_DIR}/Cargo.toml" "${CMAKE_CURRENT_SOURCE_DIR}/Cargo.lock"
   WORKING_DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}"
-  COMMENT "cargo build --release --lib (morphwatt)"
+  COMMENT "cargo build --profile ${MORPHWATT_CARGO_PROFILE} --lib (morphwatt)"
   USES_TERMINAL)
 add_custom_target(morphwatt_cargo ALL DEPENDS "${MW_SHARED}" "${MW_STATIC}")
 

@@ -30,16 +30,15 @@ target_link_libraries(morphwatt_peer_harness PRIVATE CGAL::CGAL OpenMeshCore Ope
 # ---- the morphwatt CLI, used to generate the analytic shapes. The top-level build
 # only asks cargo for the library; build the binary into the same target dir,
 # after the library (one cargo at a time on the shared target dir).
-set(MW_CLI "${MORPHWATT_CARGO_TARGET_DIR}/release/morphwatt${CMAKE_EXECUTABLE_SUFFIX}")
 file(GLOB_RECURSE MW_CPP_RUST_SOURCES CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/src/*.rs")
 add_custom_command(
   OUTPUT "${MW_CLI}"
-  COMMAND "${CARGO}" build --release --bin morphwatt --locked
+  COMMAND "${CARGO}" build --profile "${MORPHWATT_CARGO_PROFILE}" --bin morphwatt --locked
           --manifest-path "${PROJECT_SOURCE_DIR}/Cargo.toml"
           --target-dir "${MORPHWATT_CARGO_TARGET_DIR}"
   DEPENDS ${MW_CPP_RUST_SOURCES} "${PROJECT_SOURCE_DIR}/Cargo.toml" "${PROJECT_SOURCE_DIR}/Cargo.lock"
   WORKING_DIRECTORY "${PROJECT_SOURCE_DIR}"
-  COMMENT "cargo build --release --bin morphwatt (CLI for the generated peer meshes)"
+  COMMENT "cargo build --profile ${MORPHWATT_CARGO_PROFILE} --bin morphwatt (CLI for the peer meshes)"
   USES_TERMINAL)
 add_custom_target(morphwatt_cli ALL DEPENDS "${MW_CLI}")
 add_dependencies(morphwatt_cli morphwatt_cargo)

@@ -18,8 +18,7 @@
 #
 #   ctest --test-dir build -L freecad --output-on-failure
 
-set(MW_CLI "${MORPHWATT_CARGO_TARGET_DIR}/release/morphwatt${CMAKE_EXECUTABLE_SUFFIX}")
-
+# MW_CLI and MW_SHARED: the CLI and library of the top-level build's cargo profile.
 foreach(name headless gui)
   # One HOME per test: ctest -j runs them at once, and FreeCAD rewrites its
   # user.cfg on exit.

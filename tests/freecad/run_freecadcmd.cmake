@@ -14,7 +14,7 @@ if(NOT FREECADCMD)
 endif()
 foreach(var MORPHWATT_LIB MORPHWATT_CLI)
   if(NOT EXISTS "$ENV{${var}}")
-    message(FATAL_ERROR "${var}=$ENV{${var}} does not exist: build with cargo build --release first")
+    message(FATAL_ERROR "${var}=$ENV{${var}} does not exist: build the CMake project (or cargo build --release) first")
   endif()
 endforeach()
 execute_process(
