@@ -32,7 +32,7 @@ pub mod files {
     pub const HULL: &str = "grasp_space_hull.stl";
 }
 
-/// What [`write`] wrote.
+/// What [`write()`] wrote.
 #[derive(Clone, Debug)]
 pub struct Written {
     /// The page.

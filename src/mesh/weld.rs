@@ -33,7 +33,8 @@ fn hash_of(state: &State, key: [u64; 3]) -> u64 {
     h.finish()
 }
 
-/// Incremental welder: feed positions, get indices into [`Welder::positions`].
+/// Incremental welder: feed positions, get indices into the welded positions
+/// ([`Welder::into_positions`]).
 pub struct Welder {
     positions: Vec<[f64; 3]>,
     table: HashTable<u32>,

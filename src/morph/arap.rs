@@ -5,8 +5,8 @@
 //! E_arap = Σ_i Σ_{j∈N(i)} w_ij |(v'_i - v'_j) - R_i (v_i - v_j)|² + w² Σ_{h soft} |v'_h - c_h|²
 //! (w_ij the symmetric edge weights, R_i a rotation per vertex). Alternating
 //! minimisation, each step exact so the energy never increases:
-//! - **global**: with the R_i fixed, Σ_j w_ij (v'_i - v'_j) + (w²/2)[soft] v'_i =
-//!   Σ_j (w_ij / 2)(R_i + R_j)(v_i - v_j) + (w²/2)[soft] c_i for each unknown i, one
+//! - **global**: with the R_i fixed, Σ_j w_ij (v'_i - v'_j) + (w²/2)\[soft\] v'_i =
+//!   Σ_j (w_ij / 2)(R_i + R_j)(v_i - v_j) + (w²/2)\[soft\] c_i for each unknown i, one
 //!   SPD matrix for every iteration and pose (factorised once);
 //! - **local**: R_i maximises tr(R_i S_i) for the cell covariance
 //!   S_i = Σ_j w_ij (v_i - v_j)(v'_i - v'_j)ᵀ: R_i = V Uᵀ from the SVD S_i = U Σ Vᵀ,

@@ -307,7 +307,7 @@ impl Adjacency {
 /// A cache-friendly vertex order: by Morton (Z-order) code of the position
 /// quantised to 21 bits per axis within the bounding box, so that neighbours
 /// are mostly near in memory. Returns (perm, inv): new vertex i is old vertex
-/// perm[i], and inv[perm[i]] = i.
+/// `perm[i]`, and `inv[perm[i]] = i`.
 pub fn locality_order(p: &[[f64; 3]]) -> (Vec<u32>, Vec<u32>) {
     let n = p.len();
     let mut lo = [f64::INFINITY; 3];

@@ -113,7 +113,7 @@ fn directed(from: &Chains, to: &RTree<Line<[f64; 2]>>, step: f64) -> Result<(f64
 /// takes a thousandth of `a`'s bounding-box diagonal).
 ///
 /// # Errors
-/// Those of [`slice`] for `a`; [`Error::InvalidArgument`] for a step that is
+/// Those of [`slice()`] for `a`; [`Error::InvalidArgument`] for a step that is
 /// not positive and finite or so fine that a layer needs more than
 /// [`MAX_SAMPLES_PER_LAYER`] samples; an empty `b`.
 pub fn layer_deviation(

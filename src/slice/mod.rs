@@ -58,7 +58,7 @@ pub enum Heights {
     },
 }
 
-/// Settings of [`slice`].
+/// Settings of [`slice()`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SliceSettings {
     /// Layer heights.
