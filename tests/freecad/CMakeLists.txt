@@ -17,6 +17,18 @@
 # Each runs with its own HOME in the build tree, so FreeCAD's user settings stay there.
 #
 #   ctest --test-dir build -L freecad --output-on-failure
+#
+# And the adapter's ctypes mirror of the C ABI (plugins/freecad/_morphwatt_abi.py),
+# plain Python 3 (no FreeCAD) with the C and C++ compilers:
+#
+#   python_abi_drift   tools/gen_ctypes.py --check: the committed mirror is what
+#                      the generator makes of include/morphwatt.h
+#   python_abi_probe   plugins/freecad/tests/test_abi.py: a generated C/C++ probe of
+#                      the header (sizes, offsets, constants, signatures) against
+#                      the mirror, the library's exported symbols, the generator
+#                      on a synthetic header
+#
+#   ctest --test-dir build -L python --output-on-failure
 
 set(MW_CLI "${MORPHWATT_CARGO_TARGET_DIR}/release/morphwatt${CMAKE_EXECUTABLE_SUFFIX}")
 
@@ -34,3 +46,17 @@ foreach(name headless gui)
     TIMEOUT 900
     ENVIRONMENT "MORPHWATT_LIB=${MW_SHARED};MORPHWATT_CLI=${MW_CLI};HOME=${MW_FC_HOME};QT_QPA_PLATFORM=offscreen")
 endforeach()
+
+# Without a Python 3 found at configure time the tests still run, through
+# `python3` on PATH (and fail there when it is missing, rather than vanish).
+find_package(Python3 3.8 COMPONENTS Interpreter)
+if(NOT Python3_Interpreter_FOUND)
+  set(Python3_EXECUTABLE python3)
+endif()
+add_test(NAME python_abi_drift
+         COMMAND "${Python3_EXECUTABLE}" "${PROJECT_SOURCE_DIR}/tools/gen_ctypes.py" --check)
+add_test(NAME python_abi_probe
+         COMMAND "${Python3_EXECUTABLE}" "${PROJECT_SOURCE_DIR}/plugins/freecad/tests/test_abi.py")
+set_tests_properties(python_abi_drift python_abi_probe PROPERTIES LABELS "python;abi" TIMEOUT 300)
+set_tests_properties(python_abi_probe PROPERTIES
+  ENVIRONMENT "CC=${CMAKE_C_COMPILER};CXX=${CMAKE_CXX_COMPILER};MORPHWATT_LIB=${MW_SHARED}")
