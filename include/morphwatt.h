@@ -1260,6 +1260,37 @@ void mw_morpher_free(struct MwMorpher *morpher);
 // writable.
 MW_MUST_USE MwStatus mw_mvee(const double *xyz, size_t n_points, double tolerance, struct MwEllipsoid *out);
 
+// The 8-bit grey level of each pixel of the `n` x `n` mask `pixels` (`n * n`
+// floats, row-major, row 0 at the top, as `mw_slices_mask` writes them) into
+// `buf` (capacity `len` bytes): `round(clamp(v, 0, 1) * 255)`, the product in
+// float and halves rounded away from zero. These are the levels of the PNG
+// of `mw_mask_png` and of `morphwatt slice --masks`.
+//
+// Errors: `MW_ERR_NULL_POINTER` (`pixels` or `buf`), `MW_ERR_INVALID_ARGUMENT`
+// (`n` is 0 or above 16384, a pixel is NaN or infinite),
+// `MW_ERR_BUFFER_TOO_SMALL` (`len` below `n * n`; `*needed` = `n * n`).
+//
+// # Safety
+// `pixels` NULL or `n * n` readable floats; `buf` NULL or `len` writable
+// bytes; `needed` NULL or writable.
+MW_MUST_USE MwStatus mw_mask_gray(const float *pixels, size_t n, uint8_t *buf, size_t len, size_t *needed);
+
+// The `n` x `n` mask `pixels` (as for `mw_mask_gray`) as an 8-bit greyscale
+// PNG (0 black outside, 255 white inside; levels as `mw_mask_gray` gives
+// them) into `buf` (capacity `len` bytes): byte for byte the file `morphwatt
+// slice --masks` writes for that mask. The size is known only after
+// encoding: `*needed` (when not NULL) gets it on success and on
+// `MW_ERR_BUFFER_TOO_SMALL`; call with `buf` NULL and `len` 0 to ask.
+//
+// Errors: `MW_ERR_NULL_POINTER` (`pixels`, or `buf` with a large enough
+// `len`), `MW_ERR_INVALID_ARGUMENT` (`n` is 0 or above 16384, a pixel is NaN
+// or infinite), `MW_ERR_BUFFER_TOO_SMALL`.
+//
+// # Safety
+// `pixels` NULL or `n * n` readable floats; `buf` NULL or `len` writable
+// bytes; `needed` NULL or writable.
+MW_MUST_USE MwStatus mw_mask_png(const float *pixels, size_t n, uint8_t *buf, size_t len, size_t *needed);
+
 // Read a rig file (JSON, format `morphwatt-rig` version 1) into `*out`.
 //
 // # Safety

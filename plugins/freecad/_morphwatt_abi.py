@@ -1641,6 +1641,43 @@ PROTOTYPES = {
         ],
         ("xyz", "n_points", "tolerance", "out"),
     ),
+    #: The 8-bit grey level of each pixel of the `n` x `n` mask `pixels` (`n * n`
+    #: floats, row-major, row 0 at the top, as `mw_slices_mask` writes them) into
+    #: `buf` (capacity `len` bytes): `round(clamp(v, 0, 1) * 255)`, the product in
+    #: float and halves rounded away from zero. These are the levels of the PNG
+    #: of `mw_mask_png` and of `morphwatt slice --masks`.
+    # MwStatus mw_mask_gray(const float *pixels, size_t n, uint8_t *buf,
+    #     size_t len, size_t *needed)
+    "mw_mask_gray": (
+        MwStatus,
+        [
+            ctypes.POINTER(ctypes.c_float),
+            ctypes.c_size_t,
+            ctypes.POINTER(ctypes.c_uint8),
+            ctypes.c_size_t,
+            ctypes.POINTER(ctypes.c_size_t),
+        ],
+        ("pixels", "n", "buf", "len", "needed"),
+    ),
+    #: The `n` x `n` mask `pixels` (as for `mw_mask_gray`) as an 8-bit greyscale
+    #: PNG (0 black outside, 255 white inside; levels as `mw_mask_gray` gives
+    #: them) into `buf` (capacity `len` bytes): byte for byte the file `morphwatt
+    #: slice --masks` writes for that mask. The size is known only after
+    #: encoding: `*needed` (when not NULL) gets it on success and on
+    #: `MW_ERR_BUFFER_TOO_SMALL`; call with `buf` NULL and `len` 0 to ask.
+    # MwStatus mw_mask_png(const float *pixels, size_t n, uint8_t *buf,
+    #     size_t len, size_t *needed)
+    "mw_mask_png": (
+        MwStatus,
+        [
+            ctypes.POINTER(ctypes.c_float),
+            ctypes.c_size_t,
+            ctypes.POINTER(ctypes.c_uint8),
+            ctypes.c_size_t,
+            ctypes.POINTER(ctypes.c_size_t),
+        ],
+        ("pixels", "n", "buf", "len", "needed"),
+    ),
     #: Read a rig file (JSON, format `morphwatt-rig` version 1) into `*out`.
     # MwStatus mw_rig_load(const char *path, struct MwRig **out)
     "mw_rig_load": (

@@ -60,24 +60,49 @@ impl Mask {
         self.pixels.iter().map(|&v| v as f64).sum::<f64>() * self.pixel * self.pixel
     }
 
-    /// Write as an 8-bit greyscale PNG (0 black outside, 255 white inside).
-    pub fn save_png(&self, path: &Path) -> Result<()> {
-        let bytes: Vec<u8> = self
-            .pixels
-            .iter()
-            .map(|&v| (v.clamp(0.0, 1.0) * 255.0).round() as u8)
-            .collect();
-        let img = image::GrayImage::from_raw(self.n as u32, self.n as u32, bytes)
-            .ok_or_else(|| Error::Internal("mask buffer size".into()))?;
-        img.save_with_format(path, image::ImageFormat::Png)
-            .map_err(|e| match e {
-                image::ImageError::IoError(source) => Error::Io {
-                    path: path.to_path_buf(),
-                    source,
-                },
-                other => Error::InvalidArgument(format!("{}: {other}", path.display())),
-            })
+    /// The mask as the 8-bit greyscale PNG the CLI writes (see [`encode_png`]).
+    pub fn png(&self) -> Result<Vec<u8>> {
+        encode_png(self.n, &self.pixels)
     }
+
+    /// Write [`Mask::png`] to `path` (0 black outside, 255 white inside).
+    pub fn save_png(&self, path: &Path) -> Result<()> {
+        let bytes = self.png()?;
+        std::fs::write(path, bytes).map_err(|source| Error::Io {
+            path: path.to_path_buf(),
+            source,
+        })
+    }
+}
+
+/// The 8-bit grey level of a mask value: `round(clamp(v, 0, 1) * 255)`, the
+/// product taken in f32 and halves rounded away from zero (0 black outside,
+/// 255 white inside). The one rounding rule of every mask image.
+pub fn gray_level(v: f32) -> u8 {
+    (v.clamp(0.0, 1.0) * 255.0).round() as u8
+}
+
+/// The 8-bit greyscale PNG of an `n` x `n` mask (`pixels` row-major, row 0 at
+/// the top), each pixel's level by [`gray_level`]: the bytes `morphwatt slice
+/// --masks` writes (the `image` crate's PNG encoder with its default
+/// compression and adaptive filtering).
+pub fn encode_png(n: usize, pixels: &[f32]) -> Result<Vec<u8>> {
+    use image::ImageEncoder;
+    check_n(n)?;
+    if pixels.len() != n * n {
+        return Err(Error::InvalidArgument(format!(
+            "a {n} x {n} mask has {} pixels, not {}",
+            n * n,
+            pixels.len()
+        )));
+    }
+    let gray: Vec<u8> = pixels.iter().map(|&v| gray_level(v)).collect();
+    let mut out = Vec::new();
+    // n <= MAX_RESOLUTION, so it fits a u32.
+    image::codecs::png::PngEncoder::new(&mut out)
+        .write_image(&gray, n as u32, n as u32, image::ExtendedColorType::L8)
+        .map_err(|e| Error::InvalidArgument(format!("PNG encoding: {e}")))?;
+    Ok(out)
 }
 
 /// The square frame `(origin, pixel)` over `[min, max]` for `n` pixels.
@@ -89,7 +114,8 @@ fn square_frame(min: [f64; 2], max: [f64; 2], n: usize) -> ([f64; 2], f64) {
     ([cx - 0.5 * side, cy - 0.5 * side], side / n as f64)
 }
 
-fn check_n(n: usize) -> Result<()> {
+/// Refuse a mask side of 0 or above [`MAX_RESOLUTION`].
+pub fn check_n(n: usize) -> Result<()> {
     if n == 0 || n > MAX_RESOLUTION {
         return Err(Error::InvalidArgument(format!(
             "mask resolution {n} must be 1 to {MAX_RESOLUTION}"
@@ -308,4 +334,62 @@ fn binary(layer: &Layer, n: usize, to_px: &dyn Fn([f64; 2]) -> [f64; 2]) -> Vec<
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gray_levels_round_half_away_from_zero_in_f32() {
+        // 0.5 * 255 = 127.5 exactly in f32: the half goes up. 1/255 and 254/255
+        // are the levels 1 and 254; values outside [0, 1] are clamped.
+        assert_eq!(gray_level(0.5), 128);
+        assert_eq!(gray_level(1.0 / 255.0), 1);
+        assert_eq!(gray_level(254.0 / 255.0), 254);
+        assert_eq!(gray_level(0.0), 0);
+        assert_eq!(gray_level(1.0), 255);
+        assert_eq!(gray_level(-3.0), 0);
+        assert_eq!(gray_level(7.0), 255);
+        // 0.3f32 (0.30000001192...) times 255 is 76.5 after f32 rounding: the
+        // half goes up.
+        assert_eq!(gray_level(0.3), 77);
+    }
+
+    #[test]
+    fn png_is_what_the_image_crate_saves_and_decodes_to_the_levels() {
+        // A 5 x 5 ramp with values outside [0, 1] at both ends.
+        let n = 5;
+        let pixels: Vec<f32> = (0..n * n).map(|i| i as f32 / 20.0 - 0.1).collect();
+        let png = encode_png(n, &pixels).unwrap();
+        let levels: Vec<u8> = pixels.iter().map(|&v| gray_level(v)).collect();
+        // The file the CLI wrote before the in-memory encoder: byte for byte.
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("ref.png");
+        image::GrayImage::from_raw(n as u32, n as u32, levels.clone())
+            .unwrap()
+            .save_with_format(&path, image::ImageFormat::Png)
+            .unwrap();
+        assert_eq!(png, std::fs::read(&path).unwrap());
+        let back = image::load_from_memory(&png).unwrap().to_luma8();
+        assert_eq!((back.width(), back.height()), (5, 5));
+        assert_eq!(back.into_raw(), levels);
+        let mask = Mask {
+            n,
+            pixels,
+            origin: [0.0; 2],
+            pixel: 1.0,
+        };
+        let saved = dir.path().join("mask.png");
+        mask.save_png(&saved).unwrap();
+        assert_eq!(std::fs::read(&saved).unwrap(), png);
+    }
+
+    #[test]
+    fn png_refuses_a_bad_size() {
+        assert!(encode_png(0, &[]).is_err());
+        assert!(encode_png(MAX_RESOLUTION + 1, &[]).is_err());
+        let e = encode_png(3, &[0.0; 8]).unwrap_err().to_string();
+        assert!(e.contains("9 pixels, not 8"), "{e}");
+    }
 }
