@@ -8,6 +8,9 @@
 #   c_header_cxx17     morphwatt.h compiled on its own as C++17 with -Werror -pedantic
 #   c_header_c11       morphwatt.h compiled on its own as C11 with -Werror -pedantic
 #   c_header_cxx_run   the C++ translation unit linked against the library and run
+#   c_png              test_png (C99): mw_mask_gray / mw_mask_png, the PNG checked
+#                      chunk by chunk and (with zlib) inflated; c_png_valgrind and
+#                      c_png_asan as for c_abi
 #
 #   ctest --test-dir build -L c --output-on-failure
 
@@ -147,3 +150,35 @@ target_compile_options(test_header_cxx PRIVATE ${MW_CXX_WARNINGS})
 target_link_libraries(test_header_cxx PRIVATE morphwatt::morphwatt)
 add_test(NAME c_header_cxx_run COMMAND test_header_cxx)
 set_tests_properties(c_header_cxx_run PROPERTIES LABELS "c;header")
+
+# ---- test_png: the mask image exports (plain, valgrind, ASan + UBSan) ----
+# zlib, when found, lets it inflate the PNGs and compare their pixels.
+find_package(ZLIB)
+function(mw_png_test_target name lib)
+  add_executable(${name} test_png.c)
+  set_target_properties(${name} PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
+  target_compile_options(${name} PRIVATE ${MW_C_WARNINGS})
+  target_link_libraries(${name} PRIVATE ${lib} m)
+  if(ZLIB_FOUND)
+    target_compile_definitions(${name} PRIVATE MW_HAVE_ZLIB=1)
+    target_link_libraries(${name} PRIVATE ZLIB::ZLIB)
+  endif()
+endfunction()
+mw_png_test_target(test_png morphwatt::morphwatt)
+add_test(NAME c_png COMMAND test_png)
+set_tests_properties(c_png PROPERTIES LABELS c TIMEOUT 300)
+if(VALGRIND_EXECUTABLE)
+  add_test(NAME c_png_valgrind
+           COMMAND "${VALGRIND_EXECUTABLE}" --error-exitcode=1 --leak-check=full
+                   --errors-for-leak-kinds=definite,indirect --show-leak-kinds=definite,indirect
+                   $<TARGET_FILE:test_png>)
+  set_tests_properties(c_png_valgrind PROPERTIES LABELS "c;valgrind" TIMEOUT 600)
+endif()
+if(MORPHWATT_HAVE_ASAN_UBSAN)
+  mw_png_test_target(test_png_asan morphwatt::morphwatt_static)
+  target_compile_options(test_png_asan PRIVATE ${MW_SAN_FLAGS})
+  target_link_options(test_png_asan PRIVATE -fsanitize=address,undefined)
+  add_test(NAME c_png_asan COMMAND test_png_asan)
+  set_tests_properties(c_png_asan PROPERTIES LABELS "c;asan" TIMEOUT 600
+    ENVIRONMENT "ASAN_OPTIONS=${MW_ASAN_OPTIONS};UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
+endif()
