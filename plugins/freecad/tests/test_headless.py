@@ -352,6 +352,10 @@ def run(tmp):
         check(_read_gray_png(os.path.join(png_dir, names[mid]))
               == _read_gray_png_bytes(sl.mask(mid, 64).png_bytes()),
               "mask: png_bytes() decodes to the CLI's PNG")
+        with open(os.path.join(png_dir, names[mid]), "rb") as f:
+            cli_png = f.read()
+        check(sl.mask(mid, 64).png_bytes() == cli_png,
+              "mask: png_bytes() is the CLI's PNG file byte for byte (mw_mask_png)")
     # The FreeCAD object: an image plane in the layer's plane over the mask's frame.
     plane = mwfc.mask_object(doc, hand, layer_height=2.0, scale=1000.0, resolution=64)
     check(plane.TypeId == "Image::ImagePlane" and os.path.isfile(plane.ImageFile),
