@@ -19,7 +19,10 @@
       <description>Task panel on a selected Mesh object: Pose, Grasp space, Slice, Estimate energy.</description>
       <file>MorphWatt.FCMacro</file>
       <file>morphwatt.py</file>
+      <file>_morphwatt_abi.py</file>
       <file>morphwatt_freecad.py</file>
+      <file>morphwatt_headless.py</file>
+      <file>morphwatt_panel.py</file>
       <freecadmin>0.20</freecadmin>
     </macro>
   </content>
