@@ -162,10 +162,14 @@ _SAFE_NODES = (ast.Expression, ast.BoolOp, ast.BinOp, ast.UnaryOp, ast.Compare, 
 def eval_c_expr(expr, lookup, line):
     """Value of an integer or floating C constant expression; ``lookup(name)``
     gives an identifier's value (or raises HeaderError). Casts to scalar types
-    are dropped and integers do not wrap (``~0u`` is -1 here): the probe
-    compares every value with the compiler's."""
+    (to scalar types, and ``(Name)`` before an operand) are dropped and
+    integers do not wrap (``~0u`` is -1 here): the probe compares every value
+    with the compiler's."""
     casts = "|".join(sorted((re.escape(k) for k in SCALARS), key=len, reverse=True))
     text = re.sub(r"\(\s*(?:const\s+)?(?:%s)\s*\)" % casts, " ", expr)
+    # A cast to a header type, e.g. (MwFormat)2: a parenthesised name right
+    # before an operand (a parenthesised constant is followed by an operator).
+    text = re.sub(r"\(\s*[A-Za-z_]\w*\s*\)(?=\s*[\w(~])", " ", text)
     out = []
     pos = 0
     token = re.compile(r"\s+"
@@ -399,13 +403,16 @@ class Parser:
         self.toks, self.i, self.h = toks, 0, header
 
     def peek(self, k=0):
+        """Token ``k`` ahead; past the end an "eof" token (never None)."""
         j = self.i + k
-        return self.toks[j] if j < len(self.toks) else None
+        if 0 <= j < len(self.toks):
+            return self.toks[j]
+        return Tok("eof", "", self.toks[-1].line if self.toks else 0, [])
 
     def next(self):
         t = self.peek()
-        if t is None:
-            raise HeaderError("unexpected end of the header")
+        if t.kind == "eof":
+            raise HeaderError("line %d: unexpected end of the header" % t.line)
         self.i += 1
         return t
 
@@ -426,7 +433,7 @@ class Parser:
         return t is not None and t.text in texts
 
     def parse(self):
-        while self.peek() is not None:
+        while self.peek().kind != "eof":
             self.declaration()
         return self.h
 
@@ -461,6 +468,8 @@ class Parser:
         if tag is not None and words:
             raise HeaderError("line %d: bad type" % start.line)
         if tag is None and not words:
+            if start.kind == "eof":
+                raise HeaderError("line %d: unexpected end of the header" % start.line)
             raise HeaderError("line %d: expected a type, found %r" % (start.line, start.text))
         name = tag if tag is not None else _scalar_name(words, start.line)
         if keyword == "struct" and name not in self.h.kinds:

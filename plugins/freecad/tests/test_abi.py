@@ -10,7 +10,11 @@ include/morphwatt.h. Plain Python 3 (no FreeCAD):
    and enum type, offsetof and sizeof of every field, the value of every
    constant and enum member and (C++) every function's signature as sizes and
    kinds; each must equal the mirror's (ctypes.sizeof, ctypes.alignment,
-   Field.offset and .size, the module's values, PROTOTYPES).
+   Field.offset and .size, the module's values, PROTOTYPES). Seven wrong
+   mirrors made from the committed one (a size_t field as uint32_t, a field
+   left out, a bool as int, a pointer argument by value, a handle of another
+   type, a constant off by one, an enum of another size) must each disagree
+   with the probe.
 2. What the mirror covers is counted independently of the generator's parser:
    the header's struct, opaque, #define, enum-member and function names found
    by plain regular expressions, and the mw_ functions the library exports
@@ -22,7 +26,9 @@ include/morphwatt.h. Plain Python 3 (no FreeCAD):
    byte buffers, a struct returned by value, unsigned 64-bit constants): its
    mirror against its probe as in 1. And every shape it refuses (function
    pointers, unions, bit-fields, variadic functions, function-like MW_
-   macros, variables, unknown types) fails with the line named.
+   macros, variables, unknown types, a header cut short) fails with the
+   line named; 200 damaged copies of the real header give a result or that
+   error, never another exception.
 
 The drift of the committed mirror against the header is the ctest
 python_abi_drift (tools/gen_ctypes.py --check). Prints
@@ -323,6 +329,8 @@ SYNTHETIC = r"""/* synthetic header for tools/gen_ctypes.py */
 #define MW_SCALE 1.5
 #define MW_ALL_BITS 18446744073709551615ULL
 #define MW_TYPED ((uint32_t)7)
+#define MW_PAREN (MW_DIM) * 2
+#define MW_AS_ENUM ((MwColor)2)
 
 // A C enum with implicit and computed values.
 typedef enum MwColor {
@@ -426,6 +434,9 @@ REFUSED = (
     ("#define MW_ODD some_function(3)", "unknown constant some_function", 1),
     ("#define MW_ODD 3 +", "cannot evaluate", 1),
     ("#if 1\nint mw_x(void);\n", "unterminated", None),
+    ("typedef struct MwCut {\n  double a;\n", "end of the header", 2),
+    ("typedef enum MwE {\n  MW_E_A,", "end of the header", 2),
+    ("typedef struct", "end of the header", 1),
 )
 
 
@@ -443,8 +454,9 @@ def check_generator(tmp):
           and mod.MwColor is ctypes.c_uint and mod.MwSmall is ctypes.c_uint8
           and mod.MwSigned is ctypes.c_int64,
           "synthetic: enum values (implicit, computed) and enum types (%s)" % mod.ENUMS)
-    check((mod.MW_NEG, mod.MW_HEX, mod.MW_SHIFT, mod.MW_SCALE, mod.MW_ALL_BITS, mod.MW_TYPED)
-          == (-3, 16, 16, 1.5, 2 ** 64 - 1, 7), "synthetic: constant expressions")
+    check((mod.MW_NEG, mod.MW_HEX, mod.MW_SHIFT, mod.MW_SCALE, mod.MW_ALL_BITS, mod.MW_TYPED,
+           mod.MW_PAREN, mod.MW_AS_ENUM) == (-3, 16, 16, 1.5, 2 ** 64 - 1, 7, 6, 2),
+          "synthetic: constant expressions, casts and parenthesised constants")
     check([o.__name__ for o in mod.OPAQUE] == ["MwHandle", "MwNeverDefined"],
           "synthetic: opaque types, with the one only pointed to (%s)" % [o.__name__ for o in mod.OPAQUE])
     check(mod.PROTOTYPES["mw_syn_count"][2] == ("a", "b", "c", "d", "e", "arg5")
@@ -464,6 +476,28 @@ def check_generator(tmp):
                   "generator refuses %r: %s" % (text.replace("\n", " "), msg))
 
 
+def check_damaged_headers():
+    """The real header cut at random places, some with a stray token inserted:
+    the generator gives a result or a HeaderError, never another exception."""
+    import random
+    with open(HEADER, encoding="utf-8") as f:
+        text = f.read()
+    rng = random.Random(15)
+    other = []
+    for _ in range(200):
+        t = text[:rng.randrange(len(text))]
+        if rng.random() < 0.5:
+            j = rng.randrange(len(t) + 1)
+            t = t[:j] + rng.choice(["{", "}", ";", "(", "*", "#if 0\n", "struct ", "x", "["]) + t[j:]
+        try:
+            gen_ctypes.parse_header(t)
+        except gen_ctypes.HeaderError:
+            pass
+        except Exception as e:  # noqa: BLE001 - what the check looks for
+            other.append("%s: %s" % (type(e).__name__, e))
+    check(not other, "200 damaged headers: a result or a HeaderError each (%s)" % other[:3])
+
+
 def main():
     global CC, CXX
     CC = compiler("CC", ["cc", "gcc", "clang"])
@@ -475,6 +509,7 @@ def main():
         check_detects_mutations(out, tmp)
         check_coverage(mod)
         check_generator(tmp)
+        check_damaged_headers()
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 
