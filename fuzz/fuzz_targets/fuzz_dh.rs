@@ -1,6 +1,6 @@
 #![no_main]
 //! Fuzz target `fuzz_dh`: DH files (`Chain::from_json`), forward kinematics
-//! and the Jacobian; see `run_dh` in `fuzz/src/lib.rs` for the invariants
+//! and the Jacobian; see `run_dh` in `fuzz/src/rig.rs` for the invariants
 //! checked.
 
 use libfuzzer_sys::fuzz_target;

@@ -1,6 +1,6 @@
 #![no_main]
 //! Fuzz target `fuzz_morph`: handle files and settings against a small bar; see
-//! `run_morph` in `fuzz/src/lib.rs` for the invariants checked.
+//! `run_morph` in `fuzz/src/morph.rs` for the invariants checked.
 
 use libfuzzer_sys::fuzz_target;
 

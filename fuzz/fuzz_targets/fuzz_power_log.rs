@@ -1,6 +1,6 @@
 #![no_main]
 //! Fuzz target `fuzz_power_log`: power logs (`PowerLog::parse`) and their
-//! integral and windows; see `run_power_log` in `fuzz/src/lib.rs` for the
+//! integral and windows; see `run_power_log` in `fuzz/src/power_log.rs` for the
 //! invariants checked.
 
 use libfuzzer_sys::fuzz_target;

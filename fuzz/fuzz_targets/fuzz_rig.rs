@@ -1,6 +1,6 @@
 #![no_main]
 //! Fuzz target `fuzz_rig`: rig files (`Rig::from_json`), their presets,
-//! clamping and bone transforms; see `run_rig` in `fuzz/src/lib.rs` for the
+//! clamping and bone transforms; see `run_rig` in `fuzz/src/rig.rs` for the
 //! invariants checked.
 
 use libfuzzer_sys::fuzz_target;

@@ -1,5 +1,5 @@
 #![no_main]
-//! Fuzz target `fuzz_stl_ascii`: see `fuzz/src/lib.rs` for the inputs built from
+//! Fuzz target `fuzz_stl_ascii`: see `fuzz/src/mesh.rs` for the inputs built from
 //! the fuzzer's bytes and the invariants checked on every successful load.
 
 use libfuzzer_sys::fuzz_target;
