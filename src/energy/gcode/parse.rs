@@ -1,6 +1,6 @@
-//! Line-level G-code parsing: words (`G1 X10.5 E0.2`), a fast decimal
-//! reader, and the slicer comments the estimate reads (time strings, layer
-//! markers, `; key = value` configuration).
+//! Line-level G-code parsing: lines through one fixed buffer, words (`G1
+//! X10.5 E0.2`) and a fast, correctly rounded decimal reader. What the
+//! comments say is read in [`super::comments`].
 //!
 //! A word is a letter followed by a number (`X-1.25`, `E.5`, `+3`); words may
 //! be separated by spaces or not (`G1X10Y5`). `N123` line numbers and a
@@ -337,46 +337,6 @@ fn digits_u32(s: &[u8]) -> u32 {
     v
 }
 
-/// A duration as slicers write it: `1d 2h 3m 4s`, `44m 44s`, `12s`,
-/// `1h 5m`, or a plain number of seconds; seconds.
-pub(crate) fn duration_s(s: &str) -> Option<f64> {
-    let s = s.trim();
-    if let Ok(v) = s.parse::<f64>() {
-        return (v.is_finite() && v >= 0.0).then_some(v);
-    }
-    let mut total = 0.0;
-    let mut any = false;
-    for part in s.split_whitespace() {
-        let (num, unit) = part.split_at(part.find(|c: char| c.is_ascii_alphabetic())?);
-        let v: f64 = num.parse().ok()?;
-        let k = match unit {
-            "d" => 86400.0,
-            "h" => 3600.0,
-            "m" => 60.0,
-            "s" => 1.0,
-            _ => return None,
-        };
-        total += v * k;
-        any = true;
-    }
-    (any && total.is_finite()).then_some(total)
-}
-
-/// `key = value` of a `; key = value` comment (the comment text without the
-/// `;`), trimmed.
-pub(crate) fn key_value(comment: &str) -> Option<(&str, &str)> {
-    let (k, v) = comment.split_once('=')?;
-    Some((k.trim(), v.trim()))
-}
-
-/// The first number of a comma-separated list (`9000,1000` gives 9000):
-/// PrusaSlicer writes normal-mode and stealth-mode values that way.
-pub(crate) fn first_number(v: &str) -> Option<f64> {
-    let f = v.split(',').next()?.trim();
-    let f = f.trim_end_matches('%');
-    f.parse::<f64>().ok().filter(|x| x.is_finite())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -423,14 +383,5 @@ mod tests {
         assert!(w.has(b'X') && w.has(b'Y') && !w.has(b'Z'));
         assert!(words(b"G1 Xabc", &mut w).is_err());
         assert!(words(b"X", &mut w).is_err());
-    }
-
-    #[test]
-    fn durations() {
-        assert_eq!(duration_s("44m 44s"), Some(2684.0));
-        assert_eq!(duration_s("1d 2h 3m 4s"), Some(93784.0));
-        assert_eq!(duration_s("1h 5m"), Some(3900.0));
-        assert_eq!(duration_s("12.5"), Some(12.5));
-        assert_eq!(duration_s("soon"), None);
     }
 }
