@@ -700,7 +700,7 @@ fn fk(dh: &std::path::Path, q: &[f64], json: bool) -> morphwatt::Result<()> {
 /// The points of `path`: a point file by extension, else a mesh's vertices,
 /// else (content no mesh format) a point file.
 fn load_points(path: &std::path::Path) -> morphwatt::Result<Vec<[f64; 3]>> {
-    use morphwatt::grasp::ellipsoid::read_points_named;
+    use morphwatt::grasp::points::read_points_named;
     let read_text = || {
         std::fs::read_to_string(path).map_err(|e| morphwatt::Error::Io {
             path: path.to_path_buf(),

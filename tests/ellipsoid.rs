@@ -9,9 +9,9 @@
 #![allow(clippy::needless_range_loop)] // matrix entries by index read clearest
 
 use morphwatt::grasp::ellipsoid::{
-    cover, cover_parts, mvee, read_points, rotation_from_angles, CoverSettings, Ellipsoid,
-    MveeSettings,
+    cover, cover_parts, mvee, rotation_from_angles, CoverSettings, Ellipsoid, MveeSettings,
 };
+use morphwatt::grasp::points::read_points;
 use std::f64::consts::PI;
 use std::process::Command;
 

@@ -317,7 +317,7 @@ fn fuzz_dh_regressions_and_seeds() {
 #[test]
 fn fuzz_points_regressions_and_seeds() {
     replay_structured("fuzz_points", Vec::new(), |text| {
-        match morphwatt::grasp::ellipsoid::read_points_named(text, "seed") {
+        match morphwatt::grasp::points::read_points_named(text, "seed") {
             Ok(p) if p.len() >= 4 => Ok(()),
             Ok(p) => Err(format!("only {} points", p.len())),
             Err(e) => Err(e.to_string()),

@@ -24,7 +24,8 @@ pub const POINTS_MAX_COORD: f64 = 1e6;
 /// `achieved_tolerance <= 1e-3` unless the iteration budget ran out, and it
 /// encloses every point: level `<= 1 + 1e-6`.
 pub fn run_points(data: &[u8]) {
-    use morphwatt::grasp::ellipsoid::{mvee, read_points_named, MveeSettings};
+    use morphwatt::grasp::ellipsoid::{mvee, MveeSettings};
+    use morphwatt::grasp::points::read_points_named;
     let text = String::from_utf8_lossy(data);
     let points = match read_points_named(&text, "<fuzz>") {
         Ok(p) => p,

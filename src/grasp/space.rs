@@ -18,6 +18,7 @@
 use crate::grasp::bind::{Binding, Bound};
 use crate::grasp::ellipsoid::{cover, mvee, CoverSettings, Ellipsoid, MveeSettings};
 use crate::grasp::rig::Rig;
+use crate::mesh::hull::convex_hull;
 use crate::mesh::Mesh;
 use crate::{Error, Result};
 use nalgebra::{Matrix3, Matrix4, Vector3};
@@ -295,15 +296,9 @@ impl GraspSpace {
                 "no ellipsoids to take the hull of".into(),
             ));
         }
-        let pts: Vec<parry3d_f64::math::Vector3> = ellipsoids
+        let pts: Vec<[f64; 3]> = ellipsoids
             .par_iter()
-            .flat_map_iter(|e| {
-                let m = e.ellipsoid.to_mesh(subdivisions);
-                m.positions()
-                    .iter()
-                    .map(|p| parry3d_f64::math::Vector3::new(p[0], p[1], p[2]))
-                    .collect::<Vec<_>>()
-            })
+            .flat_map_iter(|e| e.ellipsoid.to_mesh(subdivisions).into_parts().0)
             .collect();
         let hull = hull_mesh(&pts)?;
         let meas = hull.measures();
@@ -388,25 +383,16 @@ fn planes(m: &Mesh) -> Vec<([f64; 3], f64)> {
         .collect()
 }
 
-/// Convex hull of points as an outward closed mesh (parry3d's quickhull).
-fn hull_mesh(pts: &[parry3d_f64::math::Vector3]) -> Result<Mesh> {
-    let (v, f) = parry3d_f64::transformation::try_convex_hull(pts)
+/// Convex hull of points as an outward closed mesh ([`convex_hull`]).
+fn hull_mesh(pts: &[[f64; 3]]) -> Result<Mesh> {
+    let h = convex_hull(pts)
         .map_err(|e| Error::InvalidArgument(format!("convex hull failed: {e:?}")))?;
-    if f.len() < 4 {
+    if h.faces.len() < 4 {
         return Err(Error::InvalidArgument(
             "the points span no volume (a flat or degenerate grasp space)".into(),
         ));
     }
-    let positions: Vec<[f64; 3]> = v.iter().map(|p| [p.x, p.y, p.z]).collect();
-    let mut faces: Vec<[u32; 3]> = f;
-    let m = Mesh::new(positions.clone(), faces.clone())?;
-    if m.measures().volume < 0.0 {
-        for t in &mut faces {
-            t.swap(1, 2);
-        }
-        return Mesh::new(positions, faces);
-    }
-    Ok(m)
+    h.into_outward_mesh()
 }
 
 /// Centroid of the solid bounded by a closed outward mesh (signed tetrahedra

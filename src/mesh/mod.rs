@@ -11,6 +11,7 @@
 
 pub(crate) mod directions;
 pub mod generate;
+pub(crate) mod hull;
 pub mod measure;
 pub mod obb;
 mod obj;

@@ -2,7 +2,7 @@
 //! volume" (section 4.1).
 //!
 //! Method (a hull-based search, then a local refinement):
-//! 1. the convex hull of the points (`parry3d`; large inputs are split into blocks
+//! 1. the convex hull of the points (`mesh::hull`, parry3d; large inputs are split into blocks
 //!    whose hulls are computed in parallel, then the hull of the hull vertices);
 //! 2. candidate orientations: the three principal axes of the hull's surface
 //!    (area-weighted covariance, so the sampling density of the mesh does not
@@ -21,7 +21,7 @@
 //! the PCA box. Degenerate inputs (all points on a plane, a line or a point) get a
 //! box with zero extents along the missing directions.
 
-use crate::mesh::directions::{extremes, sphere_directions};
+use crate::mesh::hull::hull_of_many;
 use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -41,60 +41,18 @@ pub struct Obb {
 
 type V3 = Vector3<f64>;
 
-/// Convex hull of `points` (parry3d): vertices and triangles. Large inputs are
-/// split into blocks whose hulls are taken in parallel; the hull of the blocks'
-/// hull vertices is the hull of all. `None` for degenerate (flat) inputs.
+/// Convex hull of `points` ([`hull_of_many`]): vertices and triangles. Large
+/// inputs are filtered and split into blocks whose hulls are taken in
+/// parallel. `None` for degenerate (flat) inputs.
 fn hull_points(points: &[[f64; 3]]) -> Option<(Vec<V3>, Vec<[usize; 3]>)> {
-    use parry3d_f64::math::Vector3 as P;
-    let to_p = |ps: &[[f64; 3]]| {
-        ps.iter()
-            .map(|p| P::new(p[0], p[1], p[2]))
-            .collect::<Vec<_>>()
-    };
-    // parry's hull costs grow much faster than linearly when most points are
-    // on the hull (a dense sphere: 0.6 s for 80k points, 67 s for 720k), so no
-    // call sees more than CHUNK points. Big inputs are filtered (exact), hulled
-    // in blocks (exact), and only if still too many, evenly strided: then the
-    // hull only steers the search, and the extents still cover every point.
-    const CHUNK: usize = 30_000;
-    let stride = |v: Vec<[f64; 3]>, cap: usize| -> Vec<[f64; 3]> {
-        if v.len() <= cap {
-            return v;
-        }
-        let step = v.len().div_ceil(cap);
-        v.into_iter().step_by(step).collect()
-    };
-    let mut cand: Vec<[f64; 3]> = if points.len() > 2 * CHUNK {
-        // A coarse polytope first (cheap per point), then a finer one on the
-        // survivors.
-        prefilter(
-            &prefilter(points, &sphere_directions(26)),
-            &sphere_directions(200),
-        )
-    } else {
-        points.to_vec()
-    };
-    if cand.len() > CHUNK {
-        cand = stride(cand, 8 * CHUNK)
-            .par_chunks(CHUNK)
-            .flat_map_iter(|c| {
-                let ps = to_p(c);
-                match parry3d_f64::transformation::try_convex_hull(&ps) {
-                    Ok((v, _)) => v.iter().map(|p| [p.x, p.y, p.z]).collect::<Vec<_>>(),
-                    Err(_) => c.to_vec(),
-                }
-            })
-            .collect();
-        cand = stride(cand, CHUNK);
-    }
-    let pts = to_p(&cand);
-    let (v, f) = parry3d_f64::transformation::try_convex_hull(&pts).ok()?;
-    if f.is_empty() {
-        return None;
-    }
+    let h = hull_of_many(points)?;
     Some((
-        v.iter().map(|p| V3::new(p.x, p.y, p.z)).collect(),
-        f.iter()
+        h.vertices
+            .iter()
+            .map(|p| V3::new(p[0], p[1], p[2]))
+            .collect(),
+        h.faces
+            .iter()
             .map(|t| [t[0] as usize, t[1] as usize, t[2] as usize])
             .collect(),
     ))
@@ -102,53 +60,6 @@ fn hull_points(points: &[[f64; 3]]) -> Option<(Vec<V3>, Vec<[usize; 3]>)> {
 
 /// Normals closer than this (unit vectors) count as one plane in [`corners`].
 const CORNER_TOLERANCE: f64 = 1e-5;
-
-/// Akl-Toussaint filter: the points extreme along `dirs` span a polytope inside
-/// the hull; a point strictly inside it (by more than a relative 1e-9) cannot
-/// be a hull vertex and is dropped. Exact: only interior points go. One pass
-/// finds all the extremes, a second tests the points against the polytope.
-fn prefilter(points: &[[f64; 3]], dirs: &[V3]) -> Vec<[f64; 3]> {
-    let best = extremes(points, dirs);
-    use parry3d_f64::math::Vector3 as P;
-    let ep: Vec<P> = best
-        .iter()
-        .map(|&i| P::new(points[i][0], points[i][1], points[i][2]))
-        .collect();
-    let Ok((hv, hf)) = parry3d_f64::transformation::try_convex_hull(&ep) else {
-        return points.to_vec();
-    };
-    let scale = ep
-        .iter()
-        .map(|p| p.x.abs().max(p.y.abs()).max(p.z.abs()))
-        .fold(0.0, f64::max)
-        .max(f64::MIN_POSITIVE);
-    // Outward planes n . x <= c of the polytope, with a safety margin.
-    let planes: Vec<(V3, f64)> = hf
-        .iter()
-        .filter_map(|t| {
-            let v = |k: usize| {
-                let q = hv[t[k] as usize];
-                V3::new(q.x, q.y, q.z)
-            };
-            let (a, b, c) = (v(0), v(1), v(2));
-            let n = (b - a).cross(&(c - a));
-            let l = n.norm();
-            (l > 0.0).then(|| (n / l, (n / l).dot(&a) - 1e-9 * scale))
-        })
-        .collect();
-    if planes.len() < 4 {
-        return points.to_vec();
-    }
-    points
-        .par_iter()
-        .filter(|p| {
-            planes
-                .iter()
-                .any(|(n, c)| n.x * p[0] + n.y * p[1] + n.z * p[2] > *c)
-        })
-        .copied()
-        .collect()
-}
 
 /// Hull vertices that are corners: a vertex inside a flat region of the hull
 /// (all its faces share one normal, to [`CORNER_TOLERANCE`]) cannot touch a box
