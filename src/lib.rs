@@ -29,6 +29,7 @@ pub mod ffi;
 pub mod grasp;
 pub mod mesh;
 pub mod morph;
+pub mod power;
 pub mod report;
 pub mod scad;
 pub mod slice;

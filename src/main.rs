@@ -1777,7 +1777,7 @@ struct MeterArgs {
     #[arg(long, default_value = "0xF8")]
     address: String,
     /// SCPI query line.
-    #[arg(long, default_value = morphwatt::energy::meter::DEFAULT_SCPI_QUERY)]
+    #[arg(long, default_value = morphwatt::power::DEFAULT_SCPI_QUERY)]
     query: String,
     /// Read timeout per poll, s.
     #[arg(long, default_value_t = 1.0)]
@@ -1810,7 +1810,7 @@ fn parse_address(s: &str) -> morphwatt::Result<u8> {
 }
 
 fn meter_cmd(a: &MeterArgs) -> morphwatt::Result<()> {
-    use morphwatt::energy::meter::{Logger, MeterOptions, Protocol};
+    use morphwatt::power::{Logger, MeterOptions, Protocol};
     use std::sync::atomic::{AtomicBool, Ordering};
     use std::sync::Arc;
     let protocol = match a.protocol {
@@ -1882,8 +1882,8 @@ struct IntegrateArgs {
 /// Measured against predicted energy per layer: the G-code estimate's layers,
 /// started at `start` plus the estimate's time before its first layer.
 fn measured_vs_predicted(
-    log: &morphwatt::energy::integrate::PowerLog,
-    opts: &morphwatt::energy::integrate::Options,
+    log: &morphwatt::power::PowerLog,
+    opts: &morphwatt::power::Options,
     source: &str,
     gcode: &std::path::Path,
     start: Option<f64>,
@@ -1942,7 +1942,7 @@ fn measured_vs_predicted(
 }
 
 fn integrate_cmd(a: &IntegrateArgs) -> morphwatt::Result<()> {
-    use morphwatt::energy::integrate::{read_layer_times, Options, PowerLog};
+    use morphwatt::power::{read_layer_times, Options, PowerLog};
     let source = a.log.display().to_string();
     let log = PowerLog::load(&a.log)?;
     let opts = Options {

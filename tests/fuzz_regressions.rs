@@ -337,8 +337,7 @@ fn fuzz_slice_regressions_and_seeds() {
 #[test]
 fn fuzz_power_log_regressions_and_seeds() {
     replay_structured("fuzz_power_log", Vec::new(), |text| {
-        let log = morphwatt::energy::integrate::PowerLog::parse(text, "seed")
-            .map_err(|e| e.to_string())?;
+        let log = morphwatt::power::PowerLog::parse(text, "seed").map_err(|e| e.to_string())?;
         log.integrate(&Default::default(), "seed")
             .map(|_| ())
             .map_err(|e| e.to_string())

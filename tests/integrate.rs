@@ -3,8 +3,8 @@
 //! in the log or longer than the threshold are left out and reported;
 //! windows add up to the total; bad input names its line.
 
-use morphwatt::energy::integrate::{integrate, read_layer_times, windows, Options, PowerLog};
 use morphwatt::error::{Error, Location};
+use morphwatt::power::{integrate, read_layer_times, windows, Options, PowerLog};
 use std::f64::consts::PI;
 
 fn opts() -> Options {
@@ -297,7 +297,7 @@ fn cli_integrate_json() {
 /// row) is skipped, and nothing is integrated across it.
 #[test]
 fn torn_rows_of_the_meter_log_are_skipped_and_split_the_log() {
-    use morphwatt::energy::integrate::{Options, PowerLog};
+    use morphwatt::power::{Options, PowerLog};
     let text = "time_s,power_w,event\n0,10,\n1,10,\n2.000,3\n3,10,\n4,10,\n17659\n5,10,\n";
     let log = PowerLog::parse(text, "log.csv").unwrap();
     assert_eq!(log.torn, vec![4, 7]);

@@ -13,7 +13,7 @@ use morphwatt::error::Error;
 /// finite, `0 <= covered_s <= duration_s` (bridged: equal), the gaps are at
 /// most the intervals, and the windows add up to the energy to rounding.
 pub fn run_power_log(data: &[u8]) {
-    use morphwatt::energy::integrate::{Options, PowerLog};
+    use morphwatt::power::{Options, PowerLog};
     let text = String::from_utf8_lossy(data);
     let log = match PowerLog::parse(&text, "<fuzz>") {
         Ok(l) => l,

@@ -9,22 +9,17 @@
 //! * [`printer`]: printer profiles and the power model (heated bed, hot end,
 //!   motors, electronics) with exact heat-up, hold and cool-down of each
 //!   heater; [`printer::Machine`] runs it forward in time.
-//! * [`meter`]: a live power meter on a serial port (PZEM-004T over
-//!   Modbus-RTU, SCPI analysers, streamed `timestamp,watts` lines) logged to
-//!   an append-only CSV file that survives unplugged or silent meters.
-//! * [`integrate`]: energy from a power log by the trapezoidal rule (Eq 29),
-//!   with gaps left out and reported, and per-window (per-layer) energy.
 //! * [`gcode`]: time (firmware-style motion planning), filament and energy,
 //!   in total and per layer, of a G-code file from any slicer, streamed;
 //!   compared with the estimate the slicer wrote into it.
+//! * the measured side (a live power meter, its log, and Eq 29 over it) is
+//!   its own module, [`crate::power`].
 //!
 //! Energies are joules at the wall (through the power supply), split into the
 //! lines of a [`Breakdown`]; times are seconds, lengths mm, temperatures K.
 
 pub mod gcode;
-pub mod integrate;
 pub mod material;
-pub mod meter;
 pub mod model;
 pub mod printer;
 

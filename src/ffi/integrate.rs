@@ -3,8 +3,8 @@
 
 use super::mesh::copy_out;
 use super::{arg_out, arg_slice, guard, MwStatus};
-use crate::energy::integrate::{integrate, windows, Options};
 use crate::error::Error;
+use crate::power::{integrate, windows, Options};
 
 /// The result of `mw_integrate`.
 #[repr(C)]

@@ -25,10 +25,13 @@
 //! so per-layer measured energy can be set against per-layer predicted energy;
 //! windows that cover the whole log add up to [`Integral::energy_j`].
 //!
-//! **Logs.** [`PowerLog::parse`] reads what `energy::meter` writes
-//! (`time_s,power_w,event`) and also a plain two-column `t,w` CSV, with or
-//! without a header line.
+//! **Logs.** [`PowerLog::parse`] ([`crate::power::log`]) reads what the
+//! meter logger writes (`time_s,power_w,event`) and also a plain two-column
+//! `t,w` CSV, with or without a header line; [`PowerLog::integrate`],
+//! [`PowerLog::windows`] and [`PowerLog::layers`] integrate it with its marked
+//! gaps.
 
+use super::log::PowerLog;
 use crate::error::{Error, Location, Result};
 use serde::Serialize;
 
@@ -80,7 +83,7 @@ pub struct Integral {
 impl Integral {
     /// `energy_j` in kWh.
     pub fn energy_kwh(&self) -> f64 {
-        self.energy_j / super::J_PER_KWH
+        self.energy_j / crate::energy::J_PER_KWH
     }
 
     /// Mean power over the covered time (W; 0 when nothing is covered).
@@ -91,24 +94,6 @@ impl Integral {
             0.0
         }
     }
-}
-
-/// A power log: samples in time order, and which intervals the log marks as
-/// gaps.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct PowerLog {
-    /// `(t_s, p_w)` in non-decreasing time.
-    pub samples: Vec<(f64, f64)>,
-    /// 1-based line of each sample in the file (empty for in-memory logs).
-    pub lines: Vec<usize>,
-    /// Indices `i` such that a `gap` or `stop` event lies between sample `i`
-    /// and sample `i + 1` (sorted, unique).
-    pub marked: Vec<usize>,
-    /// Lines of the meter's log format (`time_s,power_w,event` header) with
-    /// fewer than three fields: rows torn by a crash mid-write (the logger
-    /// ends them with a newline when it reopens the file). They are skipped
-    /// and the interval across them is a marked gap.
-    pub torn: Vec<usize>,
 }
 
 /// Where sample `i` came from, for messages.
@@ -356,153 +341,7 @@ fn windows_checked(
     Ok(out)
 }
 
-/// The events a meter log may hold in its third column.
-const EVENTS: [&str; 3] = ["gap", "reconnected", "stop"];
-
-fn parse_number(field: &str, what: &str, source: &str, line: usize) -> Result<f64> {
-    let v: f64 = field.parse().map_err(|_| {
-        Error::parse(
-            source,
-            Location::Line(line),
-            format!("{what} `{field}` is not a number"),
-        )
-    })?;
-    if !v.is_finite() {
-        return Err(Error::parse(
-            source,
-            Location::Line(line),
-            format!("{what} `{field}` is not finite"),
-        ));
-    }
-    Ok(v)
-}
-
 impl PowerLog {
-    /// A log of samples without marked gaps (for in-memory data).
-    pub fn from_samples(samples: Vec<(f64, f64)>) -> Self {
-        PowerLog {
-            samples,
-            lines: Vec::new(),
-            marked: Vec::new(),
-            torn: Vec::new(),
-        }
-    }
-
-    /// Read a power log. Accepted: the meter's `time_s,power_w,event` CSV
-    /// (rows `t,w,` for samples, `t,,gap` / `t,,reconnected` / `t,,stop` for
-    /// events), or plain `t,w` rows; an optional header line (its first field
-    /// is not a number); blank lines and lines starting with `#` are skipped.
-    /// A `gap` or `stop` event marks the interval between the samples around
-    /// it. Event rows need a finite time but are not ordered with the samples;
-    /// sample times must not decrease.
-    ///
-    /// Errors: `Error::Parse` naming `source` and the 1-based line.
-    pub fn parse(text: &str, source: &str) -> Result<PowerLog> {
-        let mut log = PowerLog::default();
-        let mut seen_row = false;
-        let mut pending_mark = false;
-        let mut meter_format = false;
-        for (idx, raw) in text.lines().enumerate() {
-            let line = idx + 1;
-            let s = raw.trim();
-            if s.is_empty() || s.starts_with('#') {
-                continue;
-            }
-            let fields: Vec<&str> = s.split(',').map(str::trim).collect();
-            let first_row = !seen_row;
-            seen_row = true;
-            if first_row && fields[0].parse::<f64>().is_err() {
-                // A header: names only.
-                if fields.len() < 2 || fields.len() > 3 {
-                    return Err(Error::parse(
-                        source,
-                        Location::Line(line),
-                        format!(
-                            "header has {} column(s); expected `time_s,power_w[,event]`",
-                            fields.len()
-                        ),
-                    ));
-                }
-                meter_format = fields.len() == 3;
-                continue;
-            }
-            if meter_format && fields.len() < 3 {
-                // The meter writes every row with three fields: a shorter one
-                // was torn by a crash mid-write. Skip it; no interval spans it.
-                log.torn.push(line);
-                pending_mark = true;
-                continue;
-            }
-            if fields.len() < 2 || fields.len() > 3 {
-                return Err(Error::parse(
-                    source,
-                    Location::Line(line),
-                    format!(
-                        "{} field(s); expected `time_s,power_w` or `time_s,power_w,event`",
-                        fields.len()
-                    ),
-                ));
-            }
-            let t = parse_number(fields[0], "time", source, line)?;
-            let event = fields.get(2).copied().unwrap_or("");
-            if !event.is_empty() {
-                if !EVENTS.contains(&event) {
-                    return Err(Error::parse(
-                        source,
-                        Location::Line(line),
-                        format!("unknown event `{event}` (expected one of {EVENTS:?})"),
-                    ));
-                }
-                if !fields[1].is_empty() {
-                    return Err(Error::parse(
-                        source,
-                        Location::Line(line),
-                        format!("event row `{event}` has a power value; it must be empty"),
-                    ));
-                }
-                if event != "reconnected" {
-                    pending_mark = true;
-                }
-                continue;
-            }
-            if fields[1].is_empty() {
-                return Err(Error::parse(
-                    source,
-                    Location::Line(line),
-                    "a sample row without a power value (and no event)",
-                ));
-            }
-            let p = parse_number(fields[1], "power", source, line)?;
-            if let Some(&(prev, _)) = log.samples.last() {
-                if t < prev {
-                    return Err(Error::parse(
-                        source,
-                        Location::Line(line),
-                        format!(
-                            "time {t} s is earlier than the previous sample's {prev} s (time stamps must not decrease)"
-                        ),
-                    ));
-                }
-            }
-            if pending_mark && !log.samples.is_empty() {
-                log.marked.push(log.samples.len() - 1);
-            }
-            pending_mark = false;
-            log.samples.push((t, p));
-            log.lines.push(line);
-        }
-        Ok(log)
-    }
-
-    /// [`PowerLog::parse`] of a file.
-    pub fn load(path: &std::path::Path) -> Result<PowerLog> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        PowerLog::parse(&text, &path.display().to_string())
-    }
-
     /// [`integrate`] with the log's marked gaps. `source` names the log in
     /// errors (which give the line of the offending sample).
     pub fn integrate(&self, opts: &Options, source: &str) -> Result<Integral> {
@@ -528,74 +367,6 @@ pub struct LayerEnergy {
     pub end_s: f64,
     /// Measured energy in `[start_s, end_s]` (J).
     pub energy_j: f64,
-}
-
-/// Read layer start times: one time (s) per line, or CSV rows `layer,time_s`,
-/// with an optional header; blank and `#` lines skipped. Times must be finite
-/// and non-decreasing. Returns `(index, start_s)` pairs.
-///
-/// Errors: `Error::Parse` naming the line.
-pub fn read_layer_times(text: &str, source: &str) -> Result<Vec<(u64, f64)>> {
-    let mut out: Vec<(u64, f64)> = Vec::new();
-    let mut seen_row = false;
-    for (idx, raw) in text.lines().enumerate() {
-        let line = idx + 1;
-        let s = raw.trim();
-        if s.is_empty() || s.starts_with('#') {
-            continue;
-        }
-        let fields: Vec<&str> = s.split(',').map(str::trim).collect();
-        let first_row = !seen_row;
-        seen_row = true;
-        if first_row && fields.iter().all(|f| f.parse::<f64>().is_err()) {
-            // A header: names only.
-            continue;
-        }
-        let (index, t) = match fields.len() {
-            1 => (
-                out.len() as u64,
-                parse_number(fields[0], "layer start time", source, line)?,
-            ),
-            2 => {
-                let idx: u64 = fields[0].parse().map_err(|_| {
-                    Error::parse(
-                        source,
-                        Location::Line(line),
-                        format!("layer index `{}` is not a whole number", fields[0]),
-                    )
-                })?;
-                (
-                    idx,
-                    parse_number(fields[1], "layer start time", source, line)?,
-                )
-            }
-            n => {
-                return Err(Error::parse(
-                    source,
-                    Location::Line(line),
-                    format!("{n} fields; expected `time_s` or `layer,time_s`"),
-                ))
-            }
-        };
-        if let Some(&(_, prev)) = out.last() {
-            if t < prev {
-                return Err(Error::parse(
-                    source,
-                    Location::Line(line),
-                    format!("layer start {t} s is earlier than the previous one ({prev} s)"),
-                ));
-            }
-        }
-        out.push((index, t));
-    }
-    if out.is_empty() {
-        return Err(Error::parse(
-            source,
-            Location::Whole,
-            "no layer start times",
-        ));
-    }
-    Ok(out)
 }
 
 impl PowerLog {
@@ -653,18 +424,5 @@ mod tests {
         assert_eq!(r.energy_j, 2.0);
         assert_eq!(r.gaps.len(), 1);
         assert!(r.gaps[0].marked);
-    }
-
-    #[test]
-    fn layer_file_forms() {
-        assert_eq!(
-            read_layer_times("0\n1.5\n3\n", "l").unwrap(),
-            vec![(0, 0.0), (1, 1.5), (2, 3.0)]
-        );
-        assert_eq!(
-            read_layer_times("layer,time_s\n4,0\n5,2\n", "l").unwrap(),
-            vec![(4, 0.0), (5, 2.0)]
-        );
-        assert!(read_layer_times("1\n0\n", "l").is_err());
     }
 }
