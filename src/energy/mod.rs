@@ -22,6 +22,7 @@ pub mod gcode;
 pub mod material;
 pub mod model;
 pub mod printer;
+mod profiles;
 
 use crate::error::{Error, Location, Result};
 use serde::Serialize;
