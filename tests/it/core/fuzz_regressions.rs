@@ -17,7 +17,7 @@
 //! plain `cargo test` test.
 
 #[allow(dead_code)]
-#[path = "../fuzz/src/lib.rs"]
+#[path = "../../../fuzz/src/lib.rs"]
 mod fuzz_common;
 
 use std::cell::RefCell;

@@ -1,0 +1,6 @@
+//! The `morphwatt` command line, run as a child process.
+
+mod commands;
+mod demo;
+mod meter;
+mod scad;
