@@ -1,6 +1,13 @@
-//! The `morphwatt` command line, run as a child process.
+//! The `morphwatt` command line, run as a child process as a user would.
 
 mod commands;
 mod demo;
+mod ellipsoid;
+mod energy;
+mod gcode;
+mod infill;
+mod integrate;
+mod kinematics;
 mod meter;
 mod scad;
+mod support;

@@ -1,10 +1,11 @@
 //! `grasp::ellipsoid`: the minimum-volume enclosing ellipsoid (Eq 5-11), its
-//! axes and angles, the cover by several ellipsoids, the point-file reader,
-//! the CLI and the C ABI. Expected values come from closed forms (the MVEE of
-//! a cube's corners and of a regular simplex is their circumsphere; points on
-//! an ellipsoid's surface have that ellipsoid as MVEE), from affine
-//! equivariance, or from the definition (every point inside, and the
-//! certificate recomputed here from the returned ellipsoid).
+//! axes and angles, the cover by several ellipsoids and the point-file reader
+//! (the CLI is in cli::ellipsoid, the C ABI in ffi::ellipsoid). Expected values
+//! come from closed forms (the MVEE of a cube's corners and of a regular
+//! simplex is their circumsphere; points on an ellipsoid's surface have that
+//! ellipsoid as MVEE), from affine equivariance, or from the definition (every
+//! point inside, and the certificate recomputed here from the returned
+//! ellipsoid).
 
 #![allow(clippy::needless_range_loop)] // matrix entries by index read clearest
 
@@ -13,7 +14,6 @@ use morphwatt::grasp::ellipsoid::{
     MveeSettings,
 };
 use std::f64::consts::PI;
-use std::process::Command;
 
 /// SplitMix64 with Box–Muller normals: deterministic test clouds.
 struct Rng(u64);
@@ -51,7 +51,7 @@ fn mat_vec(r: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
 /// `n` points on the surface `c + R diag(axes) s`, `s` uniform on the sphere,
 /// plus the 6 axis endpoints (which make that ellipsoid the exact MVEE: the
 /// endpoints with equal weights satisfy John's optimality conditions).
-fn on_ellipsoid(
+pub(crate) fn on_ellipsoid(
     c: [f64; 3],
     axes: [f64; 3],
     r: &[[f64; 3]; 3],
@@ -75,11 +75,11 @@ fn on_ellipsoid(
         .collect()
 }
 
-fn rel(a: f64, b: f64) -> f64 {
+pub(crate) fn rel(a: f64, b: f64) -> f64 {
     ((a - b) / b).abs()
 }
 
-fn max_level(e: &Ellipsoid, pts: &[[f64; 3]]) -> f64 {
+pub(crate) fn max_level(e: &Ellipsoid, pts: &[[f64; 3]]) -> f64 {
     pts.iter()
         .map(|p| e.level(*p))
         .fold(f64::NEG_INFINITY, f64::max)
@@ -477,160 +477,6 @@ fn cover_keeps_triangles_whole() {
         bad,
         morphwatt::Error::IndexOutOfRange { face: 0, .. }
     ));
-}
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_morphwatt"))
-}
-
-#[test]
-fn cli_on_a_point_file_and_on_a_mesh() {
-    let dir = tempfile::tempdir().unwrap();
-    let pts = on_ellipsoid(
-        [0.0, 1.0, 2.0],
-        [6.0, 3.0, 2.0],
-        &rotation_from_angles([0.1, 0.2, 0.3]),
-        500,
-        9,
-    );
-    let text: String = pts
-        .iter()
-        .map(|p| format!("{} {} {}\n", p[0], p[1], p[2]))
-        .collect();
-    let file = dir.path().join("cloud.xyz");
-    std::fs::write(&file, format!("# test cloud\n{text}")).unwrap();
-    let out = bin()
-        .args(["mvee", "--json", "--tol", "1e-8"])
-        .arg(&file)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    for k in [
-        "center",
-        "matrix",
-        "semi_axes",
-        "rotation",
-        "angles",
-        "volume",
-        "iterations",
-        "points",
-        "hull_points",
-        "time_s",
-    ] {
-        assert!(v.get(k).is_some(), "missing {k}");
-    }
-    assert_eq!(v["points"], pts.len());
-    let vol = v["volume"].as_f64().unwrap();
-    assert!(rel(vol, 4.0 / 3.0 * PI * 36.0) < 2e-8, "{vol}");
-    let axes: Vec<f64> = v["semi_axes"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x.as_f64().unwrap())
-        .collect();
-    assert!(
-        rel(axes[0], 6.0) < 1e-4 && rel(axes[2], 2.0) < 1e-4,
-        "{axes:?}"
-    );
-    // Human summary.
-    let out = bin().arg("mvee").arg(&file).output().unwrap();
-    assert!(out.status.success());
-    assert!(String::from_utf8_lossy(&out.stdout).contains("volume"));
-    // A mesh: the box's 8 corners give the circumsphere of its half-diagonal.
-    let mesh = dir.path().join("box.off");
-    morphwatt::mesh::generate::cuboid([2.0, 4.0, 6.0], [1.0, 1.0, 1.0])
-        .save(&mesh, None)
-        .unwrap();
-    let out = bin().args(["mvee", "--json"]).arg(&mesh).output().unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    // MVEE of a box = box scaled by sqrt(3): semi-axes sqrt(3) * half-sides.
-    let want = 4.0 / 3.0 * PI * 3f64.sqrt().powi(3) * 1.0 * 2.0 * 3.0;
-    assert!(rel(v["volume"].as_f64().unwrap(), want) < 1e-6);
-    // Errors: a bad line, too few points.
-    let bad = dir.path().join("bad.xyz");
-    std::fs::write(&bad, "1 2 3\n4 5\n").unwrap();
-    let out = bin().arg("mvee").arg(&bad).output().unwrap();
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("line 2"));
-}
-
-#[test]
-fn ffi_checks_pointers_lengths_and_values() {
-    use morphwatt::ffi::{mw_last_error, mw_mvee, MwEllipsoid, MwStatus};
-    let last = || {
-        unsafe { std::ffi::CStr::from_ptr(mw_last_error()) }
-            .to_string_lossy()
-            .into_owned()
-    };
-    let pts = on_ellipsoid(
-        [1.0, 2.0, 3.0],
-        [3.0, 2.0, 1.0],
-        &rotation_from_angles([0.4, -0.2, 0.9]),
-        200,
-        4,
-    );
-    let flat: Vec<f64> = pts.iter().flatten().copied().collect();
-    let mut out = std::mem::MaybeUninit::<MwEllipsoid>::uninit();
-    let st = unsafe { mw_mvee(flat.as_ptr(), pts.len(), 1e-9, out.as_mut_ptr()) };
-    assert_eq!(st, MwStatus::MW_OK, "{}", last());
-    let e = unsafe { out.assume_init() };
-    assert!(rel(e.volume, 4.0 / 3.0 * PI * 6.0) < 1e-8);
-    assert!(rel(e.semi_axes[0], 3.0) < 1e-4 && rel(e.semi_axes[2], 1.0) < 1e-4);
-    let want = rotation_from_angles([0.4, -0.2, 0.9]);
-    for i in 0..3 {
-        assert!((e.angles[i] - [0.4, -0.2, 0.9][i]).abs() < 1e-4);
-        for j in 0..3 {
-            assert!((e.rotation[3 * i + j] - want[i][j]).abs() < 1e-4);
-        }
-    }
-    let ell = Ellipsoid {
-        center: e.center,
-        matrix: [
-            [e.matrix[0], e.matrix[1], e.matrix[2]],
-            [e.matrix[3], e.matrix[4], e.matrix[5]],
-            [e.matrix[6], e.matrix[7], e.matrix[8]],
-        ],
-    };
-    assert!(max_level(&ell, &pts) <= 1.0 + 1e-12);
-    // Errors leave the output untouched.
-    let sentinel = MwEllipsoid {
-        center: [-7.0; 3],
-        matrix: [0.0; 9],
-        semi_axes: [0.0; 3],
-        rotation: [0.0; 9],
-        angles: [0.0; 3],
-        volume: -1.0,
-    };
-    let mut o = sentinel;
-    let st = unsafe { mw_mvee(std::ptr::null(), 10, 1e-7, &mut o) };
-    assert_eq!(st, MwStatus::MW_ERR_NULL_POINTER);
-    assert_eq!(o.volume, -1.0);
-    let st = unsafe { mw_mvee(flat.as_ptr(), pts.len(), 1e-7, std::ptr::null_mut()) };
-    assert_eq!(st, MwStatus::MW_ERR_NULL_POINTER);
-    let st = unsafe { mw_mvee(flat.as_ptr(), 3, 1e-7, &mut o) };
-    assert_eq!(st, MwStatus::MW_ERR_INVALID_ARGUMENT);
-    assert!(last().contains("at least 4 points"), "{}", last());
-    let st = unsafe { mw_mvee(flat.as_ptr(), usize::MAX / 2, 1e-7, &mut o) };
-    assert_eq!(st, MwStatus::MW_ERR_INVALID_ARGUMENT, "{}", last());
-    let st = unsafe { mw_mvee(flat.as_ptr(), pts.len(), f64::NAN, &mut o) };
-    assert_eq!(st, MwStatus::MW_ERR_INVALID_ARGUMENT);
-    let mut bad = flat.clone();
-    bad[3 * 5 + 2] = f64::INFINITY;
-    let st = unsafe { mw_mvee(bad.as_ptr(), pts.len(), 1e-7, &mut o) };
-    assert_eq!(st, MwStatus::MW_ERR_NON_FINITE);
-    assert!(last().contains("vertex 5"), "{}", last());
-    assert_eq!(o.volume, -1.0);
-    assert_eq!(o.center, [-7.0; 3]);
 }
 
 #[test]

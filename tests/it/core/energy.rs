@@ -3,7 +3,7 @@
 //! numerical integration of the same ODE, the Machine's breakdown against the
 //! closed forms, a printer profile against a published wall-power
 //! measurement, the mesh model against the box's volume and the toolpath
-//! length, invariants, bad input and the CLI.
+//! length, invariants and bad input (the CLI is in cli::energy).
 
 use morphwatt::energy::material::{self, celsius, melting_energy_j, Material};
 use morphwatt::energy::model::{estimate, PrintSettings};
@@ -12,11 +12,10 @@ use morphwatt::mesh::{generate, Mesh};
 use morphwatt::slice::infill::{toolpaths, InfillSettings, Pattern};
 use morphwatt::slice::{slice, SliceSettings};
 use morphwatt::Error;
-use std::process::Command;
 
 const AMBIENT: f64 = 295.15;
 
-fn rel(a: f64, b: f64) -> f64 {
+pub(crate) fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs().max(1e-300)
 }
 
@@ -300,7 +299,7 @@ fn printers_validate_and_round_trip_through_json() {
     assert!(err.contains("mk3s, cr10, corexy"), "{err}");
 }
 
-fn box_mesh() -> Mesh {
+pub(crate) fn box_mesh() -> Mesh {
     generate::cuboid([20.0, 20.0, 10.0], [100.0, 100.0, 5.0])
 }
 
@@ -502,174 +501,4 @@ fn bad_settings_are_named() {
     let open = Mesh::new(pos, faces).unwrap();
     let e = estimate(&open, &pla, &p, &base).unwrap_err();
     assert!(matches!(e, Error::InvalidMesh(_)), "{e}");
-}
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_morphwatt"))
-}
-
-#[test]
-fn cli_energy_prints_the_breakdown() {
-    let dir = tempfile::tempdir().unwrap();
-    let stl = dir.path().join("box.stl");
-    box_mesh().save(&stl, None).unwrap();
-    let out = bin()
-        .args(["energy", stl.to_str().unwrap(), "--material", "tpu"])
-        .args([
-            "--layer-height",
-            "0.25",
-            "--speed",
-            "30",
-            "--nozzle-temp",
-            "230C",
-        ])
-        .arg("--json")
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    for k in ["time_s", "filament_mm", "mass_g", "energy_kwh", "cost"] {
-        assert!(v[k].as_f64().unwrap() > 0.0, "{k}");
-    }
-    let e = &v["energy_kj"];
-    let sum: f64 = ["melting", "heaters", "motion", "idle"]
-        .iter()
-        .map(|k| e[k].as_f64().unwrap())
-        .sum();
-    assert!(rel(sum, e["total"].as_f64().unwrap()) < 1e-9);
-    let layers = v["layers"].as_array().unwrap();
-    assert_eq!(layers.len(), 40);
-    assert!(rel(layers[0]["nozzle_temp_k"].as_f64().unwrap(), celsius(230.0)) < 1e-12);
-    // The same run from the library.
-    let tpu = material::lookup("tpu").unwrap();
-    let mut s = PrintSettings::for_material(&tpu);
-    s.layer_height_mm = 0.25;
-    s.speed_mm_s = 30.0;
-    s.nozzle_temp_k = celsius(230.0);
-    let lib = estimate(
-        &Mesh::load(&stl, morphwatt::LoadOptions { weld: true }).unwrap(),
-        &tpu,
-        &printer::lookup("mk3s").unwrap(),
-        &s,
-    )
-    .unwrap();
-    assert!(rel(v["time_s"].as_f64().unwrap(), lib.time_s) < 1e-12);
-    // Plain numbers are kelvin: 230 K is below room temperature.
-    let out = bin()
-        .args(["energy", stl.to_str().unwrap(), "--nozzle-temp", "230"])
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("kelvin"), "{err}");
-    let out = bin()
-        .args(["energy", stl.to_str().unwrap(), "--ambient", "22"])
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("22C"));
-    let out = bin()
-        .args(["energy", stl.to_str().unwrap(), "--material", "wood"])
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("unknown material"));
-}
-
-/// `integrate --gcode`: a power log that draws exactly the predicted mean
-/// power of each layer (sampled every 20 ms) is measured back, layer by
-/// layer, as the predicted energy.
-#[test]
-fn cli_integrate_sets_measured_beside_predicted_per_layer() {
-    use morphwatt::energy::gcode::{estimate_file, GcodeOptions};
-    let dir = tempfile::tempdir().unwrap();
-    let g = dir.path().join("print.gcode");
-    let mut text = String::from("M140 S60\nM104 S215\nM190 S60\nM109 S215\nG28\nG90\nM83\n");
-    for (k, n) in [(1usize, 20usize), (2, 40), (3, 10)] {
-        text += &format!(
-            ";LAYER_CHANGE\n;Z:{:.1}\nG1 Z{:.1} F600\n",
-            0.2 * k as f64,
-            0.2 * k as f64
-        );
-        for i in 0..n {
-            let x = if i % 2 == 0 { 60.0 } else { 10.0 };
-            text += &format!("G1 X{x} Y{} E1.5 F1800\n", 10 + i);
-        }
-    }
-    std::fs::write(&g, text).unwrap();
-    let e = estimate_file(&g, &GcodeOptions::named("mk3s", "pla").unwrap()).unwrap();
-    assert_eq!(e.layers.len(), 3);
-    let t0 = 1000.0;
-    let layer_time: f64 = e.layers.iter().map(|l| l.time_s).sum();
-    let prelude = e.time_s + e.heat_wait_s - layer_time;
-    // Piecewise-constant power: the prelude's mean, then each layer's.
-    let mut pieces = vec![(
-        t0,
-        t0 + prelude,
-        (e.energy.total_j() - e.layers.iter().map(|l| l.energy.total_j()).sum::<f64>()) / prelude,
-    )];
-    let mut at = t0 + prelude;
-    for l in &e.layers {
-        pieces.push((at, at + l.time_s, l.energy.total_j() / l.time_s));
-        at += l.time_s;
-    }
-    let mut log = String::from("time_s,power_w,event\n");
-    let dt = 0.02;
-    let n = ((at - t0) / dt).ceil() as usize;
-    for i in 0..=n {
-        let t = t0 + i as f64 * dt;
-        let p = pieces
-            .iter()
-            .find(|(a, b, _)| t >= *a && t < *b)
-            .map_or(pieces.last().unwrap().2, |x| x.2);
-        log += &format!("{t:.3},{p:.6},\n");
-    }
-    let csv = dir.path().join("log.csv");
-    std::fs::write(&csv, log).unwrap();
-    let out = bin()
-        .args([
-            "integrate",
-            csv.to_str().unwrap(),
-            "--gcode",
-            g.to_str().unwrap(),
-        ])
-        .args(["--start", "1000", "--json"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let rows = v["predicted"]["layers"].as_array().unwrap();
-    assert_eq!(rows.len(), 3);
-    for (r, l) in rows.iter().zip(&e.layers) {
-        let pred = r["predicted_j"].as_f64().unwrap();
-        assert!(rel(pred, l.energy.total_j()) < 1e-12);
-        let err = r["relative_error"].as_f64().unwrap();
-        assert!(err.abs() < 0.01, "layer {}: {err}", r["index"]);
-    }
-    assert!(
-        rel(
-            v["predicted"]["first_layer_s"].as_f64().unwrap(),
-            t0 + prelude
-        ) < 1e-12
-    );
-    // --layers and --gcode do not go together.
-    let out = bin()
-        .args([
-            "integrate",
-            csv.to_str().unwrap(),
-            "--gcode",
-            g.to_str().unwrap(),
-        ])
-        .args(["--layers", csv.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
 }

@@ -1,13 +1,12 @@
 //! Perimeters and infill (slice::infill): infill lengths on a square against
 //! the count of grid lines inside it, perimeter lengths and corners, the
 //! density rule rho A / w on large regions for every pattern, holes, angle
-//! invariance, real sliced layers, bad settings and the CLI.
+//! invariance, real sliced layers and bad settings (the CLI is in cli::infill).
 
 use morphwatt::mesh::generate;
 use morphwatt::slice::infill::{layer_paths, toolpaths, InfillSettings, LayerPaths, Pattern};
 use morphwatt::slice::{contains, signed_area, slice, Loop, SliceSettings};
 use std::f64::consts::PI;
-use std::process::Command;
 
 fn lp(points: Vec<[f64; 2]>) -> Loop {
     let area = signed_area(&points);
@@ -49,7 +48,7 @@ fn lines_inside(lo: f64, hi: f64, s: f64) -> usize {
     (last - first + 1).max(0) as usize
 }
 
-fn assert_close(got: f64, want: f64, tol: f64, what: &str) {
+pub(crate) fn assert_close(got: f64, want: f64, tol: f64, what: &str) {
     assert!(
         (got - want).abs() <= tol,
         "{what}: got {got}, want {want} (tolerance {tol})"
@@ -410,88 +409,4 @@ fn bad_settings_name_the_field() {
     assert_eq!("Grid".parse::<Pattern>().unwrap(), Pattern::Grid);
     let e = "honeycomb".parse::<Pattern>().unwrap_err().to_string();
     assert!(e.contains("honeycomb") && e.contains("trihexagon"), "{e}");
-}
-
-#[test]
-fn cli_reports_toolpaths_per_layer_and_totals() {
-    let bin = || Command::new(env!("CARGO_BIN_EXE_morphwatt"));
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("box.stl");
-    let out = bin()
-        .args(["generate", "box"])
-        .arg(&path)
-        .args(["--size", "20,30,10"])
-        .output()
-        .unwrap();
-    assert!(out.status.success());
-    let out = bin()
-        .arg("slice")
-        .arg(&path)
-        .args([
-            "--layer-height",
-            "2",
-            "--infill",
-            "grid",
-            "--density",
-            "25",
-            "--infill-angle",
-            "45",
-            "--perimeters",
-            "1",
-            "--json",
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let layers = v["layers"].as_array().unwrap();
-    assert_eq!(layers.len(), 5);
-    let keys = [
-        "extrusion_length",
-        "infill_length",
-        "travel_length",
-        "turning_points",
-    ];
-    let mut sums = [0.0; 4];
-    for l in layers {
-        for (k, key) in keys.iter().enumerate() {
-            sums[k] += l[key].as_f64().unwrap_or_else(|| panic!("missing {key}"));
-        }
-        let (e, i) = (
-            l["extrusion_length"].as_f64().unwrap(),
-            l["infill_length"].as_f64().unwrap(),
-        );
-        // One perimeter of the 20 x 30 rectangle, 0.4 mm in: 2 (19.6 + 29.6).
-        assert_close(e - i, 98.4, 1e-5, "perimeter");
-        assert!(i > 0.0);
-    }
-    for (k, key) in keys.iter().enumerate() {
-        let total = v["totals"][key].as_f64().unwrap();
-        assert_close(total, sums[k], 1e-9 * (1.0 + sums[k]), key);
-    }
-    assert!(v["infill_time_s"].as_f64().unwrap() >= 0.0);
-    assert_eq!(v["infill"]["pattern"], "grid");
-    assert_eq!(v["infill"]["density"], 0.25);
-    // Density is in percent: 0 and over 100 are refused.
-    for bad in ["0", "150"] {
-        let out = bin()
-            .arg("slice")
-            .arg(&path)
-            .args(["--layer-height", "2", "--infill", "lines", "--density", bad])
-            .output()
-            .unwrap();
-        assert!(!out.status.success());
-        assert!(String::from_utf8_lossy(&out.stderr).contains("density"));
-    }
-    let out = bin()
-        .arg("slice")
-        .arg(&path)
-        .args(["--layer-height", "2", "--infill", "honeycomb"])
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
 }

@@ -3,7 +3,8 @@
 //! virtual work, the Puma 560 against published and closed-form values (and
 //! against roboticstoolbox-python when it is installed), planar arms in closed
 //! form, modified vs standard DH, the soft-finger grasp matrix and hand
-//! Jacobian, limits, bad input, the `fk` CLI and the C ABI.
+//! Jacobian, limits and bad input (the `fk` CLI is in cli::kinematics, the C
+//! ABI in ffi::kinematics).
 //!
 //! Where the expected values come from:
 //! - Puma 560 at qz: the MATLAB Robotics Toolbox wiki, "Arm robot examples"
@@ -23,7 +24,6 @@
 //!   that test says so on stderr and returns.
 
 use morphwatt::error::Error;
-use morphwatt::ffi::{self, MwDhJoint, MwStatus};
 use morphwatt::grasp::kinematics::{
     contact_frame, grasp_matrix, hand_jacobian, Chain, Contact, Convention, DhJoint, JointType,
     LimitPolicy,
@@ -35,7 +35,7 @@ use std::process::Command;
 // ---------------------------------------------------------------- helpers --
 
 /// splitmix64: reproducible random numbers without a dependency.
-struct Rng(u64);
+pub(crate) struct Rng(pub(crate) u64);
 impl Rng {
     fn next(&mut self) -> f64 {
         self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
@@ -48,7 +48,7 @@ impl Rng {
     fn range(&mut self, lo: f64, hi: f64) -> f64 {
         lo + (hi - lo) * self.next()
     }
-    fn vec(&mut self, n: usize, lo: f64, hi: f64) -> Vec<f64> {
+    pub(crate) fn vec(&mut self, n: usize, lo: f64, hi: f64) -> Vec<f64> {
         (0..n).map(|_| self.range(lo, hi)).collect()
     }
     fn rigid(&mut self) -> Matrix4<f64> {
@@ -85,7 +85,7 @@ fn rev(a: f64, alpha: f64, d: f64) -> DhJoint {
 }
 
 /// Corke's standard-DH Puma 560 (no pedestal: d1 = 0).
-fn puma() -> Chain {
+pub(crate) fn puma() -> Chain {
     let a = [0.0, 0.4318, 0.0203, 0.0, 0.0, 0.0];
     let d = [0.0, 0.0, 0.15005, 0.4318, 0.0, 0.0];
     let alpha = [FRAC_PI_2, 0.0, -FRAC_PI_2, FRAC_PI_2, -FRAC_PI_2, 0.0];
@@ -115,7 +115,7 @@ fn puma_position(q: &[f64]) -> [f64; 3] {
 
 /// A random chain of `n` joints (every third prismatic), link sizes ~0.1-0.4,
 /// random base and tool.
-fn random_chain(rng: &mut Rng, n: usize, convention: Convention) -> Chain {
+pub(crate) fn random_chain(rng: &mut Rng, n: usize, convention: Convention) -> Chain {
     let joints = (0..n)
         .map(|i| {
             joint(
@@ -171,7 +171,7 @@ fn fd_jacobian(c: &Chain, q: &[f64], h: f64) -> DMatrix<f64> {
     j
 }
 
-fn assert_close(got: f64, want: f64, tol: f64, what: &str) {
+pub(crate) fn assert_close(got: f64, want: f64, tol: f64, what: &str) {
     assert!(
         (got - want).abs() <= tol,
         "{what}: got {got}, want {want} (|diff| {:.3e} > {tol:.1e})",
@@ -1009,9 +1009,11 @@ fn dh_json_round_trip_and_malformed_files() {
     assert!(e.to_string().contains("base"), "{e}");
 }
 
-// -------------------------------------------------------------------- CLI --
+// ------------------------------------------- fixtures of cli:: and ffi:: --
 
-fn write_dh(dir: &std::path::Path) -> std::path::PathBuf {
+/// A planar two-joint finger (links 30 and 20 mm, `mcp` limited to [-1, 1]) as
+/// a DH file in `dir`.
+pub(crate) fn write_dh(dir: &std::path::Path) -> std::path::PathBuf {
     let p = dir.join("DH.json");
     std::fs::write(
         &p,
@@ -1022,368 +1024,4 @@ fn write_dh(dir: &std::path::Path) -> std::path::PathBuf {
     )
     .unwrap();
     p
-}
-
-#[test]
-fn cli_fk_prints_tip_frames_and_jacobian() {
-    let dir = tempfile::tempdir().unwrap();
-    let dh = write_dh(dir.path());
-    let out = Command::new(env!("CARGO_BIN_EXE_morphwatt"))
-        .args(["fk", "--json", "--dh"])
-        .arg(&dh)
-        .args(["--q", "-0.3,1.2"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_eq!(v["dof"], 2);
-    assert_eq!(v["frames"].as_array().unwrap().len(), 3);
-    let tip: Vec<Vec<f64>> = serde_json::from_value(v["tip"].clone()).unwrap();
-    let (q1, q12) = (-0.3f64, 0.9f64);
-    assert_close(tip[0][3], 30.0 * q1.cos() + 20.0 * q12.cos(), 1e-12, "x");
-    assert_close(tip[1][3], 30.0 * q1.sin() + 20.0 * q12.sin(), 1e-12, "y");
-    assert_eq!(tip[3], vec![0.0, 0.0, 0.0, 1.0]);
-    let j: Vec<Vec<f64>> = serde_json::from_value(v["jacobian"].clone()).unwrap();
-    assert_eq!((j.len(), j[0].len()), (6, 2));
-    assert_close(j[0][1], -20.0 * q12.sin(), 1e-12, "J[0][1]");
-    assert_close(
-        j[1][0],
-        30.0 * q1.cos() + 20.0 * q12.cos(),
-        1e-12,
-        "J[1][0]",
-    );
-    assert_eq!((j[5][0], j[5][1]), (1.0, 1.0));
-    assert_eq!(v["outside_limits"], serde_json::json!([]));
-
-    let out = Command::new(env!("CARGO_BIN_EXE_morphwatt"))
-        .args(["fk", "--dh"])
-        .arg(&dh)
-        .args(["--q", "1.5,0"])
-        .output()
-        .unwrap();
-    assert!(out.status.success());
-    let text = String::from_utf8_lossy(&out.stdout);
-    assert!(text.contains("tip") && text.contains("jacobian"), "{text}");
-    assert!(text.contains("outside their limits: joints [0]"), "{text}");
-
-    let out = Command::new(env!("CARGO_BIN_EXE_morphwatt"))
-        .args(["fk", "--dh"])
-        .arg(&dh)
-        .args(["--q", "0.1,0.2,0.3"])
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        err.contains("--q has 3 values") && err.contains("2 joints"),
-        "{err}"
-    );
-
-    std::fs::write(dir.path().join("bad.json"), "{\"joints\": [}").unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_morphwatt"))
-        .args(["fk", "--dh"])
-        .arg(dir.path().join("bad.json"))
-        .args(["--q", "0"])
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("bad.json"));
-}
-
-// -------------------------------------------------------------------- FFI --
-
-fn mw_joints(c: &Chain) -> Vec<MwDhJoint> {
-    c.joints
-        .iter()
-        .map(|j| MwDhJoint {
-            a: j.a,
-            alpha: j.alpha,
-            d: j.d,
-            theta: j.theta,
-            kind: match j.kind {
-                JointType::Revolute => ffi::MW_JOINT_REVOLUTE,
-                JointType::Prismatic => ffi::MW_JOINT_PRISMATIC,
-            },
-            lower: f64::NEG_INFINITY,
-            upper: f64::INFINITY,
-        })
-        .collect()
-}
-
-fn last_error() -> String {
-    unsafe { std::ffi::CStr::from_ptr(ffi::mw_last_error()) }
-        .to_string_lossy()
-        .into_owned()
-}
-
-#[test]
-fn ffi_chain_fk_and_jacobian() {
-    let mut rng = Rng(13);
-    for conv in [Convention::Standard, Convention::Modified] {
-        let mut c = random_chain(&mut rng, 5, conv);
-        c.base = Matrix4::identity();
-        c.tool = Matrix4::identity();
-        let joints = mw_joints(&c);
-        let code = match conv {
-            Convention::Standard => ffi::MW_DH_STANDARD,
-            Convention::Modified => ffi::MW_DH_MODIFIED,
-        };
-        let mut h = std::ptr::null_mut();
-        assert_eq!(
-            unsafe { ffi::mw_chain_new(joints.as_ptr(), 5, code, &mut h) },
-            MwStatus::MW_OK
-        );
-        assert_eq!(unsafe { ffi::mw_chain_dof(h) }, 5);
-        let q = rng.vec(5, -1.0, 1.0);
-        let mut tip = [0.0; 16];
-        let mut frames = vec![0.0; 16 * 6];
-        assert_eq!(
-            unsafe {
-                ffi::mw_chain_fk(h, q.as_ptr(), 5, tip.as_mut_ptr(), frames.as_mut_ptr(), 96)
-            },
-            MwStatus::MW_OK
-        );
-        let f = c.fk(&q).unwrap();
-        for r in 0..4 {
-            for col in 0..4 {
-                assert_eq!(tip[4 * r + col], f[6][(r, col)]);
-                for i in 0..6 {
-                    assert_eq!(frames[16 * i + 4 * r + col], f[i][(r, col)]);
-                }
-            }
-        }
-        let mut jac = vec![0.0; 30];
-        assert_eq!(
-            unsafe { ffi::mw_chain_jacobian(h, q.as_ptr(), 5, jac.as_mut_ptr(), 30) },
-            MwStatus::MW_OK
-        );
-        let j = c.jacobian(&q).unwrap();
-        for r in 0..6 {
-            for col in 0..5 {
-                assert_eq!(jac[5 * r + col], j[(r, col)]);
-            }
-        }
-        // Frames are optional.
-        assert_eq!(
-            unsafe {
-                ffi::mw_chain_fk(h, q.as_ptr(), 5, tip.as_mut_ptr(), std::ptr::null_mut(), 0)
-            },
-            MwStatus::MW_OK
-        );
-        unsafe { ffi::mw_chain_free(h) };
-    }
-}
-
-#[test]
-fn ffi_chain_refuses_bad_arguments_and_writes_nothing() {
-    let c = puma();
-    let joints = mw_joints(&c);
-    let mut h = std::ptr::null_mut();
-    assert_eq!(
-        unsafe { ffi::mw_chain_new(joints.as_ptr(), 6, ffi::MW_DH_STANDARD, &mut h) },
-        MwStatus::MW_OK
-    );
-    let q = [0.1; 6];
-    let mut tip = [7.0; 16];
-    let mut frames = [7.0; 16 * 7];
-    let mut jac = [7.0; 36];
-    unsafe {
-        assert_eq!(
-            ffi::mw_chain_fk(
-                std::ptr::null(),
-                q.as_ptr(),
-                6,
-                tip.as_mut_ptr(),
-                std::ptr::null_mut(),
-                0
-            ),
-            MwStatus::MW_ERR_NULL_POINTER
-        );
-        assert_eq!(
-            ffi::mw_chain_fk(
-                h,
-                std::ptr::null(),
-                6,
-                tip.as_mut_ptr(),
-                std::ptr::null_mut(),
-                0
-            ),
-            MwStatus::MW_ERR_NULL_POINTER
-        );
-        assert_eq!(
-            ffi::mw_chain_fk(
-                h,
-                q.as_ptr(),
-                6,
-                std::ptr::null_mut(),
-                std::ptr::null_mut(),
-                0
-            ),
-            MwStatus::MW_ERR_NULL_POINTER
-        );
-        assert_eq!(
-            ffi::mw_chain_fk(h, q.as_ptr(), 5, tip.as_mut_ptr(), std::ptr::null_mut(), 0),
-            MwStatus::MW_ERR_INVALID_ARGUMENT
-        );
-        assert!(last_error().contains("5 values"), "{}", last_error());
-        assert_eq!(
-            ffi::mw_chain_fk(
-                h,
-                q.as_ptr(),
-                6,
-                tip.as_mut_ptr(),
-                frames.as_mut_ptr(),
-                16 * 7 - 1
-            ),
-            MwStatus::MW_ERR_BUFFER_TOO_SMALL
-        );
-        assert_eq!(
-            ffi::mw_chain_fk(h, q.as_ptr(), 6, tip.as_mut_ptr(), std::ptr::null_mut(), 16),
-            MwStatus::MW_ERR_NULL_POINTER
-        );
-        let nan_q = [0.0, 0.0, f64::NAN, 0.0, 0.0, 0.0];
-        assert_eq!(
-            ffi::mw_chain_fk(
-                h,
-                nan_q.as_ptr(),
-                6,
-                tip.as_mut_ptr(),
-                frames.as_mut_ptr(),
-                112
-            ),
-            MwStatus::MW_ERR_INVALID_ARGUMENT
-        );
-        assert!(last_error().contains("q[2]"), "{}", last_error());
-        assert_eq!(
-            ffi::mw_chain_jacobian(h, q.as_ptr(), 6, jac.as_mut_ptr(), 35),
-            MwStatus::MW_ERR_BUFFER_TOO_SMALL
-        );
-        assert_eq!(
-            ffi::mw_chain_jacobian(h, q.as_ptr(), 7, jac.as_mut_ptr(), 36),
-            MwStatus::MW_ERR_INVALID_ARGUMENT
-        );
-        assert_eq!(
-            ffi::mw_chain_jacobian(h, q.as_ptr(), 6, std::ptr::null_mut(), 36),
-            MwStatus::MW_ERR_NULL_POINTER
-        );
-        assert_eq!(
-            ffi::mw_chain_jacobian(std::ptr::null(), q.as_ptr(), 6, jac.as_mut_ptr(), 36),
-            MwStatus::MW_ERR_NULL_POINTER
-        );
-    }
-    assert!(
-        tip.iter().chain(&frames).chain(&jac).all(|&v| v == 7.0),
-        "a failed call wrote"
-    );
-    // A successful call with a larger buffer succeeds and clears the message.
-    assert_eq!(
-        unsafe { ffi::mw_chain_jacobian(h, q.as_ptr(), 6, jac.as_mut_ptr(), 36) },
-        MwStatus::MW_OK
-    );
-    assert_eq!(last_error(), "");
-    unsafe { ffi::mw_chain_free(h) };
-    unsafe { ffi::mw_chain_free(std::ptr::null_mut()) };
-    assert_eq!(unsafe { ffi::mw_chain_dof(std::ptr::null()) }, 0);
-
-    // mw_chain_new: NULL out, NULL joints, empty, bad enums, NaN limits.
-    let mut h = std::ptr::null_mut();
-    unsafe {
-        assert_eq!(
-            ffi::mw_chain_new(joints.as_ptr(), 6, 0, std::ptr::null_mut()),
-            MwStatus::MW_ERR_NULL_POINTER
-        );
-        assert_eq!(
-            ffi::mw_chain_new(std::ptr::null(), 6, 0, &mut h),
-            MwStatus::MW_ERR_NULL_POINTER
-        );
-        assert_eq!(
-            ffi::mw_chain_new(std::ptr::null(), 0, 0, &mut h),
-            MwStatus::MW_ERR_INVALID_ARGUMENT
-        );
-        assert_eq!(
-            ffi::mw_chain_new(joints.as_ptr(), 6, 2, &mut h),
-            MwStatus::MW_ERR_INVALID_ARGUMENT
-        );
-        let mut bad = joints.clone();
-        bad[3].kind = 9;
-        assert_eq!(
-            ffi::mw_chain_new(bad.as_ptr(), 6, 0, &mut h),
-            MwStatus::MW_ERR_INVALID_ARGUMENT
-        );
-        assert!(
-            last_error().contains("joints[3].kind = 9"),
-            "{}",
-            last_error()
-        );
-        let mut bad = joints.clone();
-        bad[1].lower = f64::NAN;
-        assert_eq!(
-            ffi::mw_chain_new(bad.as_ptr(), 6, 0, &mut h),
-            MwStatus::MW_ERR_INVALID_ARGUMENT
-        );
-        let mut bad = joints.clone();
-        bad[1].lower = 1.0;
-        bad[1].upper = -1.0;
-        assert_eq!(
-            ffi::mw_chain_new(bad.as_ptr(), 6, 0, &mut h),
-            MwStatus::MW_ERR_INVALID_ARGUMENT
-        );
-        assert!(last_error().contains("joint 1"), "{}", last_error());
-    }
-    assert!(h.is_null(), "a failed mw_chain_new wrote out");
-}
-
-#[test]
-fn ffi_chain_from_json() {
-    let dir = tempfile::tempdir().unwrap();
-    let dh = write_dh(dir.path());
-    let path = std::ffi::CString::new(dh.to_str().unwrap()).unwrap();
-    let mut h = std::ptr::null_mut();
-    assert_eq!(
-        unsafe { ffi::mw_chain_from_json(path.as_ptr(), &mut h) },
-        MwStatus::MW_OK
-    );
-    assert_eq!(unsafe { ffi::mw_chain_dof(h) }, 2);
-    let q = [0.25, 0.5];
-    let mut tip = [0.0; 16];
-    assert_eq!(
-        unsafe { ffi::mw_chain_fk(h, q.as_ptr(), 2, tip.as_mut_ptr(), std::ptr::null_mut(), 0) },
-        MwStatus::MW_OK
-    );
-    assert_close(
-        tip[3],
-        30.0 * 0.25f64.cos() + 20.0 * 0.75f64.cos(),
-        1e-12,
-        "x",
-    );
-    unsafe { ffi::mw_chain_free(h) };
-
-    let missing = std::ffi::CString::new(dir.path().join("nope.json").to_str().unwrap()).unwrap();
-    let mut h = std::ptr::null_mut();
-    unsafe {
-        assert_eq!(
-            ffi::mw_chain_from_json(missing.as_ptr(), &mut h),
-            MwStatus::MW_ERR_IO
-        );
-        assert_eq!(
-            ffi::mw_chain_from_json(std::ptr::null(), &mut h),
-            MwStatus::MW_ERR_NULL_POINTER
-        );
-    }
-    std::fs::write(
-        dir.path().join("bad.json"),
-        r#"{"joints": [{"type": "hinge"}]}"#,
-    )
-    .unwrap();
-    let bad = std::ffi::CString::new(dir.path().join("bad.json").to_str().unwrap()).unwrap();
-    assert_eq!(
-        unsafe { ffi::mw_chain_from_json(bad.as_ptr(), &mut h) },
-        MwStatus::MW_ERR_PARSE
-    );
-    assert!(last_error().contains("bad.json"), "{}", last_error());
-    assert!(h.is_null());
 }

@@ -1,17 +1,18 @@
-//! The library's Rust API, called in-process.
+//! The library's Rust API, called in-process, against closed forms, invariants
+//! and peers (trimesh figures, roboticstoolbox, PrusaSlicer, CuraEngine).
 
 mod bad_input;
-mod ellipsoid;
-mod energy;
+pub(crate) mod ellipsoid;
+pub(crate) mod energy;
 mod fuzz_regressions;
-mod gcode;
+pub(crate) mod gcode;
 mod grasp_space;
-mod infill;
+pub(crate) mod infill;
 mod integrate;
-mod kinematics;
+pub(crate) mod kinematics;
 mod morph;
 mod real_meshes;
 mod rig;
 mod slice;
 mod slice_features;
-mod support;
+pub(crate) mod support;

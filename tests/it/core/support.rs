@@ -2,13 +2,12 @@
 //! lengths are known from their construction (a T extrusion, floating and
 //! touching boxes, slopes either side of the threshold, a sphere against the
 //! normals rule), length statistics by hand, orientation handling, columns per
-//! layer, bad settings, a 1.3M-face mesh and the CLI.
+//! layer, bad settings and a 1.3M-face mesh (the CLI is in cli::support).
 
 use morphwatt::mesh::{generate, Mesh};
 use morphwatt::slice::support::{per_layer, supports, LengthStats, SupportSettings, Supports};
 use morphwatt::slice::{slice, SliceSettings};
 use morphwatt::Error;
-use std::process::Command;
 
 fn angle(threshold_deg: f64) -> SupportSettings {
     SupportSettings {
@@ -17,7 +16,7 @@ fn angle(threshold_deg: f64) -> SupportSettings {
     }
 }
 
-fn close(a: f64, b: f64) -> bool {
+pub(crate) fn close(a: f64, b: f64) -> bool {
     (a - b).abs() <= 1e-9 * (1.0 + b.abs())
 }
 
@@ -97,7 +96,7 @@ fn check_counts(s: &Supports) {
 
 /// Lower box [0, 10]^2 x [0, 5], upper box [5, 15] x [0, 10] x [8, 10]:
 /// the upper floats 3 above the lower and overhangs it by half.
-fn two_boxes(times: usize) -> Mesh {
+pub(crate) fn two_boxes(times: usize) -> Mesh {
     let lower = subdivided(generate::cuboid([10.0, 10.0, 5.0], [5.0, 5.0, 2.5]), times);
     let upper = subdivided(generate::cuboid([10.0, 10.0, 2.0], [10.0, 5.0, 9.0]), times);
     union(&[&lower, &upper])
@@ -429,63 +428,4 @@ fn a_1_3m_face_sphere_follows_the_normals_rule() {
     assert_eq!(s.count, expect);
     assert_eq!(s.bottom, s.count);
     assert!(s.columns.iter().all(|c| close(c.length(), c.top[2] + 20.0)));
-}
-
-#[test]
-fn cli_reports_supports_in_json_and_summary() {
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("boxes.stl");
-    two_boxes(2).save(&path, None).unwrap();
-    let bin = env!("CARGO_BIN_EXE_morphwatt");
-    let out = Command::new(bin)
-        .args(["slice", path.to_str().unwrap(), "--layer-height", "1"])
-        .args(["--supports", "--support-angle", "45", "--json"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let sp = &j["support"];
-    // From the construction: 16 columns of 3 onto the lower box, 16 of 8 to the bed.
-    assert_eq!(sp["count"], 32);
-    assert_eq!(sp["bottom"], 16);
-    assert_eq!(sp["non_bottom"], 16);
-    let len = |k: &str| sp["length"][k].as_f64().unwrap();
-    assert!(close(len("min"), 3.0) && close(len("max"), 8.0));
-    assert!(close(len("mean"), 5.5) && close(len("median"), 5.5));
-    assert!(close(len("sum"), 16.0 * 3.0 + 16.0 * 8.0));
-    assert!(j["support_time_s"].as_f64().unwrap() >= 0.0);
-    for l in j["layers"].as_array().unwrap() {
-        let z = l["z"].as_f64().unwrap();
-        let want = if z < 5.0 {
-            16
-        } else if z < 8.0 {
-            32
-        } else {
-            0
-        };
-        assert_eq!(l["supports"], want, "z {z}");
-    }
-    let out = Command::new(bin)
-        .args(["slice", path.to_str().unwrap(), "--layer-height", "1"])
-        .arg("--supports")
-        .output()
-        .unwrap();
-    assert!(out.status.success());
-    let text = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        text.contains("supports: 32 columns (16 bottom, 16 non-bottom)"),
-        "{text}"
-    );
-    // A bad angle is an error naming the field.
-    let out = Command::new(bin)
-        .args(["slice", path.to_str().unwrap(), "--layer-height", "1"])
-        .args(["--supports", "--support-angle", "95"])
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("threshold_deg"));
 }

@@ -1,3 +1,5 @@
 //! The C ABI (`morphwatt::ffi`) called from Rust, and the committed header.
 
+mod ellipsoid;
 mod header;
+mod kinematics;

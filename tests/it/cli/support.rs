@@ -1,0 +1,65 @@
+//! `slice --supports`: the JSON and the summary of two stacked boxes whose
+//! columns are known from the construction (16 of 3 mm onto the lower box, 16
+//! of 8 mm to the bed), per layer; a bad angle names the field.
+
+use crate::core::support::{close, two_boxes};
+use std::process::Command;
+
+#[test]
+fn cli_reports_supports_in_json_and_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("boxes.stl");
+    two_boxes(2).save(&path, None).unwrap();
+    let bin = env!("CARGO_BIN_EXE_morphwatt");
+    let out = Command::new(bin)
+        .args(["slice", path.to_str().unwrap(), "--layer-height", "1"])
+        .args(["--supports", "--support-angle", "45", "--json"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let sp = &j["support"];
+    // From the construction: 16 columns of 3 onto the lower box, 16 of 8 to the bed.
+    assert_eq!(sp["count"], 32);
+    assert_eq!(sp["bottom"], 16);
+    assert_eq!(sp["non_bottom"], 16);
+    let len = |k: &str| sp["length"][k].as_f64().unwrap();
+    assert!(close(len("min"), 3.0) && close(len("max"), 8.0));
+    assert!(close(len("mean"), 5.5) && close(len("median"), 5.5));
+    assert!(close(len("sum"), 16.0 * 3.0 + 16.0 * 8.0));
+    assert!(j["support_time_s"].as_f64().unwrap() >= 0.0);
+    for l in j["layers"].as_array().unwrap() {
+        let z = l["z"].as_f64().unwrap();
+        let want = if z < 5.0 {
+            16
+        } else if z < 8.0 {
+            32
+        } else {
+            0
+        };
+        assert_eq!(l["supports"], want, "z {z}");
+    }
+    let out = Command::new(bin)
+        .args(["slice", path.to_str().unwrap(), "--layer-height", "1"])
+        .arg("--supports")
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("supports: 32 columns (16 bottom, 16 non-bottom)"),
+        "{text}"
+    );
+    // A bad angle is an error naming the field.
+    let out = Command::new(bin)
+        .args(["slice", path.to_str().unwrap(), "--layer-height", "1"])
+        .args(["--supports", "--support-angle", "95"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("threshold_deg"));
+}
