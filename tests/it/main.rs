@@ -9,5 +9,6 @@
 //! - `ffi`: the C ABI called from Rust, and the committed header.
 
 mod cli;
+mod common;
 mod core;
 mod ffi;

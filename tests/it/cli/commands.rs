@@ -1,32 +1,15 @@
 //! The `morphwatt` command line: `inspect` output (table and JSON keys),
 //! errors on stderr with a non-zero status, `generate` and `convert`.
 
-use std::path::Path;
-use std::process::Command;
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_morphwatt"))
-}
-
-fn data(name: &str) -> std::path::PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data")
-        .join(name)
-}
+use crate::common::data;
+use crate::common::{bin, Run};
 
 #[test]
 fn inspect_json_has_the_documented_keys_and_values() {
-    let out = bin()
+    let v = bin()
         .args(["inspect", "--json"])
-        .arg(data("softfinger_cable.stl"))
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        .arg(data::mesh("softfinger_cable.stl"))
+        .json();
     for k in [
         "vertices",
         "faces",
@@ -75,10 +58,8 @@ fn inspect_json_has_the_documented_keys_and_values() {
 fn inspect_table_names_what_it_measured() {
     let out = bin()
         .arg("inspect")
-        .arg(data("hand_smpl_lowres_open.obj"))
-        .output()
-        .unwrap();
-    assert!(out.status.success());
+        .arg(data::mesh("hand_smpl_lowres_open.obj"))
+        .ok();
     let text = String::from_utf8(out.stdout).unwrap();
     for needle in [
         "vertices",
@@ -125,27 +106,18 @@ fn errors_name_the_file_and_location_and_exit_non_zero() {
 fn generate_and_convert_preserve_the_analytic_box() {
     let d = tempfile::tempdir().unwrap();
     let stl = d.path().join("box.stl");
-    let st = bin()
+    bin()
         .args(["generate", "box", "--size", "10,20,30"])
         .arg(&stl)
-        .status()
-        .unwrap();
-    assert!(st.success());
+        .ok();
     let off = d.path().join("box4.off");
-    let st = bin()
+    bin()
         .arg("convert")
         .arg(&stl)
         .arg(&off)
         .args(["--subdivide", "2"])
-        .status()
-        .unwrap();
-    assert!(st.success());
-    let out = bin()
-        .args(["inspect", "--json"])
-        .arg(&off)
-        .output()
-        .unwrap();
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        .ok();
+    let v = bin().args(["inspect", "--json"]).arg(&off).json();
     assert_eq!(v["faces"], 12 * 16);
     assert_eq!(v["watertight"], true);
     assert!((v["volume"].as_f64().unwrap() - 6000.0).abs() < 1e-9);
@@ -173,8 +145,11 @@ fn generate_and_convert_preserve_the_analytic_box() {
 #[test]
 fn morph_writes_the_deformed_mesh_and_the_documented_json() {
     let dir = tempfile::tempdir().unwrap();
-    let mesh =
-        morphwatt::Mesh::load(data("torus.obj"), morphwatt::LoadOptions { weld: false }).unwrap();
+    let mesh = morphwatt::Mesh::load(
+        data::mesh("torus.obj"),
+        morphwatt::LoadOptions { weld: false },
+    )
+    .unwrap();
     let p = mesh.positions();
     let fixed: Vec<usize> = (0..p.len()).filter(|&i| p[i][0] < -1.0).collect();
     let moved: Vec<serde_json::Value> = (0..p.len())
@@ -193,9 +168,9 @@ fn morph_writes_the_deformed_mesh_and_the_documented_json() {
         ("laplacian", "gauss"),
     ] {
         let out_path = dir.path().join(format!("{method}_{weights}.off"));
-        let out = bin()
+        let v = bin()
             .args(["morph"])
-            .arg(data("torus.obj"))
+            .arg(data::mesh("torus.obj"))
             .arg("--handles")
             .arg(&h)
             .arg("--out")
@@ -209,14 +184,7 @@ fn morph_writes_the_deformed_mesh_and_the_documented_json() {
                 "4",
                 "--json",
             ])
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+            .json();
         for k in [
             "energy",
             "iterations",
@@ -256,21 +224,19 @@ fn morph_errors_name_the_problem() {
     let run = |handles: &str| {
         let h = dir.path().join("h.json");
         std::fs::write(&h, handles).unwrap();
-        let out = bin()
+        let err = bin()
             .args(["morph"])
-            .arg(data("torus.obj"))
+            .arg(data::mesh("torus.obj"))
             .arg("--handles")
             .arg(&h)
             .arg("--out")
             .arg(dir.path().join("o.off"))
-            .output()
-            .unwrap();
-        assert!(!out.status.success(), "{handles} was accepted");
+            .fails();
         assert!(
             !dir.path().join("o.off").exists(),
             "{handles}: an output was written"
         );
-        String::from_utf8_lossy(&out.stderr).into_owned()
+        err
     };
     let e = run("{\"fixed\": [0],\n \"moved\": [{\"index\": 1, \"position\": [0, 0]}]}");
     assert!(e.contains("h.json: line 2"), "{e}");
@@ -281,47 +247,29 @@ fn morph_errors_name_the_problem() {
     );
     assert!(run("{}").contains("no fixed or moved vertex"));
     assert!(run("{\"fixd\": [1]}").contains("unknown field"));
-    let out = bin()
+    let err = bin()
         .args(["morph"])
-        .arg(data("torus.obj"))
+        .arg(data::mesh("torus.obj"))
         .arg("--handles")
         .arg(dir.path().join("missing.json"))
         .arg("--out")
         .arg(dir.path().join("o.off"))
-        .output()
-        .unwrap();
-    assert!(String::from_utf8_lossy(&out.stderr).contains("missing.json"));
-}
-
-fn rig_file(name: &str) -> std::path::PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("data/rigs")
-        .join(name)
-}
-
-fn json_of(out: &std::process::Output) -> serde_json::Value {
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).unwrap()
+        .fails();
+    assert!(err.contains("missing.json"));
 }
 
 #[test]
 fn pose_writes_presets_sequences_and_the_documented_json() {
     let dir = tempfile::tempdir().unwrap();
     let out_path = dir.path().join("power.obj");
-    let out = bin()
+    let v = bin()
         .arg("pose")
-        .arg(data("hand_webxr_right.obj"))
+        .arg(data::mesh("hand_webxr_right.obj"))
         .arg("--rig")
-        .arg(rig_file("hand_webxr_right.rig.json"))
+        .arg(data::rig("hand_webxr_right.rig.json"))
         .args(["--preset", "power", "--steps", "2", "--json", "--out"])
         .arg(&out_path)
-        .output()
-        .unwrap();
-    let v = json_of(&out);
+        .json();
     for k in [
         "rig", "preset", "joints", "bound", "fixed", "free", "setup_s", "poses",
     ] {
@@ -349,29 +297,25 @@ fn pose_writes_presets_sequences_and_the_documented_json() {
     let a = angles.join(",");
     let out = bin()
         .arg("pose")
-        .arg(data("hand_webxr_right.obj"))
+        .arg(data::mesh("hand_webxr_right.obj"))
         .arg("--rig")
-        .arg(rig_file("hand_webxr_right.rig.json"))
+        .arg(data::rig("hand_webxr_right.rig.json"))
         .args(["--angles", &a, "--degrees", "--out"])
         .arg(dir.path().join("one.stl"))
-        .output()
-        .unwrap();
-    assert!(out.status.success());
+        .ok();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
         err.contains("warning") && err.contains("index.dip_flexion"),
         "{err}"
     );
-    let out = bin()
+    bin()
         .arg("pose")
-        .arg(data("hand_webxr_right.obj"))
+        .arg(data::mesh("hand_webxr_right.obj"))
         .arg("--rig")
-        .arg(rig_file("hand_webxr_right.rig.json"))
+        .arg(data::rig("hand_webxr_right.rig.json"))
         .args(["--angles", &a, "--degrees", "--strict", "--out"])
         .arg(dir.path().join("two.stl"))
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
+        .fails();
     assert!(!dir.path().join("two.stl").exists());
 }
 
@@ -387,32 +331,27 @@ fn pose_errors_name_the_problem() {
         ),
     ];
     for (args, want) in cases {
-        let out = bin()
+        let err = bin()
             .arg("pose")
-            .arg(data("hand_webxr_right.obj"))
+            .arg(data::mesh("hand_webxr_right.obj"))
             .arg("--rig")
-            .arg(rig_file("hand_webxr_right.rig.json"))
+            .arg(data::rig("hand_webxr_right.rig.json"))
             .args(&args)
             .arg("--out")
             .arg(dir.path().join("x.obj"))
-            .output()
-            .unwrap();
-        assert!(!out.status.success());
-        let err = String::from_utf8_lossy(&out.stderr);
+            .fails();
         assert!(err.contains(want), "{args:?}: {err}");
     }
     // A rig file that is not a rig.
-    let out = bin()
+    let err = bin()
         .arg("pose")
-        .arg(data("hand_webxr_right.obj"))
+        .arg(data::mesh("hand_webxr_right.obj"))
         .arg("--rig")
-        .arg(data("torus.obj"))
+        .arg(data::mesh("torus.obj"))
         .args(["--preset", "power", "--out"])
         .arg(dir.path().join("x.obj"))
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("torus.obj"));
+        .fails();
+    assert!(err.contains("torus.obj"));
 }
 
 #[test]
@@ -422,18 +361,16 @@ fn grasp_space_prints_the_documented_json_and_writes_the_hull() {
     let obj = dir.path().join("probe.xyz");
     // Probe points: the hull's centroid region and one far point.
     std::fs::write(&obj, "0.015 -0.03 0.002\n0.016 -0.031 0.002\n10 10 10\n").unwrap();
-    let out = bin()
+    let v = bin()
         .arg("grasp-space")
-        .arg(data("hand_webxr_right.obj"))
+        .arg(data::mesh("hand_webxr_right.obj"))
         .arg("--rig")
-        .arg(rig_file("hand_webxr_right.rig.json"))
+        .arg(data::rig("hand_webxr_right.rig.json"))
         .args(["--preset", "power", "--json", "--hull"])
         .arg(&hull)
         .arg("--object")
         .arg(&obj)
-        .output()
-        .unwrap();
-    let v = json_of(&out);
+        .json();
     for k in ["ellipsoids", "centroid", "area", "volume", "hull", "fit"] {
         assert!(v.get(k).is_some(), "missing {k}");
     }
@@ -464,20 +401,16 @@ fn grasp_space_prints_the_documented_json_and_writes_the_hull() {
 fn slice_json_has_the_layers_of_a_box() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("box.stl");
-    let out = bin()
+    bin()
         .args(["generate", "box"])
         .arg(&path)
         .args(["--size", "20,30,50"])
-        .output()
-        .unwrap();
-    assert!(out.status.success());
-    let out = bin()
+        .ok();
+    let v = bin()
         .arg("slice")
         .arg(&path)
         .args(["--layer-height", "5", "--json"])
-        .output()
-        .unwrap();
-    let v = json_of(&out);
+        .json();
     let layers = v["layers"].as_array().unwrap();
     assert_eq!(layers.len(), 10);
     for l in layers {
@@ -488,14 +421,12 @@ fn slice_json_has_the_layers_of_a_box() {
         assert!((l["area"].as_f64().unwrap() - 600.0).abs() < 1e-6);
     }
     assert_eq!(v["open_chains"], 0);
-    let out = bin()
+    let err = bin()
         .arg("slice")
         .arg(&path)
         .args(["--layer-height", "0"])
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("layer height"));
+        .fails();
+    assert!(err.contains("layer height"));
 }
 
 #[test]
@@ -504,23 +435,19 @@ fn slice_adaptive_and_layer_error_print_the_documented_json() {
     let a = dir.path().join("a.stl");
     let b = dir.path().join("b.stl");
     for (p, size) in [(&a, "20,30,50"), (&b, "20,30,40")] {
-        let out = bin()
+        bin()
             .args(["generate", "box"])
             .arg(p)
             .args(["--size", size])
-            .output()
-            .unwrap();
-        assert!(out.status.success());
+            .ok();
     }
     // Adaptive layers of a box: vertical walls allow d_max, the top and
     // bottom faces (n_z = 1) limit their layers to the cusp tolerance.
-    let out = bin()
+    let v = bin()
         .arg("slice")
         .arg(&a)
         .args(["--adaptive", "0.1,2", "--cusp", "0.5", "--json"])
-        .output()
-        .unwrap();
-    let v = json_of(&out);
+        .json();
     let layers = v["layers"].as_array().unwrap();
     let t: Vec<f64> = layers
         .iter()
@@ -528,24 +455,20 @@ fn slice_adaptive_and_layer_error_print_the_documented_json() {
         .collect();
     assert!((t.iter().sum::<f64>() - 50.0).abs() < 1e-9);
     assert!((t[0] - 0.5).abs() < 1e-12 && (t[1] - 2.0).abs() < 1e-12);
-    let out = bin()
+    bin()
         .arg("slice")
         .arg(&a)
         .args(["--adaptive", "0.1,2", "--layer-height", "1"])
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
+        .fails();
     // Both boxes are centred on the origin: at a plane both cross, the 20 x 30
     // and the 20 x 30 sections coincide (error 0); b is 40 tall, so the planes
     // above z = 20 and below -20 cut only a.
-    let out = bin()
+    let v = bin()
         .arg("layer-error")
         .arg(&a)
         .arg(&b)
         .args(["--layer-height", "5", "--json"])
-        .output()
-        .unwrap();
-    let v = json_of(&out);
+        .json();
     let layers = v["layers"].as_array().unwrap();
     assert_eq!(layers.len(), 10);
     for l in layers {
@@ -564,15 +487,12 @@ fn slice_adaptive_and_layer_error_print_the_documented_json() {
 fn slice_features_give_a_fixed_length_vector_per_layer() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("box.stl");
-    assert!(bin()
+    bin()
         .args(["generate", "box"])
         .arg(&path)
         .args(["--size", "20,20,10"])
-        .output()
-        .unwrap()
-        .status
-        .success());
-    let out = bin()
+        .ok();
+    let v = bin()
         .arg("slice")
         .arg(&path)
         .args([
@@ -584,9 +504,7 @@ fn slice_features_give_a_fixed_length_vector_per_layer() {
             "16",
             "--json",
         ])
-        .output()
-        .unwrap();
-    let v = json_of(&out);
+        .json();
     let layers = v["layers"].as_array().unwrap();
     assert_eq!(layers.len(), 5);
     for l in layers {
@@ -600,12 +518,10 @@ fn slice_features_give_a_fixed_length_vector_per_layer() {
         let want = (n * n - (4.0 * (n - 2.0) * 4.0 + 4.0 * 7.0) / 16.0) / (n * n);
         assert!((f[0].as_f64().unwrap() - want).abs() < 1e-6, "{}", f[0]);
     }
-    let out = bin()
+    let err = bin()
         .arg("slice")
         .arg(&path)
         .args(["--layer-height", "2", "--features", "0", "--json"])
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("scales 0"));
+        .fails();
+    assert!(err.contains("scales 0"));
 }

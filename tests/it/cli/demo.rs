@@ -10,40 +10,15 @@
 //! * a rest layer's coverage mask has the section's area (Eq 31);
 //! * bad arguments fail with a message naming what is wrong and write nothing.
 
+use crate::common::data;
+use crate::common::{assert_rel, bin, Run};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_morphwatt"))
-}
-
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn ok(out: &Output) -> serde_json::Value {
-    assert!(
-        out.status.success(),
-        "exit {:?}: {}",
-        out.status,
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).expect("JSON on stdout")
-}
-
-fn close(a: f64, b: f64, rel: f64, what: &str) {
-    assert!(
-        (a - b).abs() <= rel * b.abs().max(1e-300),
-        "{what}: {a} vs {b} (relative {:.3e}, allowed {rel:.1e})",
-        (a - b).abs() / b.abs()
-    );
-}
 
 const STEPS: &str = "2";
 const LAYER: &str = "0.4";
 
 fn run_demo(out: &Path) -> serde_json::Value {
-    ok(&bin()
+    bin()
         .args([
             "demo",
             "--steps",
@@ -54,8 +29,7 @@ fn run_demo(out: &Path) -> serde_json::Value {
             "--out",
         ])
         .arg(out)
-        .output()
-        .unwrap())
+        .json()
 }
 
 #[test]
@@ -63,8 +37,8 @@ fn the_demo_report_agrees_with_the_standalone_commands() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("report");
     let d = run_demo(&out);
-    let rig = root().join("data/rigs/hand_webxr_right.rig.json");
-    let hand = root().join("tests/data/hand_webxr_right.obj");
+    let rig = data::rig("hand_webxr_right.rig.json");
+    let hand = data::mesh("hand_webxr_right.obj");
 
     // The page and every figure it shows.
     let html = std::fs::read_to_string(out.join("index.html")).unwrap();
@@ -106,11 +80,11 @@ fn the_demo_report_agrees_with_the_standalone_commands() {
 
     // t = 0 is the rest mesh: trimesh's volume, in mm³.
     let stats: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(root().join("tests/data/stats.json")).unwrap(),
+        &std::fs::read_to_string(data::repo("tests/data/stats.json")).unwrap(),
     )
     .unwrap();
     let v_trimesh = stats["hand_webxr_right.obj"]["volume"].as_f64().unwrap() * 1e9;
-    close(
+    assert_rel(
         poses[0]["volume_mm3"].as_f64().unwrap(),
         v_trimesh,
         1e-9,
@@ -118,7 +92,7 @@ fn the_demo_report_agrees_with_the_standalone_commands() {
     );
     // ...and its layers are simple: each kept mask covers the section's area.
     for m in poses[0]["masks"].as_array().unwrap() {
-        close(
+        assert_rel(
             m["mask_area_mm2"].as_f64().unwrap(),
             m["area_mm2"].as_f64().unwrap(),
             1e-5,
@@ -130,16 +104,15 @@ fn the_demo_report_agrees_with_the_standalone_commands() {
 
     // The full pose: `morphwatt pose` on the same mesh and rig.
     let posed = dir.path().join("posed.obj");
-    let p = ok(&bin()
+    let p = bin()
         .arg("pose")
         .arg(&hand)
         .arg("--rig")
         .arg(&rig)
         .args(["--preset", "power", "--json", "--out"])
         .arg(&posed)
-        .output()
-        .unwrap());
-    close(
+        .json();
+    assert_rel(
         poses[2]["volume_mm3"].as_f64().unwrap(),
         p["poses"][0]["volume_after"].as_f64().unwrap() * 1e9,
         1e-9,
@@ -147,15 +120,14 @@ fn the_demo_report_agrees_with_the_standalone_commands() {
     );
 
     // The grasp space: `morphwatt grasp-space` over the same sequence.
-    let g = ok(&bin()
+    let g = bin()
         .arg("grasp-space")
         .arg(&hand)
         .arg("--rig")
         .arg(&rig)
         .args(["--preset", "power", "--steps", STEPS, "--json"])
-        .output()
-        .unwrap());
-    close(
+        .json();
+    assert_rel(
         d["grasp_space"]["volume_mm3"].as_f64().unwrap(),
         g["volume"].as_f64().unwrap() * 1e9,
         1e-9,
@@ -166,7 +138,7 @@ fn the_demo_report_agrees_with_the_standalone_commands() {
     // coordinates, so agreement to 1e-4 rather than exactly).
     for (k, pose) in poses.iter().enumerate() {
         let stl: PathBuf = out.join(pose["mesh"].as_str().unwrap());
-        let e = ok(&bin()
+        let e = bin()
             .arg("energy")
             .arg(&stl)
             .args([
@@ -179,10 +151,9 @@ fn the_demo_report_agrees_with_the_standalone_commands() {
                 "--supports",
                 "--json",
             ])
-            .output()
-            .unwrap());
+            .json();
         for key in ["total", "bed", "hot_end", "melting", "motion", "idle"] {
-            close(
+            assert_rel(
                 pose["energy_kj"][key].as_f64().unwrap(),
                 e["energy_kj"][key].as_f64().unwrap(),
                 1e-4,
@@ -206,8 +177,8 @@ fn the_demo_report_agrees_with_the_standalone_commands() {
 #[test]
 fn the_bundled_hand_is_the_test_hand() {
     assert_eq!(
-        std::fs::read(root().join("data/meshes/hand_webxr_right.obj")).unwrap(),
-        std::fs::read(root().join("tests/data/hand_webxr_right.obj")).unwrap()
+        std::fs::read(data::repo("data/meshes/hand_webxr_right.obj")).unwrap(),
+        std::fs::read(data::mesh("hand_webxr_right.obj")).unwrap()
     );
 }
 
@@ -232,15 +203,7 @@ fn bad_arguments_are_named_and_write_nothing() {
         ),
     ];
     for (args, needle) in cases {
-        let o = bin()
-            .arg("demo")
-            .args(args)
-            .arg("--out")
-            .arg(&out)
-            .output()
-            .unwrap();
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert!(!o.status.success(), "{args:?} succeeded");
+        let err = bin().arg("demo").args(args).arg("--out").arg(&out).fails();
         assert!(err.contains(needle), "{args:?}: {err}");
         assert!(!err.contains("panicked"), "{args:?}: {err}");
         assert!(!out.exists(), "{args:?} wrote {}", out.display());
@@ -248,11 +211,9 @@ fn bad_arguments_are_named_and_write_nothing() {
     // An output path that is a file: the error names it.
     let file = dir.path().join("file");
     std::fs::write(&file, "x").unwrap();
-    let o = bin()
+    let err = bin()
         .args(["demo", "--steps", "1", "--layer-height", "1", "--out"])
         .arg(&file)
-        .output()
-        .unwrap();
-    assert!(!o.status.success());
-    assert!(String::from_utf8_lossy(&o.stderr).contains(&*file.to_string_lossy()));
+        .fails();
+    assert!(err.contains(&*file.to_string_lossy()));
 }

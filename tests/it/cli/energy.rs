@@ -3,23 +3,19 @@
 //! power log drawing exactly the predicted power of each layer is measured
 //! back as the prediction.
 
-use crate::core::energy::{box_mesh, rel};
+use crate::common::{bin, rel, Run};
+use crate::core::energy::box_mesh;
 use morphwatt::energy::material::{self, celsius};
 use morphwatt::energy::model::{estimate, PrintSettings};
 use morphwatt::energy::printer;
 use morphwatt::mesh::Mesh;
-use std::process::Command;
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_morphwatt"))
-}
 
 #[test]
 fn cli_energy_prints_the_breakdown() {
     let dir = tempfile::tempdir().unwrap();
     let stl = dir.path().join("box.stl");
     box_mesh().save(&stl, None).unwrap();
-    let out = bin()
+    let v = bin()
         .args(["energy", stl.to_str().unwrap(), "--material", "tpu"])
         .args([
             "--layer-height",
@@ -30,14 +26,7 @@ fn cli_energy_prints_the_breakdown() {
             "230C",
         ])
         .arg("--json")
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        .json();
     for k in ["time_s", "filament_mm", "mass_g", "energy_kwh", "cost"] {
         assert!(v[k].as_f64().unwrap() > 0.0, "{k}");
     }
@@ -46,10 +35,14 @@ fn cli_energy_prints_the_breakdown() {
         .iter()
         .map(|k| e[k].as_f64().unwrap())
         .sum();
-    assert!(rel(sum, e["total"].as_f64().unwrap()) < 1e-9);
+    assert!(rel(sum, e["total"].as_f64().unwrap(), 1e-9));
     let layers = v["layers"].as_array().unwrap();
     assert_eq!(layers.len(), 40);
-    assert!(rel(layers[0]["nozzle_temp_k"].as_f64().unwrap(), celsius(230.0)) < 1e-12);
+    assert!(rel(
+        layers[0]["nozzle_temp_k"].as_f64().unwrap(),
+        celsius(230.0),
+        1e-12
+    ));
     // The same run from the library.
     let tpu = material::lookup("tpu").unwrap();
     let mut s = PrintSettings::for_material(&tpu);
@@ -63,27 +56,20 @@ fn cli_energy_prints_the_breakdown() {
         &s,
     )
     .unwrap();
-    assert!(rel(v["time_s"].as_f64().unwrap(), lib.time_s) < 1e-12);
+    assert!(rel(v["time_s"].as_f64().unwrap(), lib.time_s, 1e-12));
     // Plain numbers are kelvin: 230 K is below room temperature.
-    let out = bin()
+    let err = bin()
         .args(["energy", stl.to_str().unwrap(), "--nozzle-temp", "230"])
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
+        .fails();
     assert!(err.contains("kelvin"), "{err}");
-    let out = bin()
+    let err = bin()
         .args(["energy", stl.to_str().unwrap(), "--ambient", "22"])
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("22C"));
-    let out = bin()
+        .fails();
+    assert!(err.contains("22C"));
+    let err = bin()
         .args(["energy", stl.to_str().unwrap(), "--material", "wood"])
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("unknown material"));
+        .fails();
+    assert!(err.contains("unknown material"));
 }
 
 /// `integrate --gcode`: a power log that draws exactly the predicted mean
@@ -136,7 +122,7 @@ fn cli_integrate_sets_measured_beside_predicted_per_layer() {
     }
     let csv = dir.path().join("log.csv");
     std::fs::write(&csv, log).unwrap();
-    let out = bin()
+    let v = bin()
         .args([
             "integrate",
             csv.to_str().unwrap(),
@@ -144,30 +130,22 @@ fn cli_integrate_sets_measured_beside_predicted_per_layer() {
             g.to_str().unwrap(),
         ])
         .args(["--start", "1000", "--json"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        .json();
     let rows = v["predicted"]["layers"].as_array().unwrap();
     assert_eq!(rows.len(), 3);
     for (r, l) in rows.iter().zip(&e.layers) {
         let pred = r["predicted_j"].as_f64().unwrap();
-        assert!(rel(pred, l.energy.total_j()) < 1e-12);
+        assert!(rel(pred, l.energy.total_j(), 1e-12));
         let err = r["relative_error"].as_f64().unwrap();
         assert!(err.abs() < 0.01, "layer {}: {err}", r["index"]);
     }
-    assert!(
-        rel(
-            v["predicted"]["first_layer_s"].as_f64().unwrap(),
-            t0 + prelude
-        ) < 1e-12
-    );
+    assert!(rel(
+        v["predicted"]["first_layer_s"].as_f64().unwrap(),
+        t0 + prelude,
+        1e-12
+    ));
     // --layers and --gcode do not go together.
-    let out = bin()
+    bin()
         .args([
             "integrate",
             csv.to_str().unwrap(),
@@ -175,7 +153,5 @@ fn cli_integrate_sets_measured_beside_predicted_per_layer() {
             g.to_str().unwrap(),
         ])
         .args(["--layers", csv.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
+        .fails();
 }

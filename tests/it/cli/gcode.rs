@@ -2,9 +2,9 @@
 //! the same file, a file without a slicer estimate gives null, the table
 //! form, and a missing file fails.
 
+use crate::common::{bin, Run};
 use crate::core::gcode::opts;
 use morphwatt::energy::gcode::estimate_file;
-use std::process::Command;
 
 #[test]
 fn cli_prints_the_json_fields() {
@@ -17,17 +17,7 @@ fn cli_prints_the_json_fields() {
          G1 Z0.4\nG1 X0 Y0 E2\nM999\n; estimated printing time (normal mode) = 5s\n",
     )
     .unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_morphwatt"))
-        .args(["gcode", "--json"])
-        .arg(&p)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = bin().args(["gcode", "--json"]).arg(&p).json();
     let lib = estimate_file(&p, &opts()).unwrap();
     assert!((v["time_s"].as_f64().unwrap() - lib.time_s).abs() < 1e-9);
     assert_eq!(v["slicer_time_s"].as_f64(), Some(5.0));
@@ -50,23 +40,10 @@ fn cli_prints_the_json_fields() {
     assert_eq!(v["slicer"].as_str(), Some("prusaslicer"));
     // No slicer estimate: null.
     std::fs::write(&p, "G1 X10 F600\n").unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_morphwatt"))
-        .args(["gcode", "--json"])
-        .arg(&p)
-        .output()
-        .unwrap();
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = bin().args(["gcode", "--json"]).arg(&p).json();
     assert!(v["slicer_time_s"].is_null());
     // The table form and an error.
-    let out = Command::new(env!("CARGO_BIN_EXE_morphwatt"))
-        .arg("gcode")
-        .arg(&p)
-        .output()
-        .unwrap();
+    let out = bin().arg("gcode").arg(&p).ok();
     assert!(String::from_utf8_lossy(&out.stdout).contains("time"));
-    let out = Command::new(env!("CARGO_BIN_EXE_morphwatt"))
-        .args(["gcode", "/nonexistent.gcode"])
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
+    bin().args(["gcode", "/nonexistent.gcode"]).fails();
 }

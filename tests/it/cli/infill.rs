@@ -2,22 +2,18 @@
 //! each layer has one perimeter of the offset rectangle, and the density is in
 //! percent (0 and over 100 refused).
 
-use crate::core::infill::assert_close;
-use std::process::Command;
+use crate::common::{assert_close, bin, Run};
 
 #[test]
 fn cli_reports_toolpaths_per_layer_and_totals() {
-    let bin = || Command::new(env!("CARGO_BIN_EXE_morphwatt"));
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("box.stl");
-    let out = bin()
+    bin()
         .args(["generate", "box"])
         .arg(&path)
         .args(["--size", "20,30,10"])
-        .output()
-        .unwrap();
-    assert!(out.status.success());
-    let out = bin()
+        .ok();
+    let v = bin()
         .arg("slice")
         .arg(&path)
         .args([
@@ -33,14 +29,7 @@ fn cli_reports_toolpaths_per_layer_and_totals() {
             "1",
             "--json",
         ])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        .json();
     let layers = v["layers"].as_array().unwrap();
     assert_eq!(layers.len(), 5);
     let keys = [
@@ -71,20 +60,16 @@ fn cli_reports_toolpaths_per_layer_and_totals() {
     assert_eq!(v["infill"]["density"], 0.25);
     // Density is in percent: 0 and over 100 are refused.
     for bad in ["0", "150"] {
-        let out = bin()
+        let err = bin()
             .arg("slice")
             .arg(&path)
             .args(["--layer-height", "2", "--infill", "lines", "--density", bad])
-            .output()
-            .unwrap();
-        assert!(!out.status.success());
-        assert!(String::from_utf8_lossy(&out.stderr).contains("density"));
+            .fails();
+        assert!(err.contains("density"));
     }
-    let out = bin()
+    bin()
         .arg("slice")
         .arg(&path)
         .args(["--layer-height", "2", "--infill", "honeycomb"])
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
+        .fails();
 }

@@ -2,6 +2,8 @@
 //! (energy, coverage, gaps and per-layer energies from the closed form), and a
 //! bad row named by its line.
 
+use crate::common::{bin, Run};
+
 #[test]
 fn cli_integrate_json() {
     let dir = tempfile::tempdir().unwrap();
@@ -13,20 +15,13 @@ fn cli_integrate_json() {
     .unwrap();
     let layers = dir.path().join("layers.txt");
     std::fs::write(&layers, "0\n1.5\n").unwrap();
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_morphwatt"))
+    let v = bin()
         .arg("integrate")
         .arg(&log)
         .arg("--layers")
         .arg(&layers)
         .arg("--json")
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        .json();
     assert_eq!(v["energy_j"], 300.0);
     assert_eq!(v["duration_s"], 6.0);
     assert_eq!(v["covered_s"], 3.0);
@@ -39,12 +34,6 @@ fn cli_integrate_json() {
     assert_eq!(v["layers"][1]["end_s"], 6.0);
 
     std::fs::write(&log, "0,1\nfoo,2\n").unwrap();
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_morphwatt"))
-        .arg("integrate")
-        .arg(&log)
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
+    let err = bin().arg("integrate").arg(&log).fails();
     assert!(err.contains("line 2"), "{err}");
 }

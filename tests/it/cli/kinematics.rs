@@ -2,25 +2,18 @@
 //! of a planar two-joint finger against the closed form x = sum l_k cos(q_1 +
 //! ... + q_k), y likewise; the limits note; errors naming the file and flag.
 
-use crate::core::kinematics::{assert_close, write_dh};
-use std::process::Command;
+use crate::common::{assert_close, bin, Run};
+use crate::core::kinematics::write_dh;
 
 #[test]
 fn cli_fk_prints_tip_frames_and_jacobian() {
     let dir = tempfile::tempdir().unwrap();
     let dh = write_dh(dir.path());
-    let out = Command::new(env!("CARGO_BIN_EXE_morphwatt"))
+    let v = bin()
         .args(["fk", "--json", "--dh"])
         .arg(&dh)
         .args(["--q", "-0.3,1.2"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        .json();
     assert_eq!(v["dof"], 2);
     assert_eq!(v["frames"].as_array().unwrap().len(), 3);
     let tip: Vec<Vec<f64>> = serde_json::from_value(v["tip"].clone()).unwrap();
@@ -40,37 +33,30 @@ fn cli_fk_prints_tip_frames_and_jacobian() {
     assert_eq!((j[5][0], j[5][1]), (1.0, 1.0));
     assert_eq!(v["outside_limits"], serde_json::json!([]));
 
-    let out = Command::new(env!("CARGO_BIN_EXE_morphwatt"))
+    let out = bin()
         .args(["fk", "--dh"])
         .arg(&dh)
         .args(["--q", "1.5,0"])
-        .output()
-        .unwrap();
-    assert!(out.status.success());
+        .ok();
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("tip") && text.contains("jacobian"), "{text}");
     assert!(text.contains("outside their limits: joints [0]"), "{text}");
 
-    let out = Command::new(env!("CARGO_BIN_EXE_morphwatt"))
+    let err = bin()
         .args(["fk", "--dh"])
         .arg(&dh)
         .args(["--q", "0.1,0.2,0.3"])
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
+        .fails();
     assert!(
         err.contains("--q has 3 values") && err.contains("2 joints"),
         "{err}"
     );
 
     std::fs::write(dir.path().join("bad.json"), "{\"joints\": [}").unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_morphwatt"))
+    let err = bin()
         .args(["fk", "--dh"])
         .arg(dir.path().join("bad.json"))
         .args(["--q", "0"])
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("bad.json"));
+        .fails();
+    assert!(err.contains("bad.json"));
 }

@@ -6,6 +6,7 @@
 //! Needs `socat` (Debian package `socat`; `tests/run` installs it). Without
 //! it these tests fail, unless MORPHWATT_SKIP_SERIAL=1.
 
+use crate::common::{bin, Run};
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
@@ -13,8 +14,6 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
-
-const BIN: &str = env!("CARGO_BIN_EXE_morphwatt");
 
 /// Whether socat is here; panics naming the package unless skipping is asked for.
 fn have_socat() -> bool {
@@ -168,7 +167,7 @@ fn events(rows: &[Row]) -> Vec<String> {
 }
 
 fn spawn_meter(args: &[&str], port: &Path, out: &Path) -> Child {
-    Command::new(BIN)
+    bin()
         .arg("meter")
         .arg("--port")
         .arg(port)
@@ -567,18 +566,7 @@ fn csv_stream_survives_a_disconnect() {
     assert!(counter(&stderr, "garbage") >= 1);
 
     // The log integrates with the outage left out.
-    let run = Command::new(BIN)
-        .arg("integrate")
-        .arg(&out)
-        .arg("--json")
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    let v = bin().arg("integrate").arg(&out).arg("--json").json();
     assert_eq!(v["samples"], 8);
     let gaps = v["gaps"].as_array().unwrap();
     assert!(!gaps.is_empty() && gaps[0]["start_s"] == sent1[k - 1].0);

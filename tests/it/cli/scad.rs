@@ -4,40 +4,17 @@
 //! the exported STL is measured with morphwatt's own loader. The tests fail,
 //! not skip, without `openscad`: `tests/run` installs it.
 
+use crate::common::{bin, data, rel, Run};
 use morphwatt::mesh::{LoadOptions, Mesh};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_morphwatt"))
-}
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn data(name: &str) -> PathBuf {
-    root().join("tests/data").join(name)
-}
-
 fn webxr_rig() -> PathBuf {
-    root().join("data/rigs/hand_webxr_right.rig.json")
+    data::rig("hand_webxr_right.rig.json")
 }
 
 fn library() -> PathBuf {
-    root().join("plugins/openscad/morphwatt.scad")
-}
-
-fn ok(cmd: &mut Command) -> Output {
-    let out = cmd.output().unwrap_or_else(|e| panic!("{cmd:?}: {e}"));
-    assert!(
-        out.status.success(),
-        "{cmd:?} failed ({}):\n{}\n{}",
-        out.status,
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
+    data::repo("plugins/openscad/morphwatt.scad")
 }
 
 /// `openscad` with binary STL export (f32: the STL morphwatt wrote, bit for
@@ -73,10 +50,6 @@ fn render(dir: &Path, input: &Path) -> Mesh {
     Mesh::load(&out, LoadOptions::default()).unwrap()
 }
 
-fn rel(a: f64, b: f64) -> f64 {
-    (a / b - 1.0).abs()
-}
-
 fn json(out: &Output) -> serde_json::Value {
     serde_json::from_slice(&out.stdout).unwrap()
 }
@@ -92,28 +65,29 @@ fn posed_hand_renders_with_the_posed_volume_in_mm() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     // The reference: `morphwatt pose`, in the rig's units (m).
-    let posed = ok(bin()
+    let posed = bin()
         .arg("pose")
-        .arg(data("hand_webxr_right.obj"))
+        .arg(data::mesh("hand_webxr_right.obj"))
         .arg("--rig")
         .arg(webxr_rig())
         .args(["--preset", "power", "--json", "--out"])
-        .arg(d.join("posed.obj")));
+        .arg(d.join("posed.obj"))
+        .ok();
     let reference = json(&posed)["poses"][0]["volume_after"].as_f64().unwrap();
     assert!(reference > 0.0);
-    let out = ok(bin()
+    let v = bin()
         .arg("scad")
-        .arg(data("hand_webxr_right.obj"))
+        .arg(data::mesh("hand_webxr_right.obj"))
         .arg("--rig")
         .arg(webxr_rig())
         .args(["--preset", "power", "--scale", "1000", "--name", "hand"])
         .arg("--out")
         .arg(d.join("build"))
-        .arg("--json"));
-    let v = json(&out);
+        .arg("--json")
+        .json();
     let mm3 = reference * 1e9;
     let written = v["mesh"]["volume"].as_f64().unwrap();
-    assert!(rel(written, mm3) < 1e-6, "{written} vs {mm3}");
+    assert!(rel(written, mm3, 1e-6), "{written} vs {mm3}");
     assert_eq!(v["preset"], "power");
     assert_eq!(v["joints"].as_array().unwrap().len(), 20);
     assert_eq!(v["mesh"]["closed"], true);
@@ -130,7 +104,7 @@ fn posed_hand_renders_with_the_posed_volume_in_mm() {
     // the import path is relative to the .scad file.
     let m = render(d, &scad);
     let got = m.measures().volume;
-    assert!(rel(got, mm3) < 1e-5, "openscad's volume {got} vs {mm3}");
+    assert!(rel(got, mm3, 1e-5), "openscad's volume {got} vs {mm3}");
     assert!(m.validation().watertight);
     // In mm: the hand is about 0.2 m long.
     let ext = m.measures().aabb;
@@ -143,16 +117,17 @@ fn a_generated_box_scaled_by_2_has_8_times_the_volume() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let boxf = d.join("box.stl");
-    ok(bin()
+    bin()
         .args(["generate", "box"])
         .arg(&boxf)
-        .args(["--size", "10,20,30"]));
-    let out = ok(bin()
+        .args(["--size", "10,20,30"])
+        .ok();
+    let v = bin()
         .arg("scad")
         .arg(&boxf)
         .args(["--scale", "2", "--json", "--out"])
-        .arg(d.join("b")));
-    let v = json(&out);
+        .arg(d.join("b"))
+        .json();
     assert_eq!(v["name"], "box");
     assert!((v["mesh"]["volume"].as_f64().unwrap() - 48000.0).abs() < 1e-9);
     let m = render(d, &d.join("b/box.scad"));
@@ -167,35 +142,38 @@ fn a_generated_box_scaled_by_2_has_8_times_the_volume() {
 fn a_real_torus_scaled_by_2_has_8_times_trimeshs_volume() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let stats: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(data("stats.json")).unwrap()).unwrap();
+    let stats: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(data::repo("tests/data/stats.json")).unwrap(),
+    )
+    .unwrap();
     let reference = stats["torus.obj"]["volume"].as_f64().unwrap();
-    ok(bin()
+    bin()
         .arg("scad")
-        .arg(data("torus.obj"))
+        .arg(data::mesh("torus.obj"))
         .args(["--scale", "2", "--name", "torus2", "--out"])
-        .arg(d));
+        .arg(d)
+        .ok();
     let m = render(d, &d.join("torus2.scad"));
     assert_eq!(m.face_count(), 4608);
     let got = m.measures().volume;
-    assert!(rel(got, 8.0 * reference) < 1e-5, "{got} vs 8 x {reference}");
+    assert!(rel(got, 8.0 * reference, 1e-5), "{got} vs 8 x {reference}");
 }
 
 #[test]
 fn the_hull_module_renders_and_holds_at_least_the_part() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let out = ok(bin()
+    let v = bin()
         .arg("scad")
-        .arg(data("hand_webxr_right.obj"))
+        .arg(data::mesh("hand_webxr_right.obj"))
         .arg("--rig")
         .arg(webxr_rig())
         .args([
             "--preset", "power", "--t", "0.5", "--scale", "1000", "--hull", "--steps", "2",
             "--name", "hand", "--json", "--out",
         ])
-        .arg(d.join("h")));
-    let v = json(&out);
+        .arg(d.join("h"))
+        .json();
     let part = v["mesh"]["volume"].as_f64().unwrap();
     let hull = v["hull"]["volume"].as_f64().unwrap();
     assert!(hull > part, "hull {hull} vs part {part}");
@@ -214,12 +192,12 @@ fn the_hull_module_renders_and_holds_at_least_the_part() {
     );
     let m = render(d, &s);
     let got = m.measures().volume;
-    assert!(rel(got, hull) < 1e-5, "rendered hull {got} vs {hull}");
+    assert!(rel(got, hull, 1e-5), "rendered hull {got} vs {hull}");
     assert!(got >= part);
     assert!(m.validation().watertight);
     // Opening hand.scad itself exports the part: the hull is a % background.
     let p = render(d, &d.join("h/hand.scad"));
-    assert!(rel(p.measures().volume, part) < 1e-5);
+    assert!(rel(p.measures().volume, part, 1e-5));
     // The hull of the sweep holds the posed hand's vertices (it is an
     // inscribed polytope of the ellipsoids' hull, so allow 1 mm).
     let inside = morphwatt::grasp::space::GraspSpace {
@@ -240,15 +218,17 @@ fn the_library_and_its_example_render() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let boxf = d.join("b.stl");
-    ok(bin()
+    bin()
         .args(["generate", "box"])
         .arg(&boxf)
-        .args(["--size", "10,20,30"]));
-    ok(bin()
+        .args(["--size", "10,20,30"])
+        .ok();
+    bin()
         .arg("scad")
         .arg(&boxf)
         .args(["--scale", "2", "--name", "part", "--out"])
-        .arg(d.join("p")));
+        .arg(d.join("p"))
+        .ok();
     // The checked part on the bed (20 x 40 x 60, z from 0 to 60), a ghost
     // that is not exported, and the library's own import of part.stl at half
     // scale (10 x 20 x 30), lifted clear to z 85..115.
@@ -299,23 +279,24 @@ fn the_library_and_its_example_render() {
     std::fs::copy(library(), r.join("plugins/openscad/morphwatt.scad")).unwrap();
     let ex = r.join("plugins/openscad/examples/hand_on_bed.scad");
     std::fs::copy(
-        root().join("plugins/openscad/examples/hand_on_bed.scad"),
+        data::repo("plugins/openscad/examples/hand_on_bed.scad"),
         &ex,
     )
     .unwrap();
-    let out = ok(bin()
+    let out = bin()
         .arg("scad")
-        .arg(data("hand_webxr_right.obj"))
+        .arg(data::mesh("hand_webxr_right.obj"))
         .arg("--rig")
         .arg(webxr_rig())
         .args([
             "--preset", "power", "--scale", "1000", "--hull", "--name", "hand", "--json", "--out",
         ])
-        .arg(r.join("build/hand")));
+        .arg(r.join("build/hand"))
+        .ok();
     let part = json(&out)["mesh"]["volume"].as_f64().unwrap();
     let m = render(d, &ex);
     let s = m.measures();
-    assert!(rel(s.volume, part) < 1e-5, "{} vs {part}", s.volume);
+    assert!(rel(s.volume, part, 1e-5), "{} vs {part}", s.volume);
     assert!(s.aabb.min[2].abs() < 1e-3, "not on the bed: {:?}", s.aabb);
     let cx = 0.5 * (s.aabb.min[0] + s.aabb.max[0]);
     let cy = 0.5 * (s.aabb.min[1] + s.aabb.max[1]);
@@ -331,15 +312,17 @@ fn a_deleted_stl_makes_openscad_warn_and_fail() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let boxf = d.join("box.stl");
-    ok(bin()
+    bin()
         .args(["generate", "box"])
         .arg(&boxf)
-        .args(["--size", "10,10,10"]));
-    ok(bin()
+        .args(["--size", "10,10,10"])
+        .ok();
+    bin()
         .arg("scad")
         .arg(&boxf)
         .args(["--name", "gone", "--out"])
-        .arg(d.join("g")));
+        .arg(d.join("g"))
+        .ok();
     let stl = d.join("g/gone.stl");
     std::fs::remove_file(&stl).unwrap();
     let scad = d.join("g/gone.scad");
@@ -405,7 +388,7 @@ fn bad_input_is_an_error_naming_the_file() {
     assert!(e.contains(&missing.display().to_string()), "{e}");
     assert!(!out.join("no_such_hand.scad").exists());
     // A missing rig, and a rig that is not JSON.
-    let hand = data("hand_webxr_right.obj");
+    let hand = data::mesh("hand_webxr_right.obj");
     let norig = d.join("no_rig.json");
     let e = run(&[
         hand.as_os_str(),
@@ -454,10 +437,11 @@ fn bad_input_is_an_error_naming_the_file() {
     std::fs::write(&file, "x").unwrap();
     let under = file.join("sub");
     let boxf = d.join("box.stl");
-    ok(bin()
+    bin()
         .args(["generate", "box"])
         .arg(&boxf)
-        .args(["--size", "10,10,10"]));
+        .args(["--size", "10,10,10"])
+        .ok();
     let e = run(&[boxf.as_os_str(), "--out".as_ref(), under.as_os_str()]);
     assert!(e.contains(&under.display().to_string()), "{e}");
     let e = run(&[boxf.as_os_str(), "--out".as_ref(), file.as_os_str()]);
@@ -503,15 +487,16 @@ fn hostile_parameter_text_stays_inside_its_string() {
     rig["name"] = serde_json::Value::String("rig \"quoted\" \\ name".into());
     let rig_path = d.join("evil.rig.json");
     std::fs::write(&rig_path, serde_json::to_string(&rig).unwrap()).unwrap();
-    let out = ok(bin()
+    let out = bin()
         .arg("scad")
-        .arg(data("hand_webxr_right.obj"))
+        .arg(data::mesh("hand_webxr_right.obj"))
         .arg("--rig")
         .arg(&rig_path)
         .args([
             "--preset", evil, "--scale", "1000", "--name", "hand", "--json", "--out",
         ])
-        .arg(d.join("e")));
+        .arg(d.join("e"))
+        .ok();
     let part = json(&out)["mesh"]["volume"].as_f64().unwrap();
     // Include it (variables visible), switch its drawing off, and print the
     // code points OpenSCAD read for the two strings.
@@ -556,7 +541,7 @@ fn hostile_parameter_text_stays_inside_its_string() {
     assert!((m.measures().volume - 1.0).abs() < 1e-9);
     // And the generated file still renders the hand alone.
     let p = render(d, &d.join("e/hand.scad"));
-    assert!(rel(p.measures().volume, part) < 1e-5);
+    assert!(rel(p.measures().volume, part, 1e-5));
 }
 
 /// `--angles --degrees` poses as the preset with the same angles; angles
@@ -566,15 +551,16 @@ fn angles_in_degrees_match_the_preset_and_clamping_is_recorded() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let scad = |extra: &[&str], out: &str| {
-        ok(bin()
+        bin()
             .arg("scad")
-            .arg(data("hand_webxr_right.obj"))
+            .arg(data::mesh("hand_webxr_right.obj"))
             .arg("--rig")
             .arg(webxr_rig())
             .args(["--scale", "1000", "--name", "hand", "--json"])
             .args(extra)
             .arg("--out")
-            .arg(d.join(out)))
+            .arg(d.join(out))
+            .ok()
     };
     let preset = json(&scad(&["--preset", "power"], "p"));
     let finger = "0,60,75,45";
@@ -593,7 +579,7 @@ fn angles_in_degrees_match_the_preset_and_clamping_is_recorded() {
         preset["mesh"]["volume"].as_f64().unwrap(),
         by_angles["mesh"]["volume"].as_f64().unwrap(),
     );
-    assert!(rel(vp, va) < 1e-9, "{vp} vs {va}");
+    assert!(rel(vp, va, 1e-9), "{vp} vs {va}");
     let text = std::fs::read_to_string(d.join("a/hand.scad")).unwrap();
     assert!(text.contains("hand_preset = undef;"), "{text}");
     assert!(text.contains("hand_clamped = [];"));
@@ -616,7 +602,7 @@ fn angles_in_degrees_match_the_preset_and_clamping_is_recorded() {
     // --strict refuses it instead.
     let o = bin()
         .arg("scad")
-        .arg(data("hand_webxr_right.obj"))
+        .arg(data::mesh("hand_webxr_right.obj"))
         .arg("--rig")
         .arg(webxr_rig())
         .args(["--angles", &bent, "--degrees", "--strict", "--out"])
@@ -627,5 +613,9 @@ fn angles_in_degrees_match_the_preset_and_clamping_is_recorded() {
     assert!(!d.join("s/hand_webxr_right.scad").exists());
     // And the clamped hand renders in OpenSCAD.
     let m = render(d, &d.join("c/hand.scad"));
-    assert!(rel(m.measures().volume, v["mesh"]["volume"].as_f64().unwrap()) < 1e-5);
+    assert!(rel(
+        m.measures().volume,
+        v["mesh"]["volume"].as_f64().unwrap(),
+        1e-5
+    ));
 }

@@ -2,26 +2,18 @@
 //! columns are known from the construction (16 of 3 mm onto the lower box, 16
 //! of 8 mm to the bed), per layer; a bad angle names the field.
 
+use crate::common::{bin, Run};
 use crate::core::support::{close, two_boxes};
-use std::process::Command;
 
 #[test]
 fn cli_reports_supports_in_json_and_summary() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("boxes.stl");
     two_boxes(2).save(&path, None).unwrap();
-    let bin = env!("CARGO_BIN_EXE_morphwatt");
-    let out = Command::new(bin)
+    let j = bin()
         .args(["slice", path.to_str().unwrap(), "--layer-height", "1"])
         .args(["--supports", "--support-angle", "45", "--json"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        .json();
     let sp = &j["support"];
     // From the construction: 16 columns of 3 onto the lower box, 16 of 8 to the bed.
     assert_eq!(sp["count"], 32);
@@ -43,23 +35,19 @@ fn cli_reports_supports_in_json_and_summary() {
         };
         assert_eq!(l["supports"], want, "z {z}");
     }
-    let out = Command::new(bin)
+    let out = bin()
         .args(["slice", path.to_str().unwrap(), "--layer-height", "1"])
         .arg("--supports")
-        .output()
-        .unwrap();
-    assert!(out.status.success());
+        .ok();
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(
         text.contains("supports: 32 columns (16 bottom, 16 non-bottom)"),
         "{text}"
     );
     // A bad angle is an error naming the field.
-    let out = Command::new(bin)
+    let err = bin()
         .args(["slice", path.to_str().unwrap(), "--layer-height", "1"])
         .args(["--supports", "--support-angle", "95"])
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("threshold_deg"));
+        .fails();
+    assert!(err.contains("threshold_deg"));
 }

@@ -9,36 +9,12 @@
 
 #![allow(clippy::needless_range_loop)] // matrix entries by index read clearest
 
+use crate::common::{rel, Rng};
 use morphwatt::grasp::ellipsoid::{
     cover, cover_parts, mvee, read_points, rotation_from_angles, CoverSettings, Ellipsoid,
     MveeSettings,
 };
 use std::f64::consts::PI;
-
-/// SplitMix64 with Box–Muller normals: deterministic test clouds.
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    fn uniform(&mut self) -> f64 {
-        (self.next() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn normal(&mut self) -> f64 {
-        let u1 = self.uniform().max(1e-300);
-        let u2 = self.uniform();
-        (-2.0 * u1.ln()).sqrt() * (2.0 * PI * u2).cos()
-    }
-    fn unit(&mut self) -> [f64; 3] {
-        let v = [self.normal(), self.normal(), self.normal()];
-        let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-        [v[0] / l, v[1] / l, v[2] / l]
-    }
-}
 
 fn mat_vec(r: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
     [
@@ -73,10 +49,6 @@ pub(crate) fn on_ellipsoid(
             [c[0] + x[0], c[1] + x[1], c[2] + x[2]]
         })
         .collect()
-}
-
-pub(crate) fn rel(a: f64, b: f64) -> f64 {
-    ((a - b) / b).abs()
 }
 
 pub(crate) fn max_level(e: &Ellipsoid, pts: &[[f64; 3]]) -> f64 {
@@ -120,7 +92,7 @@ fn recovers_a_known_oblique_ellipsoid() {
         }
         let got = e.semi_axes();
         for k in 0..3 {
-            assert!(rel(got[k], axes[k]) < 1e-4, "{got:?}");
+            assert!(rel(got[k], axes[k], 1e-4), "{got:?}");
         }
         let a = e.angles();
         for k in 0..3 {
@@ -185,9 +157,9 @@ fn cube_corners_give_the_circumsphere() {
     let rep = mvee(&pts, &settings(1e-10)).unwrap();
     let r = 3f64.sqrt() * h;
     let v = 4.0 / 3.0 * PI * r.powi(3);
-    assert!(rel(rep.ellipsoid.volume(), v) < 1e-9, "{rep:?}");
+    assert!(rel(rep.ellipsoid.volume(), v, 1e-9), "{rep:?}");
     for a in rep.ellipsoid.semi_axes() {
-        assert!(rel(a, r) < 1e-6);
+        assert!(rel(a, r, 1e-6));
     }
     for (x, y) in rep.ellipsoid.center.iter().zip([10.0, 0.0, -3.0]) {
         assert!((x - y).abs() < 1e-6);
@@ -205,7 +177,7 @@ fn regular_simplex_gives_the_circumsphere() {
     ];
     let rep = mvee(&pts, &settings(1e-10)).unwrap();
     let v = 4.0 / 3.0 * PI * 3f64.sqrt().powi(3);
-    assert!(rel(rep.ellipsoid.volume(), v) < 1e-9, "{rep:?}");
+    assert!(rel(rep.ellipsoid.volume(), v, 1e-9), "{rep:?}");
     // Exactly 4 points: every one touches the MVEE.
     for p in pts {
         assert!((rep.ellipsoid.level(p) - 1.0).abs() < 1e-6);
@@ -240,7 +212,7 @@ fn mvee_is_affine_equivariant() {
     let tol = 1e-9;
     let e1 = mvee(&pts, &settings(tol)).unwrap().ellipsoid;
     let e2 = mvee(&mapped, &settings(tol)).unwrap().ellipsoid;
-    assert!(rel(e2.volume(), e1.volume() * det.abs()) < 2.0 * tol);
+    assert!(rel(e2.volume(), e1.volume() * det.abs(), 2.0 * tol));
     // The mapped centre is the centre of the mapped set's MVEE.
     let c = mat_vec(&g, e1.center);
     for k in 0..3 {
@@ -312,7 +284,7 @@ fn to_mesh_is_closed_outward_and_on_the_surface() {
     // The inscribed polyhedron's volume approaches 4/3 pi abc from below.
     let vol = m.measures().volume;
     assert!(vol < e.volume() && vol > 0.99 * e.volume());
-    assert!(rel(e.volume(), 4.0 / 3.0 * PI * 8.0) < 1e-12);
+    assert!(rel(e.volume(), 4.0 / 3.0 * PI * 8.0, 1e-12));
 }
 
 #[test]
@@ -518,7 +490,7 @@ fn cube_surface_grid_with_coplanar_hull_points_gives_the_circumsphere() {
             },
         )
         .unwrap();
-        assert!(rel(rep.ellipsoid.volume(), want) < 1e-9, "{rep:?}");
+        assert!(rel(rep.ellipsoid.volume(), want, 1e-9), "{rep:?}");
         assert!(max_level(&rep.ellipsoid, &pts) <= 1.0 + 1e-12);
     }
 }

@@ -5,6 +5,7 @@
 //! measurement, the mesh model against the box's volume and the toolpath
 //! length, invariants and bad input (the CLI is in cli::energy).
 
+use crate::common::{rel, rel_diff};
 use morphwatt::energy::material::{self, celsius, melting_energy_j, Material};
 use morphwatt::energy::model::{estimate, PrintSettings};
 use morphwatt::energy::printer::{self, Heater, HeaterState, Machine, Printer};
@@ -15,10 +16,6 @@ use morphwatt::Error;
 
 const AMBIENT: f64 = 295.15;
 
-pub(crate) fn rel(a: f64, b: f64) -> f64 {
-    (a - b).abs() / b.abs().max(1e-300)
-}
-
 #[test]
 fn eq27_matches_a_hand_computation() {
     // PLA, 10 cm^3 from 22 C to 215 C:
@@ -26,11 +23,11 @@ fn eq27_matches_a_hand_computation() {
     // c dT + X = 1800 x 193 + 25000 = 372400 J/kg; E = 4617.76 J.
     let pla = material::lookup("PLA").unwrap();
     let e = melting_energy_j(&pla, 10_000.0, celsius(215.0), celsius(22.0));
-    assert!(rel(e, 4617.76) < 1e-12, "{e}");
+    assert!(rel(e, 4617.76, 1e-12), "{e}");
     // ABS is amorphous (X = 0): 1040 x 1e-5 x 1700 x (255 - 22) = 4119.44 J.
     let abs = material::lookup("abs").unwrap();
     let e = melting_energy_j(&abs, 10_000.0, celsius(255.0), celsius(22.0));
-    assert!(rel(e, 4119.44) < 1e-12, "{e}");
+    assert!(rel(e, 4119.44, 1e-12), "{e}");
     // The order of magnitude: about 0.1 kWh per kg of TPU at 230 C.
     let tpu = material::lookup("tpu").unwrap();
     let per_kg = tpu.heat_per_kg(celsius(230.0), AMBIENT) / 3.6e6;
@@ -106,13 +103,13 @@ fn heater_closed_forms_match_a_numerical_integration() {
         for (h, to) in [(&p.bed, celsius(60.0)), (&p.hot_end, celsius(215.0))] {
             let t = h.heat_time_s(AMBIENT, to, AMBIENT).unwrap();
             let (t_num, lost) = rk4_heat_time(h, AMBIENT, to);
-            assert!(rel(t, t_num) < 1e-5, "{}: {t} vs {t_num}", p.name);
+            assert!(rel(t, t_num, 1e-5), "{}: {t} vs {t_num}", p.name);
             // Energy balance: P t = C dT + the loss integrated along the way.
             let balance = h.heat_capacity_j_k * (to - AMBIENT) + lost;
-            assert!(rel(h.max_power_w * t, balance) < 1e-4, "{}", p.name);
+            assert!(rel(h.max_power_w * t, balance, 1e-4), "{}", p.name);
             // Holding: k (S - Ta).
             let hold = h.steady_power_w(to, AMBIENT).unwrap();
-            assert!(rel(hold, h.loss_w_k * (to - AMBIENT)) < 1e-15);
+            assert!(rel(hold, h.loss_w_k * (to - AMBIENT), 1e-15));
         }
     }
 }
@@ -132,18 +129,22 @@ fn heater_steps_compose() {
         ramp += e.ramp_j;
         hold += e.hold_j;
     }
-    assert!(rel(one.temp_k, many.temp_k) < 1e-9);
-    assert!(rel(e1.ramp_j, ramp) < 1e-9 && rel(e1.hold_j, hold) < 1e-6);
+    assert!(rel(one.temp_k, many.temp_k, 1e-9));
+    assert!(rel(e1.ramp_j, ramp, 1e-9) && rel(e1.hold_j, hold, 1e-6));
     // Heat-up ends at the closed-form time; the rest holds.
     let t_up = h.heat_time_s(AMBIENT, set, AMBIENT).unwrap();
-    assert!(rel(e1.ramp_j, h.max_power_w * t_up) < 1e-12);
-    assert!(rel(e1.hold_j, h.loss_w_k * (set - AMBIENT) * (900.0 - t_up)) < 1e-12);
+    assert!(rel(e1.ramp_j, h.max_power_w * t_up, 1e-12));
+    assert!(rel(
+        e1.hold_j,
+        h.loss_w_k * (set - AMBIENT) * (900.0 - t_up),
+        1e-12
+    ));
     // Switched off it cools exponentially: T_a + (S - T_a) e^{-k t / C}.
     one.set_k = None;
     let e = one.advance(h, AMBIENT, 300.0);
     assert_eq!(e.ramp_j + e.hold_j, 0.0);
     let expect = AMBIENT + (set - AMBIENT) * (-h.loss_w_k * 300.0 / h.heat_capacity_j_k).exp();
-    assert!(rel(one.temp_k, expect) < 1e-12);
+    assert!(rel(one.temp_k, expect, 1e-12));
     // A set-point above the ceiling is an error naming it.
     let err = h
         .heat_time_s(AMBIENT, h.ceiling_k(AMBIENT) + 1.0, AMBIENT)
@@ -167,7 +168,7 @@ fn machine_breakdown_matches_the_closed_forms() {
     let th = p.hot_end.heat_time_s(AMBIENT, hot, AMBIENT).unwrap();
     let (first, second) = if tb >= th { (wb, wh) } else { (wh, wb) };
     assert!(
-        rel(first, tb.max(th)) < 1e-12 && second == 0.0,
+        rel(first, tb.max(th), 1e-12) && second == 0.0,
         "{wb} {wh} {tb} {th}"
     );
     let total = tb.max(th) + 600.0;
@@ -176,29 +177,23 @@ fn machine_breakdown_matches_the_closed_forms() {
     let heat_up = (p.bed.max_power_w * tb + p.hot_end.max_power_w * th) / eta;
     let bed_hold = p.bed.loss_w_k * (bed - AMBIENT) * (total - tb) / eta;
     let hot_hold = p.hot_end.loss_w_k * (hot - AMBIENT) * (total - th) / eta;
-    assert!(
-        rel(e.heat_up_j, heat_up) < 1e-9,
-        "{} {heat_up}",
-        e.heat_up_j
-    );
-    assert!(rel(e.bed_j, bed_hold) < 1e-9);
-    assert!(rel(e.hot_end_j, hot_hold) < 1e-9);
+    assert!(rel(e.heat_up_j, heat_up, 1e-9), "{} {heat_up}", e.heat_up_j);
+    assert!(rel(e.bed_j, bed_hold, 1e-9));
+    assert!(rel(e.hot_end_j, hot_hold, 1e-9));
     // Motors never enabled (no move), electronics all the time.
     assert_eq!(e.motion_j, 0.0);
-    assert!(rel(e.idle_j, p.electronics_w * total / eta) < 1e-12);
-    assert!(
-        rel(
-            e.melting_j,
-            melting_energy_j(&pla, 1000.0, hot, AMBIENT) / eta
-        ) < 1e-12
-    );
-    assert!(rel(m.time_s, total) < 1e-12);
-    assert!(
-        rel(
-            e.total_j(),
-            e.melting_j + e.heaters_j() + e.motion_j + e.idle_j
-        ) < 1e-15
-    );
+    assert!(rel(e.idle_j, p.electronics_w * total / eta, 1e-12));
+    assert!(rel(
+        e.melting_j,
+        melting_energy_j(&pla, 1000.0, hot, AMBIENT) / eta,
+        1e-12
+    ));
+    assert!(rel(m.time_s, total, 1e-12));
+    assert!(rel(
+        e.total_j(),
+        e.melting_j + e.heaters_j() + e.motion_j + e.idle_j,
+        1e-15
+    ));
 }
 
 /// 3dprintscape.com, "Do 3D printers use a lot of power?": a 300 x 300 mm
@@ -221,14 +216,14 @@ fn cr10_profile_matches_a_published_one_hour_measurement() {
     // About 12 g of PLA in the hour (a 0.4 mm nozzle at ~2.7 mm^3/s).
     m.extrude(&pla, 12.0 / 1.24 * 1000.0);
     let mean = m.energy.total_j() / 3600.0;
-    let err = rel(mean, 189.52);
+    let err = rel_diff(mean, 189.52);
     eprintln!(
         "cr10 1 h PLA 225/65: mean {mean:.1} W vs 189.52 W measured ({:.1} %)",
         100.0 * err
     );
     assert!(err < 0.08, "{mean}");
     let floor = p.electronics_w / p.psu_efficiency;
-    assert!(rel(floor, 10.9) < 0.05, "{floor}");
+    assert!(rel(floor, 10.9, 0.05), "{floor}");
     let peak = (p.bed.max_power_w
         + p.hot_end.max_power_w
         + p.electronics_w
@@ -236,7 +231,7 @@ fn cr10_profile_matches_a_published_one_hour_measurement() {
         + p.motion_w
         + p.part_fan_w)
         / p.psu_efficiency;
-    assert!(rel(peak, 279.0) < 0.05, "{peak}");
+    assert!(rel(peak, 279.0, 0.05), "{peak}");
     // The bed dominates (published measurements put it at up to 70 %).
     let bed_share = (m.energy.bed_j + m.energy.heat_up_j) / m.energy.total_j();
     let hot_share = m.energy.hot_end_j / m.energy.total_j();
@@ -265,7 +260,7 @@ fn corexy_profile_matches_a_published_printing_phase_measurement() {
     let before = (m.energy.total_j(), m.time_s);
     m.run(3600.0, true);
     let mean = (m.energy.total_j() - before.0) / (m.time_s - before.1);
-    let err = rel(mean, 100.0);
+    let err = rel_diff(mean, 100.0);
     eprintln!(
         "corexy PLA 220/50 printing: mean {mean:.1} W vs 100 W measured ({:.1} %)",
         100.0 * err
@@ -274,7 +269,7 @@ fn corexy_profile_matches_a_published_printing_phase_measurement() {
     let heating_peak =
         (p.bed.max_power_w + p.hot_end.max_power_w + p.electronics_w + p.motors_hold_w)
             / p.psu_efficiency;
-    assert!(rel(heating_peak, 288.0) < 0.05, "{heating_peak}");
+    assert!(rel(heating_peak, 288.0, 0.05), "{heating_peak}");
 }
 
 #[test]
@@ -324,24 +319,24 @@ fn solid_box_deposits_its_volume_and_the_lines_add_up() {
     assert_eq!(e.layers.len(), 50);
     // 100 % lines + 2 perimeters fill the section: the volume is the box's
     // 4000 mm^3 less the dropped boundary lines (within 3 %).
-    assert!(rel(e.volume_mm3, 4000.0) < 0.03, "{}", e.volume_mm3);
-    assert!(rel(e.mesh_volume_mm3, 4000.0) < 1e-9);
+    assert!(rel(e.volume_mm3, 4000.0, 0.03), "{}", e.volume_mm3);
+    assert!(rel(e.mesh_volume_mm3, 4000.0, 1e-9));
     // Filament and mass from the volume.
     let area = std::f64::consts::PI * 0.875f64.powi(2);
-    assert!(rel(e.filament_mm, e.volume_mm3 / area) < 1e-12);
-    assert!(rel(e.mass_g, e.volume_mm3 * 1.24e-3) < 1e-12);
+    assert!(rel(e.filament_mm, e.volume_mm3 / area, 1e-12));
+    assert!(rel(e.mass_g, e.volume_mm3 * 1.24e-3, 1e-12));
     // The melting line is Eq 27 at the nozzle temperature through the PSU.
     let eq27 = melting_energy_j(&pla, e.volume_mm3, s.nozzle_temp_k, s.ambient_k);
-    assert!(rel(e.energy.melting_j, eq27 / p.psu_efficiency) < 1e-9);
+    assert!(rel(e.energy.melting_j, eq27 / p.psu_efficiency, 1e-9));
     // Layers and heat-up add up to the total; times too.
     let layers: f64 = e.layers.iter().map(|l| l.energy.total_j()).sum();
     let heat_phase = e.energy.total_j() - layers;
     assert!(heat_phase > 0.0);
     let t_layers: f64 = e.layers.iter().map(|l| l.time_s).sum();
-    assert!(rel(e.print_time_s, t_layers) < 1e-12);
-    assert!(rel(e.time_s, e.heat_up_s + e.print_time_s) < 1e-12);
-    assert!(rel(e.energy_kwh * 3.6e6, e.energy.total_j()) < 1e-12);
-    assert!(rel(e.cost, e.energy_kwh * s.price_per_kwh) < 1e-12);
+    assert!(rel(e.print_time_s, t_layers, 1e-12));
+    assert!(rel(e.time_s, e.heat_up_s + e.print_time_s, 1e-12));
+    assert!(rel(e.energy_kwh * 3.6e6, e.energy.total_j(), 1e-12));
+    assert!(rel(e.cost, e.energy_kwh * s.price_per_kwh, 1e-12));
     // Melting is about 1 % of the wall energy (the point).
     let share = e.energy.melting_j / e.energy.total_j();
     assert!(share < 0.05, "{share}");
@@ -366,7 +361,7 @@ fn without_acceleration_limits_the_time_is_eq28_from_the_toolpath() {
         .map(|l| l.extrusion_length / s.speed_mm_s + l.travel_length / s.travel_speed_mm_s)
         .sum();
     assert!(
-        rel(e.print_time_s, expect) < 1e-6,
+        rel(e.print_time_s, expect, 1e-6),
         "{} vs {expect}",
         e.print_time_s
     );
@@ -392,14 +387,14 @@ fn invariants_translation_gradient_and_supports() {
     // the lines changes nothing.
     let moved = generate::cuboid([20.0, 20.0, 10.0], [37.3, -12.0, 5.0]);
     let b = estimate(&moved, &tpu, &p, &s).unwrap();
-    assert!(rel(a.energy.total_j(), b.energy.total_j()) < 1e-6);
-    assert!(rel(a.time_s, b.time_s) < 1e-6);
+    assert!(rel(a.energy.total_j(), b.energy.total_j(), 1e-6));
+    assert!(rel(a.time_s, b.time_s, 1e-6));
     // A positive gradient raises the nozzle layer by layer and costs more.
     let mut g = s;
     g.temp_gradient_k_mm = 1.0;
     let c = estimate(&box_mesh(), &tpu, &p, &g).unwrap();
     let last = c.layers.last().unwrap();
-    assert!(rel(last.nozzle_temp_k - s.nozzle_temp_k, last.z) < 1e-9);
+    assert!(rel(last.nozzle_temp_k - s.nozzle_temp_k, last.z, 1e-9));
     assert!(c.energy.hot_end_j > a.energy.hot_end_j);
     assert!(c.energy.melting_j > a.energy.melting_j);
     // Supports under a bridge (two posts and a slab) add material.

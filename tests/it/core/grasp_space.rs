@@ -2,6 +2,7 @@
 //! rigorous sampling bound, the rigid-sweep shortcut against direct MVEEs of
 //! the posed vertices, hull monotonicity, and the fit query.
 
+use crate::common::data;
 use morphwatt::grasp::bind::{bind, Binding};
 use morphwatt::grasp::ellipsoid::{mvee, Ellipsoid, MveeSettings};
 use morphwatt::grasp::pose::{PoseSettings, Poser};
@@ -9,20 +10,15 @@ use morphwatt::grasp::rig::Rig;
 use morphwatt::grasp::space::{sequence, GraspSpace, SpaceSettings, SweptEllipsoid};
 use morphwatt::mesh::{LoadOptions, Mesh};
 use std::f64::consts::PI;
-use std::path::Path;
-
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
 
 fn webxr() -> (Mesh, Rig) {
     (
         Mesh::load(
-            root().join("tests/data/hand_webxr_right.obj"),
+            data::mesh("hand_webxr_right.obj"),
             LoadOptions { weld: true },
         )
         .unwrap(),
-        Rig::load(&root().join("data/rigs/hand_webxr_right.rig.json")).unwrap(),
+        Rig::load(&data::rig("hand_webxr_right.rig.json")).unwrap(),
     )
 }
 

@@ -3,6 +3,7 @@
 //! density rule rho A / w on large regions for every pattern, holes, angle
 //! invariance, real sliced layers and bad settings (the CLI is in cli::infill).
 
+use crate::common::assert_close;
 use morphwatt::mesh::generate;
 use morphwatt::slice::infill::{layer_paths, toolpaths, InfillSettings, LayerPaths, Pattern};
 use morphwatt::slice::{contains, signed_area, slice, Loop, SliceSettings};
@@ -46,13 +47,6 @@ fn lines_inside(lo: f64, hi: f64, s: f64) -> usize {
     let first = (lo / s).floor() as i64 + 1;
     let last = (hi / s).ceil() as i64 - 1;
     (last - first + 1).max(0) as usize
-}
-
-pub(crate) fn assert_close(got: f64, want: f64, tol: f64, what: &str) {
-    assert!(
-        (got - want).abs() <= tol,
-        "{what}: got {got}, want {want} (tolerance {tol})"
-    );
 }
 
 #[test]

@@ -23,6 +23,7 @@
 //!   time when `$MORPHWATT_PYTHON` (default `python3`) imports it; otherwise
 //!   that test says so on stderr and returns.
 
+use crate::common::{assert_close, Rng};
 use morphwatt::error::Error;
 use morphwatt::grasp::kinematics::{
     contact_frame, grasp_matrix, hand_jacobian, Chain, Contact, Convention, DhJoint, JointType,
@@ -34,38 +35,22 @@ use std::process::Command;
 
 // ---------------------------------------------------------------- helpers --
 
-/// splitmix64: reproducible random numbers without a dependency.
-pub(crate) struct Rng(pub(crate) u64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.next()
-    }
-    pub(crate) fn vec(&mut self, n: usize, lo: f64, hi: f64) -> Vec<f64> {
-        (0..n).map(|_| self.range(lo, hi)).collect()
-    }
-    fn rigid(&mut self) -> Matrix4<f64> {
-        let axis = Unit::new_normalize(Vector3::new(
-            self.range(-1.0, 1.0),
-            self.range(-1.0, 1.0),
-            self.range(-1.0, 1.0) + 0.1,
-        ));
-        let r = Rotation3::from_axis_angle(&axis, self.range(-PI, PI)).to_homogeneous();
-        Translation3::new(
-            self.range(-0.5, 0.5),
-            self.range(-0.5, 0.5),
-            self.range(-0.5, 0.5),
-        )
-        .to_homogeneous()
-            * r
-    }
+/// A random rigid motion: a rotation of up to pi about a random axis, then a
+/// translation of up to 0.5 along each axis.
+fn rigid(rng: &mut Rng) -> Matrix4<f64> {
+    let axis = Unit::new_normalize(Vector3::new(
+        rng.range(-1.0, 1.0),
+        rng.range(-1.0, 1.0),
+        rng.range(-1.0, 1.0) + 0.1,
+    ));
+    let r = Rotation3::from_axis_angle(&axis, rng.range(-PI, PI)).to_homogeneous();
+    Translation3::new(
+        rng.range(-0.5, 0.5),
+        rng.range(-0.5, 0.5),
+        rng.range(-0.5, 0.5),
+    )
+    .to_homogeneous()
+        * r
 }
 
 fn joint(a: f64, alpha: f64, d: f64, theta: f64, kind: JointType) -> DhJoint {
@@ -132,8 +117,8 @@ pub(crate) fn random_chain(rng: &mut Rng, n: usize, convention: Convention) -> C
         })
         .collect();
     let mut c = Chain::new(joints, convention).unwrap();
-    c.base = rng.rigid();
-    c.tool = rng.rigid();
+    c.base = rigid(rng);
+    c.tool = rigid(rng);
     c.validate().unwrap();
     c
 }
@@ -169,14 +154,6 @@ fn fd_jacobian(c: &Chain, q: &[f64], h: f64) -> DMatrix<f64> {
         }
     }
     j
-}
-
-pub(crate) fn assert_close(got: f64, want: f64, tol: f64, what: &str) {
-    assert!(
-        (got - want).abs() <= tol,
-        "{what}: got {got}, want {want} (|diff| {:.3e} > {tol:.1e})",
-        (got - want).abs()
-    );
 }
 
 fn tx(a: f64) -> Matrix4<f64> {

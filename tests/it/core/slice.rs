@@ -3,11 +3,11 @@
 //! nesting, open meshes, the midpoint rule against the mesh volume, and bad
 //! input.
 
+use crate::common::data;
 use morphwatt::mesh::{generate, LoadOptions, Mesh};
 use morphwatt::slice::section::section_chains;
 use morphwatt::slice::{signed_area, slice, SliceSettings};
 use std::f64::consts::PI;
-use std::path::Path;
 
 fn settings(d: f64) -> SliceSettings {
     SliceSettings::uniform(d)
@@ -172,9 +172,8 @@ fn open_meshes_give_open_chains() {
 
 #[test]
 fn real_meshes_close_every_loop() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
     for name in ["hand_webxr_right.obj", "torus.obj", "softfinger_cable.stl"] {
-        let m = Mesh::load(dir.join(name), LoadOptions { weld: true }).unwrap();
+        let m = Mesh::load(data::mesh(name), LoadOptions { weld: true }).unwrap();
         let h = m.measures().aabb.extent()[2];
         let d = h / 200.0;
         let s = slice(&m, &settings(d)).unwrap();

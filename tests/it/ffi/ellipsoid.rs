@@ -2,7 +2,10 @@
 //! an ellipsoid, every returned point inside, and bad pointers, lengths and
 //! values refused with the output untouched.
 
-use crate::core::ellipsoid::{max_level, on_ellipsoid, rel};
+#![allow(clippy::needless_range_loop)] // matrix entries by index read clearest
+
+use crate::common::rel;
+use crate::core::ellipsoid::{max_level, on_ellipsoid};
 use morphwatt::grasp::ellipsoid::{rotation_from_angles, Ellipsoid};
 use std::f64::consts::PI;
 
@@ -26,8 +29,8 @@ fn ffi_checks_pointers_lengths_and_values() {
     let st = unsafe { mw_mvee(flat.as_ptr(), pts.len(), 1e-9, out.as_mut_ptr()) };
     assert_eq!(st, MwStatus::MW_OK, "{}", last());
     let e = unsafe { out.assume_init() };
-    assert!(rel(e.volume, 4.0 / 3.0 * PI * 6.0) < 1e-8);
-    assert!(rel(e.semi_axes[0], 3.0) < 1e-4 && rel(e.semi_axes[2], 1.0) < 1e-4);
+    assert!(rel(e.volume, 4.0 / 3.0 * PI * 6.0, 1e-8));
+    assert!(rel(e.semi_axes[0], 3.0, 1e-4) && rel(e.semi_axes[2], 1.0, 1e-4));
     let want = rotation_from_angles([0.4, -0.2, 0.9]);
     for i in 0..3 {
         assert!((e.angles[i] - [0.4, -0.2, 0.9][i]).abs() < 1e-4);

@@ -1,6 +1,6 @@
 //! The committed header must equal what cbindgen generates from the source, and
 //! its version constant must match Cargo.toml's ABI constant.
-//! Regenerate with: MORPHWATT_BLESS=1 cargo test --test header
+//! Regenerate with: MORPHWATT_BLESS=1 cargo test --test it ffi::header
 
 use std::path::Path;
 
@@ -29,7 +29,7 @@ fn committed_header_matches_the_source() {
     let committed = std::fs::read_to_string(&path).unwrap_or_default();
     assert!(
         committed == fresh,
-        "include/morphwatt.h is out of date with src/ffi: run `MORPHWATT_BLESS=1 cargo test --test header` and commit it"
+        "include/morphwatt.h is out of date with src/ffi: run `MORPHWATT_BLESS=1 cargo test --test it ffi::header` and commit it"
     );
 }
 

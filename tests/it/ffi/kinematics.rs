@@ -2,7 +2,8 @@
 //! `_from_json` bit for bit against the Rust `Chain` on random chains, and every
 //! bad argument refused with nothing written.
 
-use crate::core::kinematics::{assert_close, puma, random_chain, write_dh, Rng};
+use crate::common::{assert_close, Rng};
+use crate::core::kinematics::{puma, random_chain, write_dh};
 use morphwatt::ffi::{self, MwDhJoint, MwStatus};
 use morphwatt::grasp::kinematics::{Chain, Convention, JointType};
 use nalgebra::Matrix4;

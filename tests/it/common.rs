@@ -1,0 +1,149 @@
+//! Helpers every test module shares: the binary under test and the prologue of
+//! a CLI test (run, check the status, parse the JSON), a relative comparison
+//! with its tolerance as an argument, an absolute one, a seeded random number
+//! generator, and (in [`data`]) where the test inputs are.
+
+pub mod data;
+
+use std::process::{Command, Output};
+
+/// The `morphwatt` binary cargo built for these tests.
+pub fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_morphwatt"))
+}
+
+/// Running a command the way the CLI tests do: every failure names the
+/// command line, its exit status and what it printed.
+pub trait Run {
+    /// Runs the command and asserts it succeeded; its output.
+    fn ok(&mut self) -> Output;
+    /// [`Run::ok`], then stdout parsed as JSON.
+    fn json(&mut self) -> serde_json::Value;
+    /// Runs the command and asserts it failed with an error status (not
+    /// success, not a panic's 101, not a signal); its stderr.
+    fn fails(&mut self) -> String;
+}
+
+impl Run for Command {
+    #[track_caller]
+    fn ok(&mut self) -> Output {
+        let out = self
+            .output()
+            .unwrap_or_else(|e| panic!("cannot run {self:?}: {e}"));
+        assert!(
+            out.status.success(),
+            "{self:?} failed ({}):\nstdout:\n{}\nstderr:\n{}",
+            out.status,
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        );
+        out
+    }
+
+    #[track_caller]
+    fn json(&mut self) -> serde_json::Value {
+        let out = self.ok();
+        serde_json::from_slice(&out.stdout).unwrap_or_else(|e| {
+            panic!(
+                "{self:?}: stdout is not JSON ({e}):\n{}",
+                String::from_utf8_lossy(&out.stdout)
+            )
+        })
+    }
+
+    #[track_caller]
+    fn fails(&mut self) -> String {
+        let out = self
+            .output()
+            .unwrap_or_else(|e| panic!("cannot run {self:?}: {e}"));
+        let err = String::from_utf8_lossy(&out.stderr).into_owned();
+        assert!(
+            !out.status.success(),
+            "{self:?} was accepted:\n{}",
+            String::from_utf8_lossy(&out.stdout)
+        );
+        assert!(
+            out.status.code().is_some_and(|c| c != 101),
+            "{self:?} did not fail cleanly ({}): {err}",
+            out.status
+        );
+        err
+    }
+}
+
+/// Whether `a` equals `b` to the relative tolerance `tol`: |a - b| <= tol |b|
+/// (for b = 0 only a = 0 passes; NaN never does).
+pub fn rel(a: f64, b: f64, tol: f64) -> bool {
+    (a - b).abs() <= tol * b.abs()
+}
+
+/// The relative difference |a - b| / |b| (for messages and for tests that
+/// report it).
+pub fn rel_diff(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs()
+}
+
+/// Asserts |got - want| <= tol |want|, naming `what` and both values.
+#[track_caller]
+pub fn assert_rel(got: f64, want: f64, tol: f64, what: &str) {
+    assert!(
+        rel(got, want, tol),
+        "{what}: {got} vs {want} (relative {:.3e}, allowed {tol:.1e})",
+        rel_diff(got, want)
+    );
+}
+
+/// Asserts |got - want| <= tol (an absolute tolerance), naming `what`.
+#[track_caller]
+pub fn assert_close(got: f64, want: f64, tol: f64, what: &str) {
+    assert!(
+        (got - want).abs() <= tol,
+        "{what}: got {got}, want {want} (|diff| {:.3e} > {tol:.1e})",
+        (got - want).abs()
+    );
+}
+
+/// SplitMix64 (Steele, Lea and Flood, "Fast splittable pseudorandom number
+/// generators", OOPSLA 2014): reproducible test inputs without a dependency.
+/// The field is the state; `Rng(seed)` starts a sequence.
+pub struct Rng(pub u64);
+
+impl Rng {
+    /// The next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in [0, 1), 53 bits.
+    pub fn uniform(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// Uniform in [lo, hi).
+    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.uniform()
+    }
+
+    /// `n` values uniform in [lo, hi).
+    pub fn vec(&mut self, n: usize, lo: f64, hi: f64) -> Vec<f64> {
+        (0..n).map(|_| self.range(lo, hi)).collect()
+    }
+
+    /// A standard normal value (Box–Muller, cosine branch).
+    pub fn normal(&mut self) -> f64 {
+        let u1 = self.uniform().max(1e-300);
+        let u2 = self.uniform();
+        (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+    }
+
+    /// A unit vector uniform on the sphere (a normalised normal triple).
+    pub fn unit(&mut self) -> [f64; 3] {
+        let v = [self.normal(), self.normal(), self.normal()];
+        let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        [v[0] / l, v[1] / l, v[2] / l]
+    }
+}
