@@ -1,5 +1,5 @@
-//! Posing and the grasp space in-process: the SMPL hand midpoint-subdivided
-//! twice (127,858 vertices), bound to its rig and factorised once, then posed
+//! Posing and the grasp space in-process: the SMPL hand (tests/data)
+//! midpoint-subdivided twice (127,858 vertices), bound to its rig and factorised once, then posed
 //! into each preset (one ARAP solve, 10 iterations at most, warm-started), and
 //! the flexible grasping space of the WebXR and SMPL hands (bind, rest MVEEs,
 //! sweep of every preset, hull).
@@ -26,7 +26,7 @@ fn rig(name: &str) -> Rig {
 }
 
 fn bench(c: &mut Criterion) {
-    let smpl = load("../shared/data/meshes/hand_smpl_closed.obj");
+    let smpl = load("tests/data/hand_smpl_closed.obj");
     let big = generate::subdivide(&generate::subdivide(&smpl));
     let r = rig("hand_smpl.rig.json");
     let mut g = c.benchmark_group("pose");

@@ -1,25 +1,37 @@
 //! The morph engine in-process, on the koala (50k vertices) with the peerbench
 //! constraint set: build + factorise and one re-solve of the uniform Laplacian;
 //! build + factorise, a 1-iteration solve (one global and one local step) and
-//! a 10-iteration solve of ARAP. Set MORPHWATT_BENCH_MORPH_MESH to use another
-//! mesh file.
+//! a 10-iteration solve of ARAP. The koala is read from ../shared/data/meshes
+//! when it is there (the figures in BENCHMARKS.md); on a clone without it, the
+//! SMPL hand of tests/data midpoint-subdivided once (31,966 vertices) stands
+//! in. Set MORPHWATT_BENCH_MORPH_MESH to use another mesh file.
 //!
 //!     cargo bench --bench morph
 use criterion::{criterion_group, criterion_main, Criterion};
-use morphwatt::mesh::{LoadOptions, Mesh};
+use morphwatt::mesh::{generate, LoadOptions, Mesh};
 use morphwatt::morph::{Handles, MorphSettings, Morpher, WeightScheme};
+use std::path::Path;
 use std::time::Duration;
 
-fn mesh() -> Mesh {
-    let path = std::env::var("MORPHWATT_BENCH_MORPH_MESH").unwrap_or_else(|_| {
-        concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../shared/data/meshes/koala_100k.obj"
-        )
-        .into()
-    });
-    Mesh::load(&path, LoadOptions { weld: false })
+fn load(path: &Path) -> Mesh {
+    Mesh::load(path, LoadOptions { weld: false })
         .unwrap_or_else(|e| panic!("{e} (set MORPHWATT_BENCH_MORPH_MESH)"))
+}
+
+fn mesh() -> Mesh {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let koala = root.join("../shared/data/meshes/koala_100k.obj");
+    let (what, m) = if let Ok(p) = std::env::var("MORPHWATT_BENCH_MORPH_MESH") {
+        (p.clone(), load(Path::new(&p)))
+    } else if koala.is_file() {
+        (koala.display().to_string(), load(&koala))
+    } else {
+        let hand = root.join("tests/data/hand_smpl_closed.obj");
+        let m = generate::subdivide(&load(&hand));
+        (format!("{} subdivided once", hand.display()), m)
+    };
+    eprintln!("morph bench input: {what} ({} vertices)", m.vertex_count());
+    m
 }
 
 /// peerbench's deform_cgal constraints: the lowest 10% by z fixed, the top 10%

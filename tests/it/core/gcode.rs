@@ -9,6 +9,7 @@
 //! `cura` package; tests/run unpacks them and sets MORPHWATT_CURA_DEFS).
 //! MORPHWATT_SKIP_SLICERS=1 skips it.
 
+use crate::common::{data, rel};
 use morphwatt::energy::gcode::{estimate_file, estimate_reader, GcodeOptions, Junction, Slicer};
 use morphwatt::energy::material::celsius;
 use morphwatt::energy::printer::DEFAULT_AMBIENT_K;
@@ -22,10 +23,6 @@ pub(crate) fn opts() -> GcodeOptions {
 
 fn est(text: &str) -> morphwatt::Result<morphwatt::energy::gcode::GcodeEstimate> {
     estimate_reader(text.as_bytes(), &opts(), "<test>")
-}
-
-fn rel(a: f64, b: f64) -> f64 {
-    (a - b).abs() / b.abs().max(1e-300)
 }
 
 /// Closed-form trapezoid / triangle time of a move of length d from v0 to
@@ -50,8 +47,8 @@ fn one_move_from_rest_to_rest_is_the_closed_form_trapezoid() {
     // 100 mm at 100 mm/s, a = 500: accelerate 10 mm, cruise 80, decelerate 10.
     let e = est(&format!("{SETUP}G1 X100 F6000\n")).unwrap();
     let want = 2.0 * 100.0 / 500.0 + (100.0 - 100.0 * 100.0 / 500.0) / 100.0;
-    assert!(rel(e.time_s, want) < 1e-9, "{} vs {want}", e.time_s);
-    assert!(rel(e.time_s, 1.2) < 1e-9);
+    assert!(rel(e.time_s, want, 1e-9), "{} vs {want}", e.time_s);
+    assert!(rel(e.time_s, 1.2, 1e-9));
     assert_eq!(e.moves, 1);
 }
 
@@ -60,7 +57,7 @@ fn a_move_too_short_to_cruise_is_a_triangle() {
     // 5 mm: the peak is sqrt(a d) = 50 mm/s < 100; t = 2 sqrt(d / a).
     let e = est(&format!("{SETUP}G1 X5 F6000\n")).unwrap();
     let want = 2.0 * (5.0f64 / 500.0).sqrt();
-    assert!(rel(e.time_s, want) < 1e-9, "{} vs {want}", e.time_s);
+    assert!(rel(e.time_s, want, 1e-9), "{} vs {want}", e.time_s);
 }
 
 #[test]
@@ -69,7 +66,7 @@ fn per_axis_limits_scale_speed_and_acceleration() {
     // accel 500 on Y is 400 > 300, so a = 375.
     let e = est(&format!("{SETUP}M203 Y60\nM201 Y300\nG1 X30 Y40 F6000\n")).unwrap();
     let want = trapezoid(50.0, 0.0, 75.0, 0.0, 375.0);
-    assert!(rel(e.time_s, want) < 1e-9, "{} vs {want}", e.time_s);
+    assert!(rel(e.time_s, want, 1e-9), "{} vs {want}", e.time_s);
 }
 
 #[test]
@@ -92,7 +89,7 @@ fn collinear_moves_take_as_long_as_one_move() {
             .unwrap();
             assert_eq!(two.moves, 2);
             assert!(
-                rel(one.time_s, two.time_s) < 1e-9,
+                rel(one.time_s, two.time_s, 1e-9),
                 "{jerk} {junction:?}: {} vs {}",
                 one.time_s,
                 two.time_s
@@ -115,12 +112,16 @@ fn many_short_moves_through_the_look_ahead_window_take_as_long_as_one() {
     assert_eq!(many.moves, 1000);
     let one = est(&format!("{SETUP}G1 X500 F6000\n")).unwrap();
     assert!(
-        rel(many.time_s, one.time_s) < 1e-9,
+        rel(many.time_s, one.time_s, 1e-9),
         "{} vs {}",
         many.time_s,
         one.time_s
     );
-    assert!(rel(one.time_s, trapezoid(500.0, 0.0, 100.0, 0.0, 500.0)) < 1e-9);
+    assert!(rel(
+        one.time_s,
+        trapezoid(500.0, 0.0, 100.0, 0.0, 500.0),
+        1e-9
+    ));
 }
 
 #[test]
@@ -132,7 +133,7 @@ fn a_right_angle_turns_at_the_jerk_speed() {
     let e = estimate_reader(g.as_bytes(), &opts(), "corner").unwrap();
     assert_eq!(e.junction, Junction::PerAxis);
     let want = trapezoid(50.0, 20.0, 100.0, 5.0, 500.0) + trapezoid(50.0, 5.0, 100.0, 5.0, 500.0);
-    assert!(rel(e.time_s, want) < 1e-9, "{} vs {want}", e.time_s);
+    assert!(rel(e.time_s, want, 1e-9), "{} vs {want}", e.time_s);
     // Stopping at the corner instead would be slower; not stopping faster.
     let stop = trapezoid(50.0, 20.0, 100.0, 0.0, 500.0) + trapezoid(50.0, 0.0, 100.0, 5.0, 500.0);
     assert!(e.time_s < stop - 1e-3);
@@ -145,7 +146,7 @@ fn a_right_angle_turns_at_the_jerk_speed() {
     let e = estimate_reader(g.as_bytes(), &o, "corner").unwrap();
     let j = 8.0 / 2f64.sqrt();
     let want = trapezoid(50.0, 4.0, 100.0, j, 500.0) + trapezoid(50.0, j, 100.0, 4.0, 500.0);
-    assert!(rel(e.time_s, want) < 1e-9, "{} vs {want}", e.time_s);
+    assert!(rel(e.time_s, want, 1e-9), "{} vs {want}", e.time_s);
 }
 
 #[test]
@@ -163,13 +164,13 @@ fn arcs_are_as_long_as_the_circle() {
     for e in [&ij, &r] {
         assert!(e.moves > 50, "{} segments", e.moves);
         assert!(
-            rel(e.time_s, line + arc) < 0.01,
+            rel(e.time_s, line + arc, 0.01),
             "{} vs {}",
             e.time_s,
             line + arc
         );
     }
-    assert!(rel(ij.time_s, r.time_s) < 1e-6);
+    assert!(rel(ij.time_s, r.time_s, 1e-6));
 }
 
 #[test]
@@ -183,8 +184,8 @@ fn filament_counts_net_positive_extrusion() {
     let e = est(r).unwrap();
     assert!((e.filament_mm - 8.2).abs() < 1e-12, "{}", e.filament_mm);
     let area = std::f64::consts::PI * 1.75 * 1.75 / 4.0;
-    assert!(rel(e.volume_mm3, 8.2 * area) < 1e-12);
-    assert!(rel(e.mass_g, 8.2 * area * 1240.0 * 1e-6) < 1e-12);
+    assert!(rel(e.volume_mm3, 8.2 * area, 1e-12));
+    assert!(rel(e.mass_g, 8.2 * area * 1240.0 * 1e-6, 1e-12));
     // G91 makes E relative too.
     let e = est("G91\nG1 X10 E2 F1200\nG1 X10 E2\n").unwrap();
     assert!((e.filament_mm - 4.0).abs() < 1e-12);
@@ -203,22 +204,25 @@ fn heater_waits_and_a_dwell_cost_the_closed_form_energy() {
     let kh = p.hot_end.steady_power_w(sh, ta).unwrap();
     let eta = p.psu_efficiency;
     let b = e.energy;
-    assert!(rel(e.heat_wait_s, tb + th) < 1e-9);
-    assert!(rel(e.time_s, 600.0) < 1e-9);
+    assert!(rel(e.heat_wait_s, tb + th, 1e-9));
+    assert!(rel(e.time_s, 600.0, 1e-9));
+    assert!(rel(
+        b.heat_up_j,
+        (p.bed.max_power_w * tb + p.hot_end.max_power_w * th) / eta,
+        1e-9
+    ));
     assert!(
-        rel(
-            b.heat_up_j,
-            (p.bed.max_power_w * tb + p.hot_end.max_power_w * th) / eta
-        ) < 1e-9
-    );
-    assert!(
-        rel(b.bed_j, kb * (th + 600.0) / eta) < 1e-9,
+        rel(b.bed_j, kb * (th + 600.0) / eta, 1e-9),
         "{} vs {}",
         b.bed_j,
         kb * (th + 600.0) / eta
     );
-    assert!(rel(b.hot_end_j, kh * 600.0 / eta) < 1e-9);
-    assert!(rel(b.idle_j, p.electronics_w * (tb + th + 600.0) / eta) < 1e-9);
+    assert!(rel(b.hot_end_j, kh * 600.0 / eta, 1e-9));
+    assert!(rel(
+        b.idle_j,
+        p.electronics_w * (tb + th + 600.0) / eta,
+        1e-9
+    ));
     assert_eq!(b.motion_j, 0.0);
     assert_eq!(b.melting_j, 0.0);
 }
@@ -234,12 +238,12 @@ fn moves_drive_motors_and_melting_and_layers_split_the_total() {
     assert!((e.layers[0].filament_mm - 2.0).abs() < 1e-12);
     assert!((e.layers[1].filament_mm - 3.0).abs() < 1e-12);
     let t: f64 = e.layers.iter().map(|l| l.time_s).sum();
-    assert!(rel(t, e.time_s) < 1e-9);
+    assert!(rel(t, e.time_s, 1e-9));
     let j: f64 = e.layers.iter().map(|l| l.energy.total_j()).sum();
-    assert!(rel(j, e.energy.total_j()) < 1e-9);
+    assert!(rel(j, e.energy.total_j(), 1e-9));
     let p = &opts().printer;
     let motion = (p.motors_hold_w + p.motion_w) * e.time_s / p.psu_efficiency;
-    assert!(rel(e.energy.motion_j, motion) < 1e-9);
+    assert!(rel(e.energy.motion_j, motion, 1e-9));
     assert!(e.energy.melting_j > 0.0);
     // Cura and OrcaSlicer markers; the fallback for unknown files.
     let cura =
@@ -311,7 +315,7 @@ fn vendor_commands_and_free_text_are_skipped_not_fatal() {
     let e = est(&noisy).unwrap();
     assert_eq!(e.unknown_words, 9, "{:?}", e.warnings);
     assert_eq!(e.moves, plain.moves);
-    assert!(rel(e.time_s, plain.time_s) < 1e-12);
+    assert!(rel(e.time_s, plain.time_s, 1e-12));
     // ... but a command that is run still rejects a malformed word.
     let (n, m) = parse_error_line(est("M117 hello world\nG1 X1 Yabc F600\n"));
     assert_eq!(n, 2);
@@ -365,7 +369,7 @@ fn a_truncated_file_gives_what_was_read_and_a_flag() {
     // Cut mid-word: the letter has no number yet.
     let cut = est("G1 X10 F600\nG1 X20\nG1 X").unwrap();
     assert!(cut.truncated);
-    assert!(rel(cut.time_s, full.time_s) < 1e-12);
+    assert!(rel(cut.time_s, full.time_s, 1e-12));
     assert!(!cut.warnings.is_empty());
     // Cut mid-number: the line parses but is flagged.
     let cut = est("G1 X10 F600\nG1 X20\nG1 X3").unwrap();
@@ -414,10 +418,6 @@ fn a_missing_file_is_an_io_error() {
 }
 
 // ---- real slicers -------------------------------------------------------
-
-fn meshes() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/meshes")
-}
 
 fn have(bin: &str) -> bool {
     Command::new(bin).arg("--help").output().is_ok()
@@ -493,21 +493,28 @@ fn real_slicers_time_and_filament_match() {
     });
     let extruders = defs.join("../extruders");
     let dir = tempfile::tempdir().unwrap();
-    // (mesh, scale): prints of 25-50 minutes.
-    let cases = [
-        ("spot.obj", 25.0),
-        ("bunny_closed.obj", 25.0),
-        ("torus.obj", 16.0),
+    // (mesh, scale, through Cura too): prints of 25-50 minutes. The two hands
+    // and the torus are in tests/data; spot and the closed bunny, from the
+    // larger shared set, are compared as well when it is present. Two meshes
+    // (four when the shared set is there) through Cura keep the test short.
+    let mut cases = vec![
+        (data::mesh("hand_smpl_closed.obj"), 72.0, true),
+        (data::mesh("hand_webxr_right.obj"), 318.0, true),
+        (data::mesh("torus.obj"), 16.0, false),
     ];
+    for name in ["spot.obj", "bunny_closed.obj"] {
+        if let Some(src) = data::extra(name) {
+            cases.push((src, 25.0, true));
+        }
+    }
     let mut rows = Vec::new();
-    for (k, (mesh, scale)) in cases.iter().enumerate() {
-        let src = meshes().join(mesh);
-        assert!(src.is_file(), "missing mesh {}", src.display());
+    for (k, (src, scale, cura)) in cases.iter().enumerate() {
+        let mesh = src.file_name().unwrap().to_string_lossy();
         let stl = dir.path().join(format!("{k}.stl"));
         run(Command::new("prusa-slicer")
             .args(["--export-stl", "--scale", &scale.to_string(), "-o"])
             .arg(&stl)
-            .arg(&src));
+            .arg(src));
         // PrusaSlicer with its defaults (it writes them into the file).
         let pg = dir.path().join(format!("{k}_prusa.gcode"));
         run(Command::new("prusa-slicer")
@@ -537,8 +544,8 @@ fn real_slicers_time_and_filament_match() {
             sf,
             e.layers.len(),
         ));
-        if k == 2 {
-            continue; // two meshes through Cura keep the test short
+        if !cura {
+            continue;
         }
         // CuraEngine with the mk3s limits; -v prints the real totals (the
         // file holds command-line placeholders, and per-layer TIME_ELAPSED).

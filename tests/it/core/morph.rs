@@ -1,6 +1,7 @@
 //! Morph engine: invariants (identity, translation, linear precision), ARAP's
 //! rigidity and monotone energy, factorise-once re-solves, and bad input.
 
+use crate::common::data;
 use morphwatt::mesh::{generate, measure, LoadOptions, Mesh};
 use morphwatt::morph::{Constraint, Handles, Method, MorphSettings, Morpher, WeightScheme};
 use morphwatt::Error;
@@ -421,17 +422,7 @@ fn open_non_manifold_and_real_meshes_work_with_cotangent_weights() {
         assert_eq!(out.positions[5], [2.0, 0.5, 1.0]);
     }
     // A real open mesh (a hand with a wrist hole).
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let shared = dir.join("../shared/data/meshes/hand_smpl_lowres_open.obj");
-    let path = if shared.exists() {
-        shared
-    } else {
-        dir.join("tests/data/hand_smpl_lowres_open.obj")
-    };
-    if !path.exists() {
-        eprintln!("skipping the real open mesh: {} absent", path.display());
-        return;
-    }
+    let path = data::mesh("hand_smpl_lowres_open.obj");
     let m = Mesh::load(&path, LoadOptions { weld: false }).unwrap();
     let ys: Vec<f64> = m.positions().iter().map(|q| q[1]).collect();
     let (lo, hi) = ys

@@ -1,19 +1,12 @@
 //! Real meshes against the reference figures trimesh 5.2.4 computed for them
 //! (`stats.json` beside each set of meshes: an independent implementation).
-//! The five small meshes in tests/data always run; the full set in
+//! The seven meshes in tests/data always run; the full set in
 //! ../shared/data/meshes (or $MORPHWATT_TEST_DATA) runs when present.
 
+use crate::common::{data, rel};
 use morphwatt::mesh::{LoadOptions, Mesh};
 use serde_json::Value;
-use std::path::{Path, PathBuf};
-
-fn rel(a: f64, b: f64) -> f64 {
-    if b == 0.0 {
-        a.abs()
-    } else {
-        ((a - b) / b).abs()
-    }
-}
+use std::path::Path;
 
 fn check_dir(dir: &Path) -> usize {
     let stats: Value =
@@ -74,7 +67,7 @@ fn check_dir(dir: &Path) -> usize {
             "{name}: Euler characteristic"
         );
         assert!(
-            rel(me.area, num("area")) < 1e-9,
+            rel(me.area, num("area"), 1e-9),
             "{name}: area {} vs {}",
             me.area,
             num("area")
@@ -83,7 +76,7 @@ fn check_dir(dir: &Path) -> usize {
         // the cones (trimesh takes the origin, morphwatt the AABB centre).
         if v.watertight {
             assert!(
-                rel(me.volume, num("volume")) < 1e-9,
+                rel(me.volume, num("volume"), 1e-9),
                 "{name}: volume {} vs {}",
                 me.volume,
                 num("volume")
@@ -126,15 +119,12 @@ fn check_dir(dir: &Path) -> usize {
 
 #[test]
 fn repository_meshes_match_trimesh() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
-    assert_eq!(check_dir(&dir), 5);
+    assert_eq!(check_dir(&data::repo("tests/data")), 7);
 }
 
 #[test]
 fn shared_meshes_match_trimesh() {
-    let dir = std::env::var_os("MORPHWATT_TEST_DATA")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/meshes"));
+    let dir = data::shared_dir();
     if !dir.join("stats.json").exists() {
         eprintln!(
             "note: {} not found; only tests/data was checked",
@@ -150,7 +140,7 @@ fn keep_vertices_splits_nothing_in_obj_but_keeps_duplicates() {
     // spot.obj-style seams: the welded hand has 1159 vertices; keeping the file's
     // vertices must not split by texture index (the derived OBJ has no UVs, so
     // the count is the same).
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/hand_webxr_right.obj");
+    let p = data::mesh("hand_webxr_right.obj");
     let kept = Mesh::load(&p, LoadOptions { weld: false }).unwrap();
     let welded = Mesh::load(&p, LoadOptions::default()).unwrap();
     assert_eq!(kept.vertex_count(), welded.vertex_count());

@@ -3,42 +3,26 @@
 //! joint axes, sequences give distinct meshes, and bad rigs or angles fail
 //! clearly.
 
+use crate::common::data;
 use morphwatt::grasp::bind::Binding;
 use morphwatt::grasp::kinematics::LimitPolicy;
 use morphwatt::grasp::pose::{PoseSettings, Poser};
 use morphwatt::grasp::rig::{apply, Rig};
 use morphwatt::mesh::{LoadOptions, Mesh};
 use morphwatt::Error;
-use std::path::{Path, PathBuf};
-
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
 
 fn rig(name: &str) -> Rig {
-    Rig::load(&root().join("data/rigs").join(name)).expect("shipped rig loads")
+    Rig::load(&data::rig(name)).expect("shipped rig loads")
 }
 
-fn mesh(rel: &str) -> Mesh {
-    Mesh::load(root().join(rel), LoadOptions { weld: true }).expect("mesh loads")
-}
-
-fn shared(name: &str) -> Option<PathBuf> {
-    let dir = std::env::var_os("MORPHWATT_TEST_DATA")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| root().join("../shared/data/meshes"));
-    let p = dir.join(name);
-    if p.exists() {
-        Some(p)
-    } else {
-        eprintln!("note: {} not found; skipped", p.display());
-        None
-    }
+/// The test mesh `name` (tests/data), welded.
+fn mesh(name: &str) -> Mesh {
+    Mesh::load(data::mesh(name), LoadOptions { weld: true }).expect("mesh loads")
 }
 
 fn webxr() -> (Mesh, Rig) {
     (
-        mesh("tests/data/hand_webxr_right.obj"),
+        mesh("hand_webxr_right.obj"),
         rig("hand_webxr_right.rig.json"),
     )
 }
@@ -106,13 +90,10 @@ fn shipped_rigs_have_the_presets_and_twenty_joints() {
 /// the fingertips) lies inside its closed mesh, by an independent winding number.
 #[test]
 fn rig_joints_lie_inside_their_meshes() {
-    let mut cases = vec![webxr()];
-    if let Some(p) = shared("hand_smpl_closed.obj") {
-        cases.push((
-            Mesh::load(p, LoadOptions { weld: true }).unwrap(),
-            rig("hand_smpl.rig.json"),
-        ));
-    }
+    let cases = [
+        webxr(),
+        (mesh("hand_smpl_closed.obj"), rig("hand_smpl.rig.json")),
+    ];
     for (m, r) in cases {
         assert!(m.validation().watertight);
         for f in &r.fingers {
@@ -273,11 +254,10 @@ fn sequences_give_distinct_meshes_moving_monotonically() {
 #[test]
 fn smpl_rig_poses_both_smpl_meshes() {
     let r = rig("hand_smpl.rig.json");
-    let mut meshes = vec![mesh("tests/data/hand_smpl_lowres_open.obj")];
-    if let Some(p) = shared("hand_smpl_closed.obj") {
-        meshes.push(Mesh::load(p, LoadOptions { weld: true }).unwrap());
-    }
-    for m in meshes {
+    for m in [
+        mesh("hand_smpl_lowres_open.obj"),
+        mesh("hand_smpl_closed.obj"),
+    ] {
         let mut p = Poser::new(&m, r.clone(), &PoseSettings::default()).unwrap();
         for name in ["claw", "pinch"] {
             let posed = p.pose_preset(name, 1.0).unwrap();
@@ -449,7 +429,7 @@ fn soft_finger_rig_bends_the_fingertip_by_the_sum_of_its_angles() {
     assert!((angle - total).abs() < 1e-12, "{angle} vs {total}");
     // The axis is the finger's width direction (z).
     assert!((rot[(2, 2)] - 1.0).abs() < 1e-12);
-    let m = mesh("tests/data/softfinger_cable.stl");
+    let m = mesh("softfinger_cable.stl");
     let m = morphwatt::mesh::generate::subdivide(&morphwatt::mesh::generate::subdivide(&m));
     let mut p = Poser::new(&m, r, &PoseSettings::default()).unwrap();
     let posed = p.pose(&q).unwrap();
