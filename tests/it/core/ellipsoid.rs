@@ -1,44 +1,20 @@
 //! `grasp::ellipsoid`: the minimum-volume enclosing ellipsoid (Eq 5-11), its
-//! axes and angles, the cover by several ellipsoids, the point-file reader,
-//! the CLI and the C ABI. Expected values come from closed forms (the MVEE of
-//! a cube's corners and of a regular simplex is their circumsphere; points on
-//! an ellipsoid's surface have that ellipsoid as MVEE), from affine
-//! equivariance, or from the definition (every point inside, and the
-//! certificate recomputed here from the returned ellipsoid).
+//! axes and angles, the cover by several ellipsoids and the point-file reader
+//! (the CLI is in cli::ellipsoid, the C ABI in ffi::ellipsoid). Expected values
+//! come from closed forms (the MVEE of a cube's corners and of a regular
+//! simplex is their circumsphere; points on an ellipsoid's surface have that
+//! ellipsoid as MVEE), from affine equivariance, or from the definition (every
+//! point inside, and the certificate recomputed here from the returned
+//! ellipsoid).
 
 #![allow(clippy::needless_range_loop)] // matrix entries by index read clearest
 
+use crate::common::{rel, Rng};
 use morphwatt::grasp::ellipsoid::{
     cover, cover_parts, mvee, rotation_from_angles, CoverSettings, Ellipsoid, MveeSettings,
 };
 use morphwatt::grasp::points::read_points;
 use std::f64::consts::PI;
-use std::process::Command;
-
-/// SplitMix64 with Box–Muller normals: deterministic test clouds.
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    fn uniform(&mut self) -> f64 {
-        (self.next() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn normal(&mut self) -> f64 {
-        let u1 = self.uniform().max(1e-300);
-        let u2 = self.uniform();
-        (-2.0 * u1.ln()).sqrt() * (2.0 * PI * u2).cos()
-    }
-    fn unit(&mut self) -> [f64; 3] {
-        let v = [self.normal(), self.normal(), self.normal()];
-        let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-        [v[0] / l, v[1] / l, v[2] / l]
-    }
-}
 
 fn mat_vec(r: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
     [
@@ -51,7 +27,7 @@ fn mat_vec(r: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
 /// `n` points on the surface `c + R diag(axes) s`, `s` uniform on the sphere,
 /// plus the 6 axis endpoints (which make that ellipsoid the exact MVEE: the
 /// endpoints with equal weights satisfy John's optimality conditions).
-fn on_ellipsoid(
+pub(crate) fn on_ellipsoid(
     c: [f64; 3],
     axes: [f64; 3],
     r: &[[f64; 3]; 3],
@@ -75,11 +51,7 @@ fn on_ellipsoid(
         .collect()
 }
 
-fn rel(a: f64, b: f64) -> f64 {
-    ((a - b) / b).abs()
-}
-
-fn max_level(e: &Ellipsoid, pts: &[[f64; 3]]) -> f64 {
+pub(crate) fn max_level(e: &Ellipsoid, pts: &[[f64; 3]]) -> f64 {
     pts.iter()
         .map(|p| e.level(*p))
         .fold(f64::NEG_INFINITY, f64::max)
@@ -120,7 +92,7 @@ fn recovers_a_known_oblique_ellipsoid() {
         }
         let got = e.semi_axes();
         for k in 0..3 {
-            assert!(rel(got[k], axes[k]) < 1e-4, "{got:?}");
+            assert!(rel(got[k], axes[k], 1e-4), "{got:?}");
         }
         let a = e.angles();
         for k in 0..3 {
@@ -185,9 +157,9 @@ fn cube_corners_give_the_circumsphere() {
     let rep = mvee(&pts, &settings(1e-10)).unwrap();
     let r = 3f64.sqrt() * h;
     let v = 4.0 / 3.0 * PI * r.powi(3);
-    assert!(rel(rep.ellipsoid.volume(), v) < 1e-9, "{rep:?}");
+    assert!(rel(rep.ellipsoid.volume(), v, 1e-9), "{rep:?}");
     for a in rep.ellipsoid.semi_axes() {
-        assert!(rel(a, r) < 1e-6);
+        assert!(rel(a, r, 1e-6));
     }
     for (x, y) in rep.ellipsoid.center.iter().zip([10.0, 0.0, -3.0]) {
         assert!((x - y).abs() < 1e-6);
@@ -205,7 +177,7 @@ fn regular_simplex_gives_the_circumsphere() {
     ];
     let rep = mvee(&pts, &settings(1e-10)).unwrap();
     let v = 4.0 / 3.0 * PI * 3f64.sqrt().powi(3);
-    assert!(rel(rep.ellipsoid.volume(), v) < 1e-9, "{rep:?}");
+    assert!(rel(rep.ellipsoid.volume(), v, 1e-9), "{rep:?}");
     // Exactly 4 points: every one touches the MVEE.
     for p in pts {
         assert!((rep.ellipsoid.level(p) - 1.0).abs() < 1e-6);
@@ -240,7 +212,7 @@ fn mvee_is_affine_equivariant() {
     let tol = 1e-9;
     let e1 = mvee(&pts, &settings(tol)).unwrap().ellipsoid;
     let e2 = mvee(&mapped, &settings(tol)).unwrap().ellipsoid;
-    assert!(rel(e2.volume(), e1.volume() * det.abs()) < 2.0 * tol);
+    assert!(rel(e2.volume(), e1.volume() * det.abs(), 2.0 * tol));
     // The mapped centre is the centre of the mapped set's MVEE.
     let c = mat_vec(&g, e1.center);
     for k in 0..3 {
@@ -312,7 +284,7 @@ fn to_mesh_is_closed_outward_and_on_the_surface() {
     // The inscribed polyhedron's volume approaches 4/3 pi abc from below.
     let vol = m.measures().volume;
     assert!(vol < e.volume() && vol > 0.99 * e.volume());
-    assert!(rel(e.volume(), 4.0 / 3.0 * PI * 8.0) < 1e-12);
+    assert!(rel(e.volume(), 4.0 / 3.0 * PI * 8.0, 1e-12));
 }
 
 #[test]
@@ -479,160 +451,6 @@ fn cover_keeps_triangles_whole() {
     ));
 }
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_morphwatt"))
-}
-
-#[test]
-fn cli_on_a_point_file_and_on_a_mesh() {
-    let dir = tempfile::tempdir().unwrap();
-    let pts = on_ellipsoid(
-        [0.0, 1.0, 2.0],
-        [6.0, 3.0, 2.0],
-        &rotation_from_angles([0.1, 0.2, 0.3]),
-        500,
-        9,
-    );
-    let text: String = pts
-        .iter()
-        .map(|p| format!("{} {} {}\n", p[0], p[1], p[2]))
-        .collect();
-    let file = dir.path().join("cloud.xyz");
-    std::fs::write(&file, format!("# test cloud\n{text}")).unwrap();
-    let out = bin()
-        .args(["mvee", "--json", "--tol", "1e-8"])
-        .arg(&file)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    for k in [
-        "center",
-        "matrix",
-        "semi_axes",
-        "rotation",
-        "angles",
-        "volume",
-        "iterations",
-        "points",
-        "hull_points",
-        "time_s",
-    ] {
-        assert!(v.get(k).is_some(), "missing {k}");
-    }
-    assert_eq!(v["points"], pts.len());
-    let vol = v["volume"].as_f64().unwrap();
-    assert!(rel(vol, 4.0 / 3.0 * PI * 36.0) < 2e-8, "{vol}");
-    let axes: Vec<f64> = v["semi_axes"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x.as_f64().unwrap())
-        .collect();
-    assert!(
-        rel(axes[0], 6.0) < 1e-4 && rel(axes[2], 2.0) < 1e-4,
-        "{axes:?}"
-    );
-    // Human summary.
-    let out = bin().arg("mvee").arg(&file).output().unwrap();
-    assert!(out.status.success());
-    assert!(String::from_utf8_lossy(&out.stdout).contains("volume"));
-    // A mesh: the box's 8 corners give the circumsphere of its half-diagonal.
-    let mesh = dir.path().join("box.off");
-    morphwatt::mesh::generate::cuboid([2.0, 4.0, 6.0], [1.0, 1.0, 1.0])
-        .save(&mesh, None)
-        .unwrap();
-    let out = bin().args(["mvee", "--json"]).arg(&mesh).output().unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    // MVEE of a box = box scaled by sqrt(3): semi-axes sqrt(3) * half-sides.
-    let want = 4.0 / 3.0 * PI * 3f64.sqrt().powi(3) * 1.0 * 2.0 * 3.0;
-    assert!(rel(v["volume"].as_f64().unwrap(), want) < 1e-6);
-    // Errors: a bad line, too few points.
-    let bad = dir.path().join("bad.xyz");
-    std::fs::write(&bad, "1 2 3\n4 5\n").unwrap();
-    let out = bin().arg("mvee").arg(&bad).output().unwrap();
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("line 2"));
-}
-
-#[test]
-fn ffi_checks_pointers_lengths_and_values() {
-    use morphwatt::ffi::{mw_last_error, mw_mvee, MwEllipsoid, MwStatus};
-    let last = || {
-        unsafe { std::ffi::CStr::from_ptr(mw_last_error()) }
-            .to_string_lossy()
-            .into_owned()
-    };
-    let pts = on_ellipsoid(
-        [1.0, 2.0, 3.0],
-        [3.0, 2.0, 1.0],
-        &rotation_from_angles([0.4, -0.2, 0.9]),
-        200,
-        4,
-    );
-    let flat: Vec<f64> = pts.iter().flatten().copied().collect();
-    let mut out = std::mem::MaybeUninit::<MwEllipsoid>::uninit();
-    let st = unsafe { mw_mvee(flat.as_ptr(), pts.len(), 1e-9, out.as_mut_ptr()) };
-    assert_eq!(st, MwStatus::MW_OK, "{}", last());
-    let e = unsafe { out.assume_init() };
-    assert!(rel(e.volume, 4.0 / 3.0 * PI * 6.0) < 1e-8);
-    assert!(rel(e.semi_axes[0], 3.0) < 1e-4 && rel(e.semi_axes[2], 1.0) < 1e-4);
-    let want = rotation_from_angles([0.4, -0.2, 0.9]);
-    for i in 0..3 {
-        assert!((e.angles[i] - [0.4, -0.2, 0.9][i]).abs() < 1e-4);
-        for j in 0..3 {
-            assert!((e.rotation[3 * i + j] - want[i][j]).abs() < 1e-4);
-        }
-    }
-    let ell = Ellipsoid {
-        center: e.center,
-        matrix: [
-            [e.matrix[0], e.matrix[1], e.matrix[2]],
-            [e.matrix[3], e.matrix[4], e.matrix[5]],
-            [e.matrix[6], e.matrix[7], e.matrix[8]],
-        ],
-    };
-    assert!(max_level(&ell, &pts) <= 1.0 + 1e-12);
-    // Errors leave the output untouched.
-    let sentinel = MwEllipsoid {
-        center: [-7.0; 3],
-        matrix: [0.0; 9],
-        semi_axes: [0.0; 3],
-        rotation: [0.0; 9],
-        angles: [0.0; 3],
-        volume: -1.0,
-    };
-    let mut o = sentinel;
-    let st = unsafe { mw_mvee(std::ptr::null(), 10, 1e-7, &mut o) };
-    assert_eq!(st, MwStatus::MW_ERR_NULL_POINTER);
-    assert_eq!(o.volume, -1.0);
-    let st = unsafe { mw_mvee(flat.as_ptr(), pts.len(), 1e-7, std::ptr::null_mut()) };
-    assert_eq!(st, MwStatus::MW_ERR_NULL_POINTER);
-    let st = unsafe { mw_mvee(flat.as_ptr(), 3, 1e-7, &mut o) };
-    assert_eq!(st, MwStatus::MW_ERR_INVALID_ARGUMENT);
-    assert!(last().contains("at least 4 points"), "{}", last());
-    let st = unsafe { mw_mvee(flat.as_ptr(), usize::MAX / 2, 1e-7, &mut o) };
-    assert_eq!(st, MwStatus::MW_ERR_INVALID_ARGUMENT, "{}", last());
-    let st = unsafe { mw_mvee(flat.as_ptr(), pts.len(), f64::NAN, &mut o) };
-    assert_eq!(st, MwStatus::MW_ERR_INVALID_ARGUMENT);
-    let mut bad = flat.clone();
-    bad[3 * 5 + 2] = f64::INFINITY;
-    let st = unsafe { mw_mvee(bad.as_ptr(), pts.len(), 1e-7, &mut o) };
-    assert_eq!(st, MwStatus::MW_ERR_NON_FINITE);
-    assert!(last().contains("vertex 5"), "{}", last());
-    assert_eq!(o.volume, -1.0);
-    assert_eq!(o.center, [-7.0; 3]);
-}
-
 #[test]
 fn cube_surface_grid_with_coplanar_hull_points_gives_the_circumsphere() {
     // 6 faces of 21 x 21 grid points (corners included) plus interior points:
@@ -672,7 +490,7 @@ fn cube_surface_grid_with_coplanar_hull_points_gives_the_circumsphere() {
             },
         )
         .unwrap();
-        assert!(rel(rep.ellipsoid.volume(), want) < 1e-9, "{rep:?}");
+        assert!(rel(rep.ellipsoid.volume(), want, 1e-9), "{rep:?}");
         assert!(max_level(&rep.ellipsoid, &pts) <= 1.0 + 1e-12);
     }
 }
