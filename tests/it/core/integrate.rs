@@ -1,4 +1,4 @@
-//! `energy::integrate` (Eq 29) against closed forms: exact for constant and
+//! `power::integrate` (Eq 29) against closed forms: exact for constant and
 //! linear power, O(h^2) for smooth power under uneven sampling; gaps marked
 //! in the log or longer than the threshold are left out and reported;
 //! windows add up to the total; bad input names its line (the CLI is in
