@@ -278,7 +278,7 @@ pub fn string_literal(s: &str) -> String {
 pub fn check_name(name: &str) -> Result<()> {
     let bad = |why: &str| {
         Err(Error::InvalidArgument(format!(
-            "--name {name:?} cannot name an OpenSCAD module: {why}"
+            "name {name:?} cannot name an OpenSCAD module: {why}"
         )))
     };
     if name.is_empty() {
@@ -331,7 +331,7 @@ pub fn name_from_stem(stem: &str) -> String {
 pub fn scaled(mesh: &Mesh, scale: f64) -> Result<Mesh> {
     if !(scale.is_finite() && scale > 0.0) {
         return Err(Error::InvalidArgument(format!(
-            "--scale {scale} must be a positive finite factor"
+            "scale {scale} must be a positive finite factor"
         )));
     }
     let largest = mesh
@@ -342,7 +342,7 @@ pub fn scaled(mesh: &Mesh, scale: f64) -> Result<Mesh> {
         * scale;
     if largest > f32::MAX as f64 {
         return Err(Error::InvalidArgument(format!(
-            "--scale {scale} makes the largest coordinate {largest:.3e}, beyond the float32 \
+            "scale {scale} makes the largest coordinate {largest:.3e}, beyond the float32 \
              range of the binary STL files OpenSCAD imports"
         )));
     }

@@ -96,7 +96,10 @@ impl DemoSettings {
         ))
     }
 
-    fn validate(&self) -> Result<()> {
+    /// Check every setting (steps, scale, mask resolution and layers,
+    /// iterations, and the material's, printer's and print settings' own
+    /// checks); the error names the setting. [`run`] calls it first.
+    pub fn validate(&self) -> Result<()> {
         if self.steps == 0 || self.steps > MAX_STEPS {
             return Err(Error::InvalidArgument(format!(
                 "steps = {}: a sequence needs 1 to {MAX_STEPS} steps",
@@ -307,7 +310,7 @@ pub fn run(
             if m.contains("palm") && settings.include_palm =>
         {
             Error::InvalidArgument(format!(
-                "{m} (leave the palm out of the grasp space with --no-palm)"
+                "{m}; with include_palm = false the grasp space leaves the palm out"
             ))
         }
         other => other,

@@ -135,20 +135,57 @@ impl Breakdown {
         }
     }
 
-    /// The breakdown in kJ as the CLI prints it: `melting`, `heat_up`, `bed`,
-    /// `hot_end`, `heaters`, `motion`, `idle`, `total`.
-    pub fn to_kj_json(&self) -> serde_json::Value {
-        serde_json::json!({
-            "melting": self.melting_j / 1e3,
-            "heat_up": self.heat_up_j / 1e3,
-            "bed": self.bed_j / 1e3,
-            "hot_end": self.hot_end_j / 1e3,
-            "heaters": self.heaters_j() / 1e3,
-            "motion": self.motion_j / 1e3,
-            "idle": self.idle_j / 1e3,
-            "total": self.total_j() / 1e3,
-        })
+    /// The breakdown in kJ as the CLI prints it, with the heaters' and the
+    /// total's sums.
+    pub fn to_kj(&self) -> BreakdownKj {
+        BreakdownKj {
+            melting: self.melting_j / 1e3,
+            heat_up: self.heat_up_j / 1e3,
+            bed: self.bed_j / 1e3,
+            hot_end: self.hot_end_j / 1e3,
+            heaters: self.heaters_j() / 1e3,
+            motion: self.motion_j / 1e3,
+            idle: self.idle_j / 1e3,
+            total: self.total_j() / 1e3,
+        }
     }
+
+    /// [`Breakdown::to_kj`] as JSON: `melting`, `heat_up`, `bed`, `hot_end`,
+    /// `heaters`, `motion`, `idle`, `total`.
+    pub fn to_kj_json(&self) -> serde_json::Value {
+        serde_json::to_value(self.to_kj()).unwrap_or_default()
+    }
+
+    /// Serialize `b` as its [`BreakdownKj`] (for `#[serde(serialize_with)]`
+    /// on result fields named `energy_kj`).
+    pub fn serialize_kj<S: serde::Serializer>(
+        b: &Breakdown,
+        s: S,
+    ) -> std::result::Result<S::Ok, S::Error> {
+        b.to_kj().serialize(s)
+    }
+}
+
+/// A [`Breakdown`] in kJ (every line, plus `heaters` = heat-up + bed + hot
+/// end and `total`), the unit the CLI prints energies in.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct BreakdownKj {
+    /// Melting the extruded filament, kJ.
+    pub melting: f64,
+    /// Heaters below their set-points, kJ.
+    pub heat_up: f64,
+    /// The bed holding its set-point, kJ.
+    pub bed: f64,
+    /// The hot end holding its set-point, kJ.
+    pub hot_end: f64,
+    /// heat_up + bed + hot_end, kJ.
+    pub heaters: f64,
+    /// Stepper motors, kJ.
+    pub motion: f64,
+    /// Electronics and fans, kJ.
+    pub idle: f64,
+    /// Everything, kJ.
+    pub total: f64,
 }
 
 /// Joules in a kilowatt-hour.

@@ -190,11 +190,13 @@ pub struct LayerEstimate {
     pub filament_mm: f64,
     /// Layer time, s.
     pub time_s: f64,
-    /// Energy of this layer, J (wall).
+    /// Energy of this layer, J (wall); serialized as `energy_kj`, in kJ.
+    #[serde(rename = "energy_kj", serialize_with = "Breakdown::serialize_kj")]
     pub energy: Breakdown,
 }
 
-/// The model's estimate of a print.
+/// The model's estimate of a print. Serialized (the CLI's `energy --json`)
+/// with its energies in kJ, the unit the CLI prints them in.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Estimate {
     /// Material name.
@@ -220,9 +222,13 @@ pub struct Estimate {
     /// Mesh volume V_T, mm^3.
     pub mesh_volume_mm3: f64,
     /// Eq 27 at the material's melting point for the deposited mass, J (the
-    /// paper's figure; the `melting` line uses the nozzle temperature).
+    /// paper's figure; the `melting` line uses the nozzle temperature);
+    /// serialized as `eq27_melting_kj`, in kJ.
+    #[serde(rename = "eq27_melting_kj", serialize_with = "kj")]
     pub eq27_melting_j: f64,
-    /// Where the energy goes, J (wall).
+    /// Where the energy goes, J (wall); serialized as `energy_kj`, in kJ
+    /// ([`crate::energy::BreakdownKj`]).
+    #[serde(rename = "energy_kj", serialize_with = "Breakdown::serialize_kj")]
     pub energy: Breakdown,
     /// Total energy, kWh.
     pub energy_kwh: f64,
@@ -234,6 +240,11 @@ pub struct Estimate {
     pub support_columns: usize,
     /// Per layer, bottom to top.
     pub layers: Vec<LayerEstimate>,
+}
+
+/// `j` joules serialized in kJ.
+fn kj<S: serde::Serializer>(j: &f64, s: S) -> std::result::Result<S::Ok, S::Error> {
+    s.serialize_f64(j / 1e3)
 }
 
 /// Estimate a print of `mesh` (mm) in `material` on `printer` with `settings`.

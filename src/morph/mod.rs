@@ -135,7 +135,10 @@ impl MorphSettings {
         }
     }
 
-    fn check(&self) -> Result<()> {
+    /// Check the settings: a soft weight finite and > 0, at least one ARAP
+    /// iteration, a tolerance finite and >= 0; the error names the setting.
+    /// [`Morpher::new`] calls it first.
+    pub fn validate(&self) -> Result<()> {
         if let Constraint::Soft(w) = self.constraint {
             if !(w.is_finite() && w > 0.0) {
                 return Err(Error::InvalidArgument(format!(
@@ -226,7 +229,7 @@ impl Morpher {
     /// system (a free part of the mesh touching no constraint), bad settings, or a
     /// factorisation that fails ([`Error::Singular`]).
     pub fn new(mesh: &Mesh, handles: &Handles, settings: &MorphSettings) -> Result<Morpher> {
-        settings.check()?;
+        settings.validate()?;
         let t0 = Instant::now();
         let adj = Adjacency::new(mesh, settings.weights);
         let soft = settings.soft();

@@ -201,7 +201,10 @@ impl InfillSettings {
         self.pattern.families().len() as f64 * self.line_width / self.density
     }
 
-    fn validate(&self) -> Result<()> {
+    /// Check the settings: a density in (0, 1], a finite angle, a positive
+    /// finite line width, at most [`MAX_PERIMETERS`] perimeters; the error
+    /// names the setting. [`toolpaths`] and [`layer_paths`] call it first.
+    pub fn validate(&self) -> Result<()> {
         let bad = |m: String| Err(Error::InvalidArgument(m));
         if !(self.density.is_finite() && self.density > 0.0 && self.density <= 1.0) {
             return bad(format!("infill density {} must be in (0, 1]", self.density));

@@ -79,6 +79,36 @@ impl SliceSettings {
             heights: Heights::Adaptive { min, max, cusp },
         }
     }
+
+    /// Check the settings on their own (the model's height is checked by
+    /// [`slice`]): every height and the cusp tolerance positive and finite,
+    /// the maximum not below the minimum; the error names the setting.
+    /// [`slice`] calls it first.
+    pub fn validate(&self) -> Result<()> {
+        let positive = |name: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(Error::InvalidArgument(format!(
+                    "{name} {v} must be positive and finite"
+                )))
+            }
+        };
+        match self.heights {
+            Heights::Uniform(d) => positive("layer height", d),
+            Heights::Adaptive { min, max, cusp } => {
+                positive("minimum layer height", min)?;
+                positive("maximum layer height", max)?;
+                positive("cusp tolerance", cusp)?;
+                if max < min {
+                    return Err(Error::InvalidArgument(format!(
+                        "maximum layer height {max} is below the minimum {min}"
+                    )));
+                }
+                Ok(())
+            }
+        }
+    }
 }
 
 /// A closed, oriented polygon of a layer.
@@ -216,31 +246,10 @@ fn orient(chains: Vec<Vec<[f64; 2]>>) -> Vec<Loop> {
 /// the model, a flat model (zero height) or an empty mesh, and for more than
 /// [`MAX_LAYERS`] layers.
 pub fn slice(mesh: &Mesh, settings: &SliceSettings) -> Result<Slices> {
-    let positive = |name: &str, v: f64| {
-        if v.is_finite() && v > 0.0 {
-            Ok(())
-        } else {
-            Err(Error::InvalidArgument(format!(
-                "{name} {v} must be positive and finite"
-            )))
-        }
-    };
+    settings.validate()?;
     let (d, dmin) = match settings.heights {
-        Heights::Uniform(d) => {
-            positive("layer height", d)?;
-            (d, d)
-        }
-        Heights::Adaptive { min, max, cusp } => {
-            positive("minimum layer height", min)?;
-            positive("maximum layer height", max)?;
-            positive("cusp tolerance", cusp)?;
-            if max < min {
-                return Err(Error::InvalidArgument(format!(
-                    "maximum layer height {max} is below the minimum {min}"
-                )));
-            }
-            (max, min)
-        }
+        Heights::Uniform(d) => (d, d),
+        Heights::Adaptive { min, max, .. } => (max, min),
     };
     let p = mesh.positions();
     if mesh.face_count() == 0 {

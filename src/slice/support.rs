@@ -84,6 +84,28 @@ impl Default for SupportSettings {
     }
 }
 
+impl SupportSettings {
+    /// Check the settings: a threshold strictly between 0 and 90 degrees, a
+    /// finite bed height; the error names the setting. [`supports`] calls it
+    /// first.
+    pub fn validate(&self) -> Result<()> {
+        let alpha = self.threshold_deg;
+        if !(alpha > 0.0 && alpha < 90.0) {
+            return Err(Error::InvalidArgument(format!(
+                "support threshold_deg {alpha} must be strictly between 0 and 90 degrees"
+            )));
+        }
+        if let Some(b) = self.bed_z {
+            if !b.is_finite() {
+                return Err(Error::InvalidArgument(format!(
+                    "support bed_z {b} must be finite"
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// One vertical support column.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Column {
@@ -172,19 +194,8 @@ pub struct Supports {
 /// faces; [`Error::InvalidMesh`] for a mesh with inconsistently oriented
 /// edges (up and down cannot be told apart).
 pub fn supports(mesh: &Mesh, settings: &SupportSettings) -> Result<Supports> {
+    settings.validate()?;
     let alpha = settings.threshold_deg;
-    if !(alpha > 0.0 && alpha < 90.0) {
-        return Err(Error::InvalidArgument(format!(
-            "support threshold_deg {alpha} must be strictly between 0 and 90 degrees"
-        )));
-    }
-    if let Some(b) = settings.bed_z {
-        if !b.is_finite() {
-            return Err(Error::InvalidArgument(format!(
-                "support bed_z {b} must be finite"
-            )));
-        }
-    }
     if mesh.face_count() == 0 {
         return Err(Error::InvalidArgument(
             "the mesh has no faces to support".into(),

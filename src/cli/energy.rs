@@ -1,0 +1,284 @@
+//! Print estimates: `energy` (a mesh and print settings through the model,
+//! Eq 27-28) and `gcode` (a slicer's G-code file through a firmware-style
+//! planner and the printer power model).
+
+use crate::args::{parse_temperature, print_flagged, PrintArgs};
+use crate::output::{emit, ln, warn};
+use morphwatt::energy::gcode::{estimate_file, GcodeOptions, Junction};
+use morphwatt::energy::model::{self, Estimate};
+use morphwatt::energy::{BreakdownKj, J_PER_KWH};
+use morphwatt::{Error, LoadOptions, Mesh, Result};
+use serde::Serialize;
+use std::path::PathBuf;
+
+/// Predict a print's time, filament and energy from a mesh (mm) and print
+/// settings (Eq 27-28 and the printer power model): slices it, lays
+/// perimeters, infill and optional supports, heats the bed and hot end, and
+/// runs each layer; the energy is broken down into melting, heat-up, bed,
+/// hot end, motion and idle, per layer and in total.
+#[derive(clap::Args)]
+pub struct EnergyArgs {
+    /// Mesh file in mm (welded on load; must be closed).
+    mesh: PathBuf,
+    #[command(flatten)]
+    print: PrintArgs,
+    /// Scale the mesh by this factor first (1000 for a mesh in metres).
+    #[arg(long, default_value_t = 1.0)]
+    scale: f64,
+    /// Print JSON instead of a summary.
+    #[arg(long)]
+    json: bool,
+}
+
+/// What `energy` reports: the mesh and the model's estimate as it is
+/// (energies in kJ).
+#[derive(Serialize)]
+struct EnergyReport<'a> {
+    mesh: String,
+    #[serde(flatten)]
+    estimate: &'a Estimate,
+}
+
+pub fn run_energy(a: &EnergyArgs) -> Result<()> {
+    let mat = a.print.material()?;
+    let prn = a.print.printer()?;
+    let s = a.print.settings(&mat, false)?;
+    if !(a.scale.is_finite() && a.scale > 0.0) {
+        return Err(Error::InvalidArgument(format!(
+            "--scale {} must be a positive finite factor",
+            a.scale
+        )));
+    }
+    let mut m = Mesh::load(&a.mesh, LoadOptions { weld: true })?;
+    if a.scale != 1.0 {
+        let (p, f) = m.into_parts();
+        m = Mesh::new(p.iter().map(|v| v.map(|c| c * a.scale)).collect(), f)?;
+    }
+    let e = print_flagged(model::estimate(&m, &mat, &prn, &s))?;
+    let r = EnergyReport {
+        mesh: a.mesh.display().to_string(),
+        estimate: &e,
+    };
+    emit(a.json, &r, || energy_text(&r))
+}
+
+fn energy_text(r: &EnergyReport) -> String {
+    let e = r.estimate;
+    let b = &e.energy;
+    let total = b.total_j();
+    let pct = |x: f64| if total > 0.0 { 100.0 * x / total } else { 0.0 };
+    let mut t = String::new();
+    ln!(
+        t,
+        "{}: {} on {}, {} layers",
+        r.mesh,
+        e.material,
+        e.printer,
+        e.layers.len()
+    );
+    ln!(
+        t,
+        "time {:.0} s ({:.2} h; heat-up {:.0} s), filament {:.0} mm, {:.2} g",
+        e.time_s,
+        e.time_s / 3600.0,
+        e.heat_up_s,
+        e.filament_mm,
+        e.mass_g
+    );
+    for (name, j) in [
+        ("melting", b.melting_j),
+        ("heat-up", b.heat_up_j),
+        ("bed", b.bed_j),
+        ("hot end", b.hot_end_j),
+        ("motion", b.motion_j),
+        ("idle", b.idle_j),
+    ] {
+        ln!(t, "  {name:<8} {:>10.1} kJ  {:>5.1} %", j / 1e3, pct(j));
+    }
+    ln!(
+        t,
+        "  total    {:>10.1} kJ = {:.4} kWh, mean {:.1} W, cost {:.4}",
+        total / 1e3,
+        e.energy_kwh,
+        e.mean_power_w,
+        e.cost
+    );
+    t
+}
+
+/// Estimate a G-code file from any slicer (PrusaSlicer, Cura, OrcaSlicer,
+/// Slic3r): print time with firmware-style motion planning (acceleration,
+/// jerk, look-ahead), filament length and mass, and energy (heaters,
+/// motors, electronics, melting) in total and per layer; beside the
+/// slicer's own time estimate. Streams the file.
+#[derive(clap::Args)]
+pub struct GcodeArgs {
+    /// G-code file.
+    file: PathBuf,
+    /// Printer profile: built-in name (mk3s, cr10, corexy) or a JSON file.
+    #[arg(long, default_value = "mk3s")]
+    printer: String,
+    /// Filament material: built-in name (pla, petg, abs, tpu) or a JSON file.
+    #[arg(long, default_value = "pla")]
+    material: String,
+    /// Ambient temperature: kelvin, or Celsius with a C (default 22C).
+    #[arg(long, value_parser = parse_temperature)]
+    ambient: Option<f64>,
+    /// Print JSON instead of a summary.
+    #[arg(long)]
+    json: bool,
+}
+
+/// One layer of the `gcode` JSON: its z (null when it extrudes nothing),
+/// time (s), filament (mm) and energy (kJ).
+#[derive(Serialize)]
+struct GcodeLayerReport {
+    index: usize,
+    z: Option<f64>,
+    time_s: f64,
+    filament_mm: f64,
+    energy_kj: f64,
+}
+
+/// What `gcode` reports.
+#[derive(Serialize)]
+struct GcodeReport {
+    file: String,
+    printer: String,
+    material: String,
+    slicer: &'static str,
+    junction: Junction,
+    time_s: f64,
+    heat_wait_s: f64,
+    slicer_time_s: Option<f64>,
+    slicer_filament_mm: Option<f64>,
+    filament_mm: f64,
+    volume_mm3: f64,
+    mass_g: f64,
+    filament_diameter_mm: f64,
+    density_kg_m3: f64,
+    energy_kj: BreakdownKj,
+    energy_kwh: f64,
+    layers: Vec<GcodeLayerReport>,
+    lines: u64,
+    moves: u64,
+    unknown_words: u64,
+    truncated: bool,
+    warnings: Vec<String>,
+    elapsed_s: f64,
+}
+
+pub fn run_gcode(a: &GcodeArgs) -> Result<()> {
+    let mut opts = GcodeOptions::named(&a.printer, &a.material)?;
+    if let Some(k) = a.ambient {
+        opts.ambient_k = k;
+    }
+    let t0 = std::time::Instant::now();
+    let e = estimate_file(&a.file, &opts)?;
+    let elapsed = t0.elapsed().as_secs_f64();
+    for w in &e.warnings {
+        warn(w);
+    }
+    let r = GcodeReport {
+        file: a.file.display().to_string(),
+        printer: opts.printer.name.clone(),
+        material: opts.material.name.clone(),
+        slicer: e.slicer.name(),
+        junction: e.junction,
+        time_s: e.time_s,
+        heat_wait_s: e.heat_wait_s,
+        slicer_time_s: e.slicer_time_s,
+        slicer_filament_mm: e.slicer_filament_mm,
+        filament_mm: e.filament_mm,
+        volume_mm3: e.volume_mm3,
+        mass_g: e.mass_g,
+        filament_diameter_mm: e.filament_diameter_mm,
+        density_kg_m3: e.density_kg_m3,
+        energy_kj: e.energy.to_kj(),
+        energy_kwh: e.energy.total_j() / J_PER_KWH,
+        layers: e
+            .layers
+            .iter()
+            .map(|l| GcodeLayerReport {
+                index: l.index,
+                z: l.z.is_finite().then_some(l.z),
+                time_s: l.time_s,
+                filament_mm: l.filament_mm,
+                energy_kj: l.energy.total_j() / 1e3,
+            })
+            .collect(),
+        lines: e.lines,
+        moves: e.moves,
+        unknown_words: e.unknown_words,
+        truncated: e.truncated,
+        warnings: e.warnings.clone(),
+        elapsed_s: elapsed,
+    };
+    emit(a.json, &r, || {
+        let hms = |t: f64| {
+            let s = t.round() as u64;
+            format!("{}h {:02}m {:02}s", s / 3600, s / 60 % 60, s % 60)
+        };
+        let mut t = String::new();
+        ln!(
+            t,
+            "file        {} ({}, {} lines)",
+            r.file,
+            r.slicer,
+            r.lines
+        );
+        match r.slicer_time_s {
+            Some(s) => ln!(
+                t,
+                "time        {} ({:.1} s; slicer says {}, {:+.2}%)",
+                hms(r.time_s),
+                r.time_s,
+                hms(s),
+                (r.time_s - s) / s * 100.0
+            ),
+            None => ln!(t, "time        {} ({:.1} s)", hms(r.time_s), r.time_s),
+        }
+        ln!(t, "heat wait   {:.1} s", r.heat_wait_s);
+        match r.slicer_filament_mm {
+            Some(f) => ln!(
+                t,
+                "filament    {:.1} mm ({:.2} g of {}; slicer says {:.1} mm, {:+.2}%)",
+                r.filament_mm,
+                r.mass_g,
+                r.material,
+                f,
+                (r.filament_mm - f) / f * 100.0
+            ),
+            None => ln!(
+                t,
+                "filament    {:.1} mm ({:.2} g of {})",
+                r.filament_mm,
+                r.mass_g,
+                r.material
+            ),
+        }
+        let b = &e.energy;
+        ln!(
+            t,
+            "energy      {:.1} kJ ({:.4} kWh): heaters {:.1} (heat-up {:.1}, bed {:.1}, hot end {:.1}), melting {:.2}, motion {:.1}, idle {:.1} kJ",
+            b.total_j() / 1e3,
+            b.total_j() / J_PER_KWH,
+            b.heaters_j() / 1e3,
+            b.heat_up_j / 1e3,
+            b.bed_j / 1e3,
+            b.hot_end_j / 1e3,
+            b.melting_j / 1e3,
+            b.motion_j / 1e3,
+            b.idle_j / 1e3
+        );
+        ln!(
+            t,
+            "layers      {}; moves {}; unknown words {}{}",
+            r.layers.len(),
+            r.moves,
+            r.unknown_words,
+            if r.truncated { "; TRUNCATED" } else { "" }
+        );
+        t
+    })
+}

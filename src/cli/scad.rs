@@ -1,0 +1,300 @@
+//! `scad`, the OpenSCAD adapter: a (posed) mesh and optionally its grasp-space
+//! hull written as STL files beside a `NAME.scad` that imports them
+//! ([`morphwatt::scad`] writes the files).
+
+use crate::args::{flagged, PoseTarget};
+use crate::output::{emit, ln};
+use morphwatt::grasp::pose::{PoseSettings, Poser};
+use morphwatt::grasp::rig::Rig;
+use morphwatt::grasp::space::{GraspSpace, SpaceSettings};
+use morphwatt::scad::{self, MeshFile, Part, Value};
+use morphwatt::{Error, LoadOptions, Mesh, Result};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+/// The OpenSCAD adapter: pose a hand mesh by its rig (as `pose`; or take
+/// any mesh as it is, without --rig), scale it to the output units (mm),
+/// and write OUT/NAME.stl, optionally the grasp-space hull
+/// OUT/NAME_hull.stl (as `grasp-space`), and OUT/NAME.scad: the
+/// parameters as OpenSCAD variables and modules NAME() and NAME_hull()
+/// that import() the files. `openscad -o part.stl OUT/NAME.scad` renders
+/// the part; `use <OUT/NAME.scad>` gives the modules.
+#[derive(clap::Args)]
+#[command(group(
+    clap::ArgGroup::new("posing")
+        .args(["preset", "angles", "strict"])
+        .multiple(true)
+        .requires("rig")
+))]
+pub struct ScadArgs {
+    /// Mesh file (STL, OBJ, OFF; welded on load). With --rig: a hand in the
+    /// rig's rest pose, frame and units.
+    mesh: PathBuf,
+    /// Rig file (JSON, format morphwatt-rig; see data/rigs/). Without it the
+    /// mesh is written as it is (scaled).
+    #[arg(long)]
+    rig: Option<PathBuf>,
+    #[command(flatten)]
+    target: PoseTarget,
+    /// Factor from the mesh's units to the output units: OpenSCAD and
+    /// slicers work in mm, so 1000 for a rig in metres (hand_webxr_right).
+    #[arg(long, default_value_t = 1.0)]
+    scale: f64,
+    /// Also write the grasp-space hull swept from open to the pose:
+    /// NAME_hull.stl and module NAME_hull().
+    #[arg(long, requires = "rig")]
+    hull: bool,
+    /// Hull: leave the palm's ellipsoid out.
+    #[arg(long, requires = "hull")]
+    no_palm: bool,
+    /// Module name and file stem (ASCII letters, digits, _; default: the
+    /// mesh file's stem made into one).
+    #[arg(long)]
+    name: Option<String>,
+    /// Output folder (created if missing).
+    #[arg(long)]
+    out: PathBuf,
+    /// Print JSON instead of a summary.
+    #[arg(long)]
+    json: bool,
+}
+
+/// How the library's OpenSCAD errors name each setting, and its flag.
+const SCAD_FLAGS: &[(&str, &str)] = &[("name", "--name"), ("scale", "--scale")];
+
+/// `a` quoted for a POSIX shell (as it is when it needs no quotes).
+fn shell_quote(a: &str) -> String {
+    let plain = !a.is_empty()
+        && a.chars()
+            .all(|c| c.is_ascii_alphanumeric() || "-_./,=:+@%".contains(c));
+    if plain {
+        a.to_string()
+    } else {
+        format!("'{}'", a.replace('\'', r"'\''"))
+    }
+}
+
+/// This process's command line, quoted for a POSIX shell.
+fn shell_command_line() -> String {
+    std::env::args_os()
+        .enumerate()
+        .map(|(i, a)| {
+            if i == 0 {
+                "morphwatt".to_string()
+            } else {
+                shell_quote(&a.to_string_lossy())
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// The pose of a part written with `--rig` (angles in radians, the rest
+/// volume in output units cubed).
+#[derive(Serialize)]
+struct ScadPose {
+    rig: String,
+    preset: Option<String>,
+    t: f64,
+    joints: Vec<String>,
+    angles: Vec<f64>,
+    clamped: Vec<usize>,
+    iterations: u32,
+    rest_volume: f64,
+}
+
+/// One written STL file and its measures (output units).
+#[derive(Serialize)]
+struct FileReport {
+    path: String,
+    faces: usize,
+    volume: f64,
+    area: f64,
+    bbox: [[f64; 3]; 2],
+    closed: bool,
+}
+
+impl FileReport {
+    fn of(f: &MeshFile, p: &Path) -> FileReport {
+        FileReport {
+            path: p.display().to_string(),
+            faces: f.faces,
+            volume: f.volume,
+            area: f.area,
+            bbox: f.bbox,
+            closed: f.closed,
+        }
+    }
+}
+
+/// What `scad` reports.
+#[derive(Serialize)]
+struct ScadReport {
+    #[serde(flatten)]
+    pose: Option<ScadPose>,
+    name: String,
+    scad: String,
+    scale: f64,
+    mesh: FileReport,
+    hull: Option<FileReport>,
+}
+
+pub fn run_scad(a: &ScadArgs) -> Result<()> {
+    let bad = |m: String| Err(Error::InvalidArgument(m));
+    let flag = |e| flagged(e, SCAD_FLAGS);
+    let name = match &a.name {
+        Some(n) => {
+            scad::check_name(n).map_err(flag)?;
+            n.clone()
+        }
+        None => scad::name_from_stem(
+            &a.mesh
+                .file_stem()
+                .map_or_else(String::new, |s| s.to_string_lossy().into_owned()),
+        ),
+    };
+    if !(a.scale.is_finite() && a.scale > 0.0) {
+        return bad(format!(
+            "--scale {} must be a positive finite factor",
+            a.scale
+        ));
+    }
+    if a.rig.is_none() && a.target.t.is_some() {
+        return bad("--t needs --rig (it is the time along a pose sequence)".into());
+    }
+    if !a.hull && a.target.steps.is_some() {
+        return bad("--steps needs --hull (it is the hull's sweep)".into());
+    }
+    let t = a.target.t()?;
+    let steps = a.target.steps_or(Some(4))?.unwrap_or(4);
+    let iterations = a.target.iterations()?;
+    let s3 = a.scale.powi(3);
+    let mut params: Vec<(String, Value)> =
+        vec![("source".into(), Value::Str(a.mesh.display().to_string()))];
+    let (part, hull, pose) = match &a.rig {
+        None => (Mesh::load(&a.mesh, LoadOptions { weld: true })?, None, None),
+        Some(rig_path) => {
+            let rig = Rig::load(rig_path)?;
+            let (target, policy) = a.target.joints(&rig)?;
+            let names = rig.joint_names();
+            let m = Mesh::load(&a.mesh, LoadOptions { weld: true })?;
+            let mut settings = PoseSettings {
+                limits: policy,
+                ..PoseSettings::default()
+            };
+            settings.morph.iterations = iterations;
+            let q: Vec<f64> = target.iter().map(|v| v * t).collect();
+            let mut poser = Poser::new(&m, rig, &settings)?;
+            let posed = poser.pose(&q)?;
+            // The hull is swept from open to the pose written (clamped angles).
+            let hull = if a.hull {
+                let poses: Vec<Vec<f64>> = (0..=steps)
+                    .map(|k| {
+                        let f = k as f64 / steps as f64;
+                        posed.angles.iter().map(|v| v * f).collect()
+                    })
+                    .collect();
+                let ss = SpaceSettings {
+                    include_palm: !a.no_palm,
+                    ..SpaceSettings::default()
+                };
+                Some(GraspSpace::sweep(&m, poser.rig(), poser.binding(), &poses, &ss)?.hull)
+            } else {
+                None
+            };
+            let rig = poser.rig();
+            let degrees: Vec<f64> = posed.angles.iter().map(|v| v.to_degrees()).collect();
+            let clamped_names: Vec<&str> =
+                posed.clamped.iter().map(|&j| names[j].as_str()).collect();
+            params.extend([
+                ("rig".to_string(), Value::Str(rig.name.clone())),
+                (
+                    "rig_file".into(),
+                    Value::Str(rig_path.display().to_string()),
+                ),
+                ("rig_units".into(), Value::Str(rig.units.clone())),
+                (
+                    "preset".into(),
+                    a.target.preset.clone().map_or(Value::Undef, Value::Str),
+                ),
+                ("t".into(), Value::Num(t)),
+                ("joints".into(), Value::strs(&names)),
+                ("angles_deg".into(), Value::nums(&degrees)),
+                ("clamped".into(), Value::strs(&clamped_names)),
+                ("rest_volume".into(), Value::Num(posed.volume_before * s3)),
+            ]);
+            if a.hull {
+                params.push(("hull_steps".into(), Value::Int(steps as i64)));
+                params.push(("hull_palm".into(), Value::Bool(!a.no_palm)));
+            }
+            let pose = ScadPose {
+                rig: rig.name.clone(),
+                preset: a.target.preset.clone(),
+                t,
+                joints: names,
+                angles: posed.angles,
+                clamped: posed.clamped,
+                iterations: posed.morph.iterations,
+                rest_volume: posed.volume_before * s3,
+            };
+            (posed.mesh, hull, Some(pose))
+        }
+    };
+    let w = scad::write_part(
+        &a.out,
+        &Part {
+            name: name.clone(),
+            mesh: &part,
+            hull: hull.as_ref(),
+            scale: a.scale,
+            params,
+            command: Some(shell_command_line()),
+        },
+    )
+    .map_err(flag)?;
+    let r = ScadReport {
+        pose,
+        name,
+        scad: w.scad.display().to_string(),
+        scale: a.scale,
+        mesh: FileReport::of(&w.mesh, &w.mesh_path),
+        hull: match (&w.hull, &w.hull_path) {
+            (Some(h), Some(p)) => Some(FileReport::of(h, p)),
+            _ => None,
+        },
+    };
+    emit(a.json, &r, || {
+        let n = &r.name;
+        let mut t = String::new();
+        ln!(
+            t,
+            "{}: module {n}() imports {} ({} faces, volume {:.6e}, area {:.6e}, closed {})",
+            r.scad,
+            w.mesh.file,
+            w.mesh.faces,
+            w.mesh.volume,
+            w.mesh.area,
+            w.mesh.closed
+        );
+        if let Some(h) = &w.hull {
+            ln!(
+                t,
+                "{}: module {n}_hull() imports {} ({} faces, volume {:.6e}, area {:.6e})",
+                r.scad,
+                h.file,
+                h.faces,
+                h.volume,
+                h.area
+            );
+        }
+        // Not NAME.stl: run from the output folder, that would overwrite the
+        // part the module imports.
+        ln!(
+            t,
+            "render: openscad -o {} {}",
+            shell_quote(&format!("{n}_render.stl")),
+            shell_quote(&r.scad)
+        );
+        t
+    })
+}
