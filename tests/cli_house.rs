@@ -1,6 +1,7 @@
 //! The command line's one shape (issue 15): a closed stdout ends the process
 //! quietly with status 0; the shared print settings (`PrintArgs`) reach the
-//! demo exactly as they reach `energy`; the shared pose target (`PoseTarget`)
+//! demo and `scad --estimate` exactly as they reach `energy`; the shared pose
+//! target (`PoseTarget`)
 //! poses `scad` exactly as it poses `pose`; every `--json` is pretty and the
 //! energy's is the model's estimate in kJ; library errors name the CLI's
 //! flags only through the CLI.
@@ -431,4 +432,82 @@ fn errors_name_the_flag_of_the_setting() {
     settings.scale = 0.0;
     let e = settings.validate().unwrap_err().to_string();
     assert!(e.contains("scale") && !e.contains("--"), "{e}");
+}
+
+/// `scad --estimate` takes the print settings of `energy` and writes the
+/// same estimate into NAME.scad (as `NAME_print_*` variables) and its JSON;
+/// a print setting without --estimate is refused (it would be ignored).
+#[test]
+fn scad_estimates_with_the_print_settings_of_energy() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = sphere(dir.path(), "8");
+    let print = [
+        "--material",
+        "pla",
+        "--layer-height",
+        "0.5",
+        "--speed",
+        "35",
+        "--infill",
+        "lines",
+    ];
+    let e = json(
+        bin()
+            .arg("energy")
+            .arg(&s)
+            .args(print)
+            .arg("--json")
+            .output()
+            .unwrap(),
+    );
+    let out = dir.path().join("scad");
+    let v = json(
+        bin()
+            .arg("scad")
+            .arg(&s)
+            .args(["--name", "ball", "--estimate", "--json", "--out"])
+            .arg(&out)
+            .args(print)
+            .output()
+            .unwrap(),
+    );
+    // Scale 1: the very mesh `energy` estimated, so the very numbers.
+    assert_eq!(v["estimate"]["energy_kj"], e["energy_kj"]);
+    assert_eq!(v["estimate"]["time_s"], e["time_s"]);
+    let scad = std::fs::read_to_string(out.join("ball.scad")).unwrap();
+    let var = |k: &str| -> f64 {
+        let line = scad
+            .lines()
+            .find(|l| l.starts_with(&format!("ball_{k} = ")))
+            .unwrap_or_else(|| panic!("ball_{k} in\n{scad}"));
+        line.split(" = ")
+            .nth(1)
+            .unwrap()
+            .trim_end_matches(';')
+            .parse()
+            .unwrap()
+    };
+    assert_eq!(
+        var("print_energy_kj"),
+        e["energy_kj"]["total"].as_f64().unwrap()
+    );
+    assert_eq!(var("print_mass_g"), e["mass_g"].as_f64().unwrap());
+    assert_eq!(var("print_time_s"), e["time_s"].as_f64().unwrap());
+    assert!(scad.contains("ball_print_material = \"pla\";"), "{scad}");
+    // Without --estimate a print setting is refused by the parser.
+    let o = bin()
+        .arg("scad")
+        .arg(&s)
+        .args(["--speed", "35", "--out"])
+        .arg(dir.path().join("x"))
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--estimate"));
+    assert!(!dir.path().join("x").exists());
 }

@@ -389,7 +389,8 @@ mod tests {
         assert_eq!(parse_temperature("488.15"), Ok(488.15));
         assert_eq!(parse_temperature("488.15K"), Ok(488.15));
         assert!((parse_temperature("215C").unwrap() - 488.15).abs() < 1e-9);
-        assert!(parse_temperature("215").unwrap_err().contains("215C"));
+        assert!(parse_temperature("25").unwrap_err().contains("25C"));
+        assert_eq!(parse_temperature("215"), Ok(215.0));
         assert!(parse_temperature("hot").is_err());
         assert!(parse_temperature("infC").is_err());
     }

@@ -2,8 +2,9 @@
 //! hull written as STL files beside a `NAME.scad` that imports them
 //! ([`morphwatt::scad`] writes the files).
 
-use crate::args::{flagged, PoseTarget};
+use crate::args::{flagged, print_flagged, PoseTarget, PrintArgs};
 use crate::output::{emit, ln};
+use morphwatt::energy::model::{self, Estimate};
 use morphwatt::grasp::pose::{PoseSettings, Poser};
 use morphwatt::grasp::rig::Rig;
 use morphwatt::grasp::space::{GraspSpace, SpaceSettings};
@@ -25,6 +26,17 @@ use std::path::{Path, PathBuf};
         .args(["preset", "angles", "strict"])
         .multiple(true)
         .requires("rig")
+))]
+#[command(group(
+    clap::ArgGroup::new("print_settings")
+        .args([
+            "material", "printer", "layer_height", "speed", "travel_speed", "nozzle_temp",
+            "bed_temp", "temp_gradient", "ambient", "filament_diameter", "infill", "density",
+            "line_width", "perimeters", "supports", "no_supports", "support_angle", "price",
+            "min_layer_time",
+        ])
+        .multiple(true)
+        .requires("estimate")
 ))]
 pub struct ScadArgs {
     /// Mesh file (STL, OBJ, OFF; welded on load). With --rig: a hand in the
@@ -57,6 +69,13 @@ pub struct ScadArgs {
     /// Print JSON instead of a summary.
     #[arg(long)]
     json: bool,
+    /// Also estimate the part's print as `energy` does (the part after
+    /// --scale, in mm, with the print settings below) and write the figures
+    /// to NAME.scad as NAME_print_* variables and to the JSON.
+    #[arg(long)]
+    estimate: bool,
+    #[command(flatten, next_help_heading = "Print settings (with --estimate)")]
+    print: PrintArgs,
 }
 
 /// How the library's OpenSCAD errors name each setting, and its flag.
@@ -137,6 +156,36 @@ struct ScadReport {
     scale: f64,
     mesh: FileReport,
     hull: Option<FileReport>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    estimate: Option<Estimate>,
+}
+
+/// The print of `part` (its own units, times `scale` in mm) with the
+/// print settings of `a`, and its figures as `NAME_print_*` parameters.
+fn print_estimate(a: &ScadArgs, part: &Mesh) -> Result<(Estimate, Vec<(String, Value)>)> {
+    let mat = a.print.material()?;
+    let prn = a.print.printer()?;
+    let settings = a.print.settings(&mat, false)?;
+    let mm = scad::scaled(part, a.scale).map_err(|e| flagged(e, SCAD_FLAGS))?;
+    let e = print_flagged(model::estimate(&mm, &mat, &prn, &settings))?;
+    let params = vec![
+        ("print_material".to_string(), Value::Str(e.material.clone())),
+        ("print_printer".into(), Value::Str(e.printer.clone())),
+        (
+            "print_layer_height_mm".into(),
+            Value::Num(settings.layer_height_mm),
+        ),
+        ("print_time_s".into(), Value::Num(e.time_s)),
+        ("print_filament_mm".into(), Value::Num(e.filament_mm)),
+        ("print_mass_g".into(), Value::Num(e.mass_g)),
+        (
+            "print_energy_kj".into(),
+            Value::Num(e.energy.total_j() / 1e3),
+        ),
+        ("print_energy_kwh".into(), Value::Num(e.energy_kwh)),
+        ("print_cost".into(), Value::Num(e.cost)),
+    ];
+    Ok((e, params))
 }
 
 pub fn run_scad(a: &ScadArgs) -> Result<()> {
@@ -240,6 +289,13 @@ pub fn run_scad(a: &ScadArgs) -> Result<()> {
             (posed.mesh, hull, Some(pose))
         }
     };
+    let estimate = if a.estimate {
+        let (e, p) = print_estimate(a, &part)?;
+        params.extend(p);
+        Some(e)
+    } else {
+        None
+    };
     let w = scad::write_part(
         &a.out,
         &Part {
@@ -262,6 +318,7 @@ pub fn run_scad(a: &ScadArgs) -> Result<()> {
             (Some(h), Some(p)) => Some(FileReport::of(h, p)),
             _ => None,
         },
+        estimate,
     };
     emit(a.json, &r, || {
         let n = &r.name;
@@ -285,6 +342,19 @@ pub fn run_scad(a: &ScadArgs) -> Result<()> {
                 h.faces,
                 h.volume,
                 h.area
+            );
+        }
+        if let Some(e) = &r.estimate {
+            ln!(
+                t,
+                "print: {} layers, {:.2} h, {:.1} g of {} on {}, {:.1} kJ ({:.4} kWh)",
+                e.layers.len(),
+                e.time_s / 3600.0,
+                e.mass_g,
+                e.material,
+                e.printer,
+                e.energy.total_j() / 1e3,
+                e.energy_kwh
             );
         }
         // Not NAME.stl: run from the output folder, that would overwrite the
