@@ -5,6 +5,7 @@ mod demo;
 mod ellipsoid;
 mod energy;
 mod gcode;
+mod house;
 mod infill;
 mod integrate;
 mod kinematics;
