@@ -238,12 +238,12 @@ fn scad_and_pose_share_the_pose_target() {
     assert_eq!(s["t"].as_f64(), Some(0.6));
     assert_eq!(s["iterations"], pose["iterations"]);
     let a = morphwatt::Mesh::load(
-        &dir.path().join("posed.stl"),
+        dir.path().join("posed.stl"),
         morphwatt::LoadOptions { weld: true },
     )
     .unwrap();
     let b = morphwatt::Mesh::load(
-        &dir.path().join("scad/part.stl"),
+        dir.path().join("scad/part.stl"),
         morphwatt::LoadOptions { weld: true },
     )
     .unwrap();

@@ -58,7 +58,7 @@ pub fn run_inspect(a: &InspectArgs) -> Result<()> {
         consistently_oriented: v.consistently_oriented,
         inward: v.inward,
         measures: &s,
-        validation: &v,
+        validation: v,
         problems: v.problems(),
     };
     emit(a.json, &doc, || inspection_text(&doc))

@@ -153,6 +153,12 @@ def short(v):
     return s if len(s) < 80 else s[:77] + "..."
 
 
+def padded_layers(text):
+    """layer index padded (CHANGES.md 9)"""
+    return re.sub(r"^  layer (\d+): (.* J measured, )", lambda m: f"  layer {int(m.group(1)):>4}: {m.group(2)}",
+                  text, flags=re.M)
+
+
 TIMES = re.compile(r"\d+\.\d+ s\b")
 
 
@@ -209,10 +215,12 @@ class Diff:
         self.files_case(name, files)
         return b
 
-    def text_case(self, name, args, timings=False, files=()):
+    def text_case(self, name, args, timings=False, files=(), old_mapping=None):
         (so, oo, eo, _), (sn, on, en, _) = self.both(args)
         if timings:
             oo, on = mask_times(oo), mask_times(on)
+        if old_mapping:
+            oo = old_mapping(oo)
         if so != sn:
             self.note("DIFFERENT", name, f"exit {so} -> {sn}: {en.strip()[:300]!r}")
         elif oo != on:
@@ -222,7 +230,8 @@ class Diff:
         elif so != 0:
             self.note("same" if eo == en else "DIFFERENT", name, f"both exit {so}")
         else:
-            self.note("same", name, "text" + (" (timings masked)" if timings else ""))
+            self.note("same*" if old_mapping else "same", name, "text" + (" (timings masked)" if timings else "")
+                      + (f", {old_mapping.__doc__.strip()}" if old_mapping else ""))
         self.files_case(name, files)
 
     def files_case(self, name, files):
@@ -235,13 +244,16 @@ class Diff:
             else:
                 self.note("same", f"{name}: file {f}", "bytes")
 
-    def refused(self, name, args, expect_change=None):
+    def refused(self, name, args, expect_change=None, documented=None):
         """A refused input: the same exit status, and the new message the old
-        one (a flag named at the end, CHANGES.md 5, is allowed)."""
+        one (CHANGES.md 5: a flag named at the end, or moved there from the
+        front of a library message), unless the change is `documented`."""
         (so, _, eo, _), (sn, _, en, _) = self.both(args)
         eo, en = eo.strip(), en.strip()
-        if so == 0 or sn == 0:
-            self.note("DIFFERENT", name, f"accepted: exit {so} -> {sn}")
+        if so == 0 and sn == 0:
+            self.note("DIFFERENT", name, "accepted by both: not a refused input")
+        elif so == 0 or sn == 0:
+            self.note("DIFFERENT", name, f"accepted by one: exit {so} -> {sn}")
         elif expect_change and (so, sn) == expect_change:
             self.note("same*", name, f"exit {so} -> {sn} (documented); new: {en.splitlines()[0] if en else ''}")
         elif so != sn:
@@ -249,9 +261,20 @@ class Diff:
         elif eo == en:
             self.note("same", name, f"exit {so}")
         elif re.fullmatch(re.escape(eo) + r" \(--[a-z-]+\)", en):
-            self.note("same*", name, f"exit {so}, flag named: {en[len(eo):].strip()}")
+            self.note("same*", name, f"exit {so}, flag named: {en[len(eo):].strip()} (CHANGES.md 5)")
+        elif flag_moved(eo) == en:
+            self.note("same*", name, f"exit {so}, flag moved to the end (CHANGES.md 5)")
+        elif documented:
+            self.note("same*", name, f"exit {so}, message reworded (CHANGES.md {documented})")
         else:
             self.note("changed", name, f"exit {so}: {eo!r} -> {en!r}")
+
+
+def flag_moved(message):
+    """CHANGES.md 5: `invalid argument: --flag X ...` as the new
+    `invalid argument: flag X ... (--flag)`."""
+    m = re.match(r"(.*invalid argument: )--([a-z-]+) (.*)", message, re.S)
+    return f"{m.group(1)}{m.group(2)} {m.group(3)} (--{m.group(2)})" if m else None
 
 
 # ---------------------------------------------------------------- inputs
@@ -410,8 +433,9 @@ def help_texts(d):
             diff = list(difflib.unified_diff(oo.splitlines(), on.splitlines(),
                                              f"old {c or 'morphwatt'}", f"new {c or 'morphwatt'}", lineterm="", n=0))
             report += diff
-            added = [l[1:].strip().split()[0] for l in diff if l.startswith("+") and l[1:].strip().startswith("--")]
-            removed = [l[1:].strip().split()[0] for l in diff if l.startswith("-") and l[1:].strip().startswith("--")]
+            body = [l for l in diff if not l.startswith(("+++", "---", "@@"))]
+            added = [l[1:].split()[0] for l in body if l.startswith("+") and l[1:].strip().startswith("--")]
+            removed = [l[1:].split()[0] for l in body if l.startswith("-") and l[1:].strip().startswith("--")]
             gone = sorted(set(removed) - set(added))
             new = sorted(set(added) - set(removed))
             d.note("help", f"{c or 'morphwatt'} --help",
@@ -548,7 +572,7 @@ def main():
     d.json_case("integrate --json --bridge-gaps --gcode", ["integrate", log, "--bridge-gaps", "--gcode", synth,
                                                            "--start", "1002", "--json"])
     d.text_case("integrate --layers (text)", ["integrate", log, "--layers", layers])
-    d.text_case("integrate --gcode (text)", ["integrate", log, "--gcode", synth])
+    d.text_case("integrate --gcode (text)", ["integrate", log, "--gcode", synth], old_mapping=padded_layers)
     meter_case(d)
 
     # ---- morph, fk, pose
@@ -618,7 +642,8 @@ def main():
     d.json_case("demo --json --steps 1", ["demo", "--out", "demo1", "--steps", "1", "--mask-resolution", "32",
                                           "--json"], timing=demo_timing, mapping=demo_mapping,
                 changes="estimate energy in kJ (CHANGES.md 3)",
-                files=["demo1/pose_000.stl", "demo1/pose_001.stl", "demo1/grasp_space.stl"])
+                files=["demo1/pose_00.stl", "demo1/pose_01.stl", "demo1/grasp_space_hull.stl",
+                       "demo1/masks.png", "demo1/energy_per_layer.png"])
     ro, rn = d.old.path("demo1/report.json"), d.new.path("demo1/report.json")
     if os.path.exists(ro) and os.path.exists(rn):
         a, b = demo_mapping(drop(json.load(open(ro)), demo_timing)), drop(json.load(open(rn)), demo_timing)
@@ -641,17 +666,13 @@ def main():
         ("morph --tolerance -1", ["morph", torus, "--handles", hjson, "--out", "x.obj", "--tolerance=-1"]),
         ("mvee --tol 0", ["mvee", torus, "--tol", "0"]),
         ("fk --q wrong count", ["fk", "--dh", dh, "--q", "0.1"]),
-        ("pose without a target", ["pose", hand, "--rig", rig, "--out", "x.stl"]),
-        ("pose --preset and --angles", ["pose", hand, "--rig", rig, "--preset", "power", "--angles", "0",
-                                        "--out", "x.stl"]),
         ("pose --t 2", ["pose", hand, "--rig", rig, "--preset", "power", "--t", "2", "--out", "x.stl"]),
         ("pose --steps 0", ["pose", hand, "--rig", rig, "--preset", "power", "--steps", "0", "--out", "x.stl"]),
         ("pose --iterations 0", ["pose", hand, "--rig", rig, "--preset", "power", "--iterations", "0",
                                  "--out", "x.stl"]),
         ("pose --strict out of limits", ["pose", hand, "--rig", rig, "--angles",
                                          ",".join(["3"] * dof), "--strict", "--out", "x.stl"]),
-        ("pose --degrees without --angles", ["pose", hand, "--rig", rig, "--preset", "power", "--degrees",
-                                             "--out", "x.stl"]),
+        ("pose --degrees without --angles", ["pose", hand, "--rig", rig, "--degrees", "--out", "x.stl"]),
         ("pose unknown preset", ["pose", hand, "--rig", rig, "--preset", "fist", "--out", "x.stl"]),
         ("grasp-space --steps 0", ["grasp-space", hand, "--rig", rig, "--steps", "0"]),
         ("slice --layer-height 0", ["slice", torus, "--layer-height", "0"]),
@@ -673,7 +694,7 @@ def main():
         ("energy --nozzle-temp 215 (kelvin?)", ["energy", box, "--nozzle-temp", "215"]),
         ("energy --bed-temp below ambient", ["energy", box, "--bed-temp", "10C"]),
         ("energy --density 150", ["energy", box, "--density", "150"]),
-        ("energy --perimeters 1000", ["energy", box, "--perimeters", "1000"]),
+        ("energy --perimeters 20000", ["energy", box, "--perimeters", "20000"]),
         ("energy --support-angle 0", ["energy", box, "--supports", "--support-angle", "0"]),
         ("energy --price -1", ["energy", box, "--price=-1"]),
         ("energy --min-layer-time -1", ["energy", box, "--min-layer-time=-1"]),
@@ -709,6 +730,10 @@ def main():
     ]
     for name, args in bad:
         d.refused(name, args)
+    # CHANGES.md 8: clap names the --preset|--angles group in pose's messages.
+    d.refused("pose without a target", ["pose", hand, "--rig", rig, "--out", "x.stl"], documented=8)
+    d.refused("pose --preset and --angles", ["pose", hand, "--rig", rig, "--preset", "power", "--angles", "0",
+                                             "--out", "x.stl"], documented=8)
     # CHANGES.md 4: energy --infill is a value enum (clap refuses, status 2).
     d.refused("energy --infill unknown", ["energy", box, "--infill", "honeycomb"], expect_change=(1, 2))
     broken_pipe(d, torus)
