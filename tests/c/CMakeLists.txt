@@ -1,15 +1,19 @@
-# tests/c: the C ABI test and header checks (added by the top-level
+# tests/c: the C ABI tests and header checks (added by the top-level
 # CMakeLists.txt when MORPHWATT_BUILD_TESTS is ON).
 #
-#   c_abi              test_abi (C99) against the shared library
-#   c_abi_valgrind     the same under valgrind; definite/indirect leaks fail (if valgrind is found)
-#   c_abi_asan         test_abi built with ASan + UBSan against the static library
-#                      (if the compiler can; LeakSanitizer only where it works)
-#   c_header_cxx17     morphwatt.h compiled on its own as C++17 with -Werror -pedantic
-#   c_header_c11       morphwatt.h compiled on its own as C11 with -Werror -pedantic
-#   c_header_cxx_run   the C++ translation unit linked against the library and run
+# One C99 program per handle family, test_PART.c + common.c (the check
+# machinery, helpers and main(); common.h), PART in MW_C_TEST_PARTS below:
 #
-#   ctest --test-dir build -L c --output-on-failure
+#   c_abi_PART           test_PART against the shared library
+#   c_abi_PART_valgrind  the same under valgrind; definite/indirect leaks fail (if valgrind is found)
+#   c_abi_PART_asan      test_PART built with ASan + UBSan against the static library
+#                        (if the compiler can; LeakSanitizer only where it works)
+#   c_header_cxx17       morphwatt.h compiled on its own as C++17 with -Werror -pedantic
+#   c_header_c11         morphwatt.h compiled on its own as C11 with -Werror -pedantic
+#   c_header_cxx_run     the C++ translation unit linked against the library and run
+#
+#   ctest --test-dir build -L c --output-on-failure      (all of them)
+#   ctest --test-dir build -R '^c_abi_mesh'               (one family, every variant)
 
 set(MORPHWATT_TEST_DATA "${CMAKE_SOURCE_DIR}/../shared/data/meshes" CACHE PATH
     "Directory of the shared test meshes (softfinger_cable.stl, torus.obj, ...)")
@@ -32,8 +36,10 @@ endif()
 set(MW_TEST_TMP "${CMAKE_CURRENT_BINARY_DIR}/tmp")
 file(MAKE_DIRECTORY "${MW_TEST_TMP}")
 
-function(mw_c_test_target name lib)
-  add_executable(${name} test_abi.c)
+set(MW_C_TEST_PARTS mesh mesh_io morph rig kinematics grasp slice support energy integrate gcode)
+
+function(mw_c_test_target name lib part)
+  add_executable(${name} common.c test_${part}.c)
   set_target_properties(${name} PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
   target_compile_options(${name} PRIVATE ${MW_C_WARNINGS})
   target_link_libraries(${name} PRIVATE ${lib} Threads::Threads m)
@@ -41,23 +47,26 @@ function(mw_c_test_target name lib)
   target_compile_definitions(${name} PRIVATE "MW_RIG_DIR=\"${PROJECT_SOURCE_DIR}/data/rigs\"")
 endfunction()
 
-# ---- plain run against the shared library ----
-mw_c_test_target(test_abi morphwatt::morphwatt)
-add_test(NAME c_abi COMMAND test_abi "${MW_TEST_DATA}")
-set_tests_properties(c_abi PROPERTIES LABELS c TIMEOUT 300 ENVIRONMENT "TMPDIR=${MW_TEST_TMP}")
-
-# ---- under valgrind ----
 find_program(VALGRIND_EXECUTABLE valgrind)
-if(VALGRIND_EXECUTABLE)
-  add_test(NAME c_abi_valgrind
-           COMMAND "${VALGRIND_EXECUTABLE}" --error-exitcode=1 --leak-check=full
-                   --errors-for-leak-kinds=definite,indirect --show-leak-kinds=definite,indirect
-                   $<TARGET_FILE:test_abi> "${MW_TEST_DATA}")
-  set_tests_properties(c_abi_valgrind PROPERTIES LABELS "c;valgrind" TIMEOUT 900
-                       ENVIRONMENT "TMPDIR=${MW_TEST_TMP}")
-else()
-  message(STATUS "tests/c: valgrind not found, c_abi_valgrind not registered")
+if(NOT VALGRIND_EXECUTABLE)
+  message(STATUS "tests/c: valgrind not found, the c_abi_*_valgrind tests are not registered")
 endif()
+
+foreach(part IN LISTS MW_C_TEST_PARTS)
+  # ---- plain run against the shared library ----
+  mw_c_test_target(test_${part} morphwatt::morphwatt ${part})
+  add_test(NAME c_abi_${part} COMMAND test_${part} "${MW_TEST_DATA}")
+  set_tests_properties(c_abi_${part} PROPERTIES LABELS c TIMEOUT 300 ENVIRONMENT "TMPDIR=${MW_TEST_TMP}")
+  # ---- under valgrind ----
+  if(VALGRIND_EXECUTABLE)
+    add_test(NAME c_abi_${part}_valgrind
+             COMMAND "${VALGRIND_EXECUTABLE}" --error-exitcode=1 --leak-check=full
+                     --errors-for-leak-kinds=definite,indirect --show-leak-kinds=definite,indirect
+                     $<TARGET_FILE:test_${part}> "${MW_TEST_DATA}")
+    set_tests_properties(c_abi_${part}_valgrind PROPERTIES LABELS "c;valgrind" TIMEOUT 900
+                         ENVIRONMENT "TMPDIR=${MW_TEST_TMP}")
+  endif()
+endforeach()
 
 # ---- AddressSanitizer + UndefinedBehaviorSanitizer, static library ----
 # gcc's ASan runtime intercepts malloc/free for the Rust code too, so heap
@@ -79,7 +88,7 @@ if(MORPHWATT_HAVE_ASAN_UBSAN)
   # attached) make it die with "LeakSanitizer has encountered a fatal error"
   # even when nothing leaked. Probe a program that leaks nothing: if it fails
   # with leak detection on, run the ASan test with detect_leaks=0 (leaks are
-  # still covered by c_abi_valgrind). The result is cached: delete
+  # still covered by the c_abi_*_valgrind tests). The result is cached: delete
   # MORPHWATT_LSAN_WORKS from the cache to probe again.
   if(NOT DEFINED MORPHWATT_LSAN_WORKS)
     set(_probe "${CMAKE_CURRENT_BINARY_DIR}/lsan_probe.c")
@@ -109,15 +118,17 @@ int main(void) { void *volatile p = malloc(64); free(p); return 0; }
     set(MW_ASAN_OPTIONS "detect_leaks=0:check_initialization_order=1:strict_string_checks=1")
   endif()
 
-  mw_c_test_target(test_abi_asan morphwatt::morphwatt_static)
-  target_compile_options(test_abi_asan PRIVATE ${MW_SAN_FLAGS})
-  target_link_options(test_abi_asan PRIVATE -fsanitize=address,undefined)
-  add_test(NAME c_abi_asan COMMAND test_abi_asan "${MW_TEST_DATA}")
-  set_tests_properties(c_abi_asan PROPERTIES LABELS "c;asan" TIMEOUT 600
-    ENVIRONMENT "ASAN_OPTIONS=${MW_ASAN_OPTIONS};UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1;TMPDIR=${MW_TEST_TMP}")
-  message(STATUS "tests/c: c_abi_asan with ASAN_OPTIONS=${MW_ASAN_OPTIONS}")
+  foreach(part IN LISTS MW_C_TEST_PARTS)
+    mw_c_test_target(test_${part}_asan morphwatt::morphwatt_static ${part})
+    target_compile_options(test_${part}_asan PRIVATE ${MW_SAN_FLAGS})
+    target_link_options(test_${part}_asan PRIVATE -fsanitize=address,undefined)
+    add_test(NAME c_abi_${part}_asan COMMAND test_${part}_asan "${MW_TEST_DATA}")
+    set_tests_properties(c_abi_${part}_asan PROPERTIES LABELS "c;asan" TIMEOUT 600
+      ENVIRONMENT "ASAN_OPTIONS=${MW_ASAN_OPTIONS};UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1;TMPDIR=${MW_TEST_TMP}")
+  endforeach()
+  message(STATUS "tests/c: c_abi_*_asan with ASAN_OPTIONS=${MW_ASAN_OPTIONS}")
 else()
-  message(STATUS "tests/c: the C compiler cannot build with -fsanitize=address,undefined; c_abi_asan not registered")
+  message(STATUS "tests/c: the C compiler cannot build with -fsanitize=address,undefined; the c_abi_*_asan tests are not registered")
 endif()
 
 # ---- the header on its own: C++17 and C11 ----
