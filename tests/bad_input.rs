@@ -379,3 +379,171 @@ fn binary_stl_refuses_coordinates_float32_cannot_hold() {
     let r = Mesh::load(d.path().join("big.obj"), LoadOptions::default()).unwrap();
     assert_eq!(r.positions()[0][0], 1e39);
 }
+
+// ---- issue 15's bad input: whole-file readers, overflow, printer sizes ----
+
+use morphwatt::energy::{material, printer};
+use morphwatt::grasp::kinematics::Chain;
+use morphwatt::grasp::rig::Rig;
+
+/// Every JSON loader, by path.
+fn json_loaders() -> Vec<(&'static str, fn(&Path) -> Result<(), Error>)> {
+    vec![
+        ("rig", |p| Rig::load(p).map(drop)),
+        ("DH chain", |p| Chain::load(p).map(drop)),
+        ("material", |p| {
+            material::resolve(p.to_str().unwrap()).map(drop)
+        }),
+        ("printer", |p| {
+            printer::resolve(p.to_str().unwrap()).map(drop)
+        }),
+        ("material list", |p| material::load_file(p).map(drop)),
+    ]
+}
+
+#[test]
+fn json_loaders_refuse_devices_and_symlinks_to_them_without_reading() {
+    let d = tempfile::tempdir().unwrap();
+    let link = d.path().join("endless.json");
+    std::os::unix::fs::symlink("/dev/zero", &link).unwrap();
+    for (what, load) in json_loaders() {
+        // A directory given to a name-or-path lookup (material, printer) is
+        // taken for a name: only the path loaders see it as a directory.
+        let dir = !matches!(what, "material" | "printer");
+        let paths: Vec<&Path> = if dir {
+            vec![&link, d.path()]
+        } else {
+            vec![&link]
+        };
+        for p in paths {
+            // /dev/zero read whole would never end: a quick error is the check.
+            let e = load(p).unwrap_err();
+            assert!(
+                matches!(e, Error::Io { .. }),
+                "{what} {}: {e:?}",
+                p.display()
+            );
+            let msg = e.to_string();
+            assert!(
+                msg.contains("not a regular file") || msg.contains("directory"),
+                "{what}: {msg}"
+            );
+        }
+    }
+    // Named directly (not *.json) a device is no file to read: it is looked
+    // up as a name and refused as unknown, still without reading it.
+    let e = material::resolve("/dev/zero").unwrap_err();
+    assert!(matches!(e, Error::InvalidArgument(_)), "{e:?}");
+}
+
+#[test]
+fn json_loaders_bound_what_they_read() {
+    let d = tempfile::tempdir().unwrap();
+    let p = d.path().join("huge.json");
+    // 65 MiB of spaces: valid JSON whitespace, over the 64 MiB bound.
+    let f = std::fs::File::create(&p).unwrap();
+    f.set_len(65 << 20).unwrap();
+    drop(f);
+    for (what, load) in json_loaders() {
+        let e = load(&p).unwrap_err();
+        assert!(matches!(e, Error::Io { .. }), "{what}: {e:?}");
+        assert!(e.to_string().contains("byte limit"), "{what}: {e}");
+    }
+}
+
+#[test]
+fn invalid_utf8_in_json_is_a_parse_error_at_its_line() {
+    let d = tempfile::tempdir().unwrap();
+    let p = write(d.path(), "bad.json", b"{\n  \"name\": \"caf\xe9\"\n}\n");
+    for (what, load) in json_loaders() {
+        let e = load(&p).unwrap_err();
+        assert_parse_at(&e, &p, Location::Line(2), "invalid UTF-8 at byte 16");
+        assert!(!what.is_empty());
+    }
+}
+
+/// A closed tetrahedron scaled by `s`.
+fn tetra(s: f64) -> Mesh {
+    Mesh::new(
+        vec![[0.0, 0.0, 0.0], [s, 0.0, 0.0], [0.0, s, 0.0], [0.0, 0.0, s]],
+        vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
+    )
+    .unwrap()
+}
+
+#[test]
+fn measures_that_overflow_are_errors_not_infinities() {
+    // Volume s^3/6 and area (3 + sqrt 3) s^2 / 2, exactly, where f64 holds them.
+    let m = tetra(1e50).measures().checked().unwrap();
+    assert!(
+        (m.volume / (1e150 / 6.0) - 1.0).abs() < 1e-12,
+        "{}",
+        m.volume
+    );
+    assert!((m.area / ((3.0 + 3f64.sqrt()) / 2.0 * 1e100) - 1.0).abs() < 1e-12);
+    assert!(tetra(1e50).validation().checked().is_ok());
+    // 1e200: the area (1e400) and volume (1e600) are past f64.
+    let big = tetra(1e200);
+    let raw = big.measures();
+    assert!(
+        !raw.area.is_finite(),
+        "the unchecked value overflows: {}",
+        raw.area
+    );
+    for e in [
+        big.measures().checked().unwrap_err(),
+        big.validation().checked().map(drop).unwrap_err(),
+    ] {
+        assert!(matches!(e, Error::InvalidMesh(_)), "{e:?}");
+        assert!(e.to_string().contains("overflows"), "{e}");
+    }
+    // 1e100: the volume (s^3) fits, the area's squared cross products and
+    // the centroid's moments (s^4) do not.
+    let e = tetra(1e100).measures().checked().unwrap_err();
+    assert!(e.to_string().contains("area overflows"), "{e}");
+    let v = tetra(1e100).validation().checked().unwrap().signed_volume;
+    assert!((v / (1e300 / 6.0) - 1.0).abs() < 1e-12, "{v}");
+}
+
+#[test]
+fn melting_energy_that_overflows_is_an_error() {
+    let pla = material::lookup("pla").unwrap();
+    let ok = material::melting_energy(&pla, 1000.0, 483.15, 295.15).unwrap();
+    assert_eq!(ok, material::melting_energy_j(&pla, 1000.0, 483.15, 295.15));
+    let e = material::melting_energy(&pla, 1e308, 483.15, 295.15).unwrap_err();
+    assert!(
+        matches!(e, Error::InvalidArgument(_)) && e.to_string().contains("overflows"),
+        "{e}"
+    );
+    for (v, melt, amb) in [
+        (-1.0, 483.15, 295.15),
+        (1.0, 0.0, 295.15),
+        (1.0, 200.0, 295.15),
+    ] {
+        assert!(matches!(
+            material::melting_energy(&pla, v, melt, amb),
+            Err(Error::InvalidArgument(_))
+        ));
+    }
+}
+
+#[test]
+fn a_printer_bed_must_have_positive_finite_sizes() {
+    let mut p = printer::lookup("mk3s").unwrap();
+    p.validate().unwrap();
+    for bad in [
+        [-250.0, 210.0],
+        [250.0, 0.0],
+        [f64::NAN, 210.0],
+        [250.0, f64::INFINITY],
+    ] {
+        p.bed_size_mm = bad;
+        let e = p.validate().unwrap_err();
+        assert!(e.to_string().contains("bed_size_mm"), "{bad:?}: {e}");
+        if bad.iter().all(|v| v.is_finite()) {
+            let text = serde_json::to_string(&p).unwrap();
+            let e = printer::Printer::from_json(&text, "p.json").unwrap_err();
+            assert!(matches!(e, Error::InvalidArgument(_)), "{e:?}");
+        }
+    }
+}

@@ -107,6 +107,41 @@ pub fn melting_energy_j(material: &Material, volume_mm3: f64, melt_k: f64, ambie
     mass_kg * material.heat_per_kg(melt_k, ambient_k)
 }
 
+/// [`melting_energy_j`] with its arguments checked (a finite volume >= 0,
+/// positive temperatures, `melt_k >= ambient_k`) and its result: an energy
+/// that overflows f64 is an error, not infinity.
+pub fn melting_energy(
+    material: &Material,
+    volume_mm3: f64,
+    melt_k: f64,
+    ambient_k: f64,
+) -> Result<f64> {
+    if !(volume_mm3.is_finite() && volume_mm3 >= 0.0) {
+        return Err(Error::InvalidArgument(format!(
+            "volume_mm3 must be finite and >= 0, got {volume_mm3}"
+        )));
+    }
+    for (what, t) in [("melt_k", melt_k), ("ambient_k", ambient_k)] {
+        if !(t.is_finite() && t > 0.0) {
+            return Err(Error::InvalidArgument(format!(
+                "{what} must be a positive number of kelvin, got {t}"
+            )));
+        }
+    }
+    if melt_k < ambient_k {
+        return Err(Error::InvalidArgument(format!(
+            "melt_k {melt_k} K is below ambient_k {ambient_k} K"
+        )));
+    }
+    let e = melting_energy_j(material, volume_mm3, melt_k, ambient_k);
+    if !e.is_finite() {
+        return Err(Error::InvalidArgument(format!(
+            "the melting energy of {volume_mm3} mm^3 overflows ({e}): the volume is too large"
+        )));
+    }
+    Ok(e)
+}
+
 /// The built-in materials, in the order TPU, PLA, PETG, ABS.
 pub fn builtin() -> Vec<Material> {
     vec![
@@ -208,10 +243,7 @@ pub fn lookup(name: &str) -> Result<Material> {
 
 /// Read materials from a JSON file (one object or a list).
 pub fn load_file(path: &Path) -> Result<Vec<Material>> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let text = crate::file::read_text(path, crate::file::MAX_JSON_BYTES, "material file")?;
     Material::from_json(&text, &path.display().to_string())
 }
 

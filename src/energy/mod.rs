@@ -75,10 +75,7 @@ pub(crate) fn resolve_named<T>(
     let key = name_or_path.trim().to_ascii_lowercase();
     let builtin = names.iter().any(|n| *n == key);
     if name_or_path.ends_with(".json") || (!builtin && p.is_file()) {
-        let text = std::fs::read_to_string(p).map_err(|source| Error::Io {
-            path: p.to_path_buf(),
-            source,
-        })?;
+        let text = crate::file::read_text(p, crate::file::MAX_JSON_BYTES, "JSON file")?;
         let mut list = parse(&text, name_or_path)?;
         if list.len() != 1 {
             return Err(Error::InvalidArgument(format!(

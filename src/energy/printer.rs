@@ -295,6 +295,15 @@ impl Printer {
                 )));
             }
         }
+        if let Some(v) = self
+            .bed_size_mm
+            .iter()
+            .find(|v| !(v.is_finite() && **v > 0.0))
+        {
+            return Err(Error::InvalidArgument(format!(
+                "printer '{name}': bed_size_mm must be two positive finite sizes (mm), got {v}"
+            )));
+        }
         if !(self.psu_efficiency > 0.0 && self.psu_efficiency <= 1.0) {
             return Err(Error::InvalidArgument(format!(
                 "printer '{name}': psu_efficiency must be in (0, 1], got {}",

@@ -261,10 +261,7 @@ impl Chain {
     /// Read and parse a DH file ([`Chain::from_json`]); errors name the file.
     pub fn load(path: impl AsRef<std::path::Path>) -> Result<Chain> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
-            path: path.to_path_buf(),
-            source: e,
-        })?;
+        let text = crate::file::read_text(path, crate::file::MAX_JSON_BYTES, "DH file")?;
         Self::from_json_named(&text, &path.display().to_string())
     }
 

@@ -389,10 +389,7 @@ impl Rig {
 
     /// Read a rig file (see the module documentation for the format).
     pub fn load(path: &Path) -> Result<Rig> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = crate::file::read_text(path, crate::file::MAX_JSON_BYTES, "rig file")?;
         Rig::from_json(&text, &path.display().to_string())
     }
 

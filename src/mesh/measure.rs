@@ -19,6 +19,7 @@
 //! so the results are the same on every run and thread count.
 
 use super::{Mesh, Obb};
+use crate::error::{Error, Result};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -119,6 +120,37 @@ pub struct Measures {
     pub cog_ratio: [f64; 3],
     /// AABB sides divided by the longest side (paper 5.2).
     pub extent_ratio: [f64; 3],
+}
+
+impl Measures {
+    /// `self` when every value is finite; [`Error::InvalidMesh`] naming the
+    /// first that overflowed (coordinates beyond about 1e77 overflow the area,
+    /// whose cross products are squared, and the centroid's moments; beyond
+    /// about 1e102 the volume).
+    pub fn checked(self) -> Result<Measures> {
+        let s = &self;
+        let fields: [(&str, &[f64]); 11] = [
+            ("area", &[s.area]),
+            ("volume", &[s.volume]),
+            ("centroid", &s.centroid),
+            ("aabb", &[s.aabb.min, s.aabb.max].concat()),
+            ("diagonal", &[s.diagonal]),
+            ("obb center", &s.obb.center),
+            ("obb axes", s.obb.axes.as_flattened()),
+            ("obb extents", &s.obb.extents),
+            ("obb volume", &[s.obb.volume]),
+            ("cog ratio", &s.cog_ratio),
+            ("extent ratio", &s.extent_ratio),
+        ];
+        for (what, v) in fields {
+            if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+                return Err(Error::InvalidMesh(format!(
+                    "the mesh's {what} overflows ({x}): its coordinates are too large to measure in f64"
+                )));
+            }
+        }
+        Ok(self)
+    }
 }
 
 /// Unit normal of face `f` (right-hand rule on its corner order); zero for a

@@ -207,15 +207,7 @@ impl Mesh {
             source,
         };
         let name = path.display().to_string();
-        let file = File::open(path).map_err(io_err)?;
-        let meta = file.metadata().map_err(io_err)?;
-        if meta.is_dir() {
-            return Err(io_err(std::io::Error::new(
-                std::io::ErrorKind::IsADirectory,
-                "is a directory, not a mesh file",
-            )));
-        }
-        let len = meta.len();
+        let (file, len) = crate::file::open_regular(path, "mesh file")?;
         let mut reader = BufReader::with_capacity(1 << 20, file);
         let mut head = Vec::with_capacity(SNIFF);
         (&mut reader)

@@ -96,6 +96,18 @@ pub struct Validation {
 }
 
 impl Validation {
+    /// `self` when its signed volume is finite; [`Error::InvalidMesh`] when
+    /// it overflowed (coordinates beyond about 1e102).
+    pub fn checked(&self) -> Result<&Validation> {
+        if self.non_finite_vertices == 0 && !self.signed_volume.is_finite() {
+            return Err(Error::InvalidMesh(format!(
+                "the mesh's signed volume overflows ({}): its coordinates are too large to measure in f64",
+                self.signed_volume
+            )));
+        }
+        Ok(self)
+    }
+
     /// One line per problem found, in plain words; empty for a clean closed mesh.
     pub fn problems(&self) -> Vec<String> {
         let mut out = Vec::new();

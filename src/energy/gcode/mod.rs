@@ -608,7 +608,7 @@ pub fn estimate_file(path: &Path, opts: &GcodeOptions) -> Result<GcodeEstimate> 
         path: path.to_path_buf(),
         source,
     };
-    let mut f = std::fs::File::open(path).map_err(io)?;
+    let (mut f, _) = crate::file::open_regular(path, "G-code file")?;
     let tail = if opts.slicer_config {
         read_tail(&mut f).map_err(io)?
     } else {
