@@ -24,8 +24,19 @@
  *
  * Conventions: every fallible call returns an MwStatus (MW_OK = 0) and writes
  * its outputs only on success; mw_last_error() gives the thread's last message.
- * Buffers are pointer + capacity in elements; `needed` reports the size.
- * Handles are immutable: several threads may read one handle at once.
+ * No panic crosses the boundary: a bug caught inside a call gives
+ * MW_ERR_INTERNAL (NULL from a call returning a pointer). Counts and defaults
+ * come back through an out-pointer. Copy-out buffers are pointer + capacity
+ * in elements + an optional `needed` that receives the size (also on
+ * MW_ERR_BUFFER_TOO_SMALL, so buf = NULL, len = 0 asks for it). Enum codes
+ * are passed as uint32_t; an unknown one is MW_ERR_INVALID_ARGUMENT.
+ *
+ * Threads: MwMorpher and MwPoser are mutable (mw_morpher_solve,
+ * mw_morpher_solve_mesh and mw_poser_pose change them; they take a non-const
+ * pointer): use one per thread, never one from two threads while a call may
+ * run on it. Every other handle is immutable once made: several threads may
+ * read it at once. Messages are per thread. Freeing a handle another thread
+ * still uses is the caller's bug.
  */
 
 #ifndef MORPHWATT_H
@@ -45,27 +56,9 @@
 // Version of the C ABI described by `morphwatt.h`. It changes whenever a
 // declaration in the header changes incompatibly; compare it with
 // `mw_abi_version()` at load time (the FreeCAD adapter does).
-#define MW_ABI_VERSION 1
-
-// `MwPrinter.kinematics`: Cartesian with the bed on Y.
-#define MW_KINEMATICS_BED_SLINGER 0
-
-// `MwPrinter.kinematics`: CoreXY with the bed on Z.
-#define MW_KINEMATICS_COREXY 1
-
-// `mw_chain_new` convention: standard DH, `A_i = Rz(theta) Tz(d) Tx(a)
-// Rx(alpha)` (the paper's Eq 17).
-#define MW_DH_STANDARD 0
-
-// `mw_chain_new` convention: modified (Craig) DH, `A_i = Rx(alpha) Tx(a)
-// Rz(theta) Tz(d)`, each joint's `a`, `alpha` being `a_{i-1}`, `alpha_{i-1}`.
-#define MW_DH_MODIFIED 1
-
-// `MwDhJoint.kind`: the joint variable adds to `theta` (radians).
-#define MW_JOINT_REVOLUTE 0
-
-// `MwDhJoint.kind`: the joint variable adds to `d` (length units).
-#define MW_JOINT_PRISMATIC 1
+// Version 2: counts and defaults through out-pointers, `needed` on every
+// copy-out buffer (`docs/c-api-changes.md`).
+#define MW_ABI_VERSION 2
 
 // `mw_mesh_load` flag: keep the file's vertices as they are (do not weld
 // vertices at the same position). STL is always welded.
@@ -74,60 +67,6 @@
 // `mw_mesh_from_buffers` flag: weld vertices at exactly the same position
 // (and drop vertices no triangle uses).
 #define MW_BUFFERS_WELD 2
-
-// `MwMorphSettings.method`: Laplacian editing (Eq 15-16).
-#define MW_MORPH_LAPLACIAN 0
-
-// `MwMorphSettings.method`: as-rigid-as-possible (Sorkine and Alexa 2007).
-#define MW_MORPH_ARAP 1
-
-// `MwMorphSettings.weights`: uniform (w_ij = 1; rows 1/|N_i|).
-#define MW_WEIGHTS_UNIFORM 0
-
-// `MwMorphSettings.weights`: clamped cotangent (CGAL's ARAP weights).
-#define MW_WEIGHTS_COTAN 1
-
-// `MwMorphSettings.weights`: the paper's Gaussian-uniform weights (Eq 14).
-#define MW_WEIGHTS_GAUSS 2
-
-// `mw_poser_pose` limits: angles outside a joint's limits are clamped (the
-// report counts them).
-#define MW_LIMITS_CLAMP 0
-
-// `mw_poser_pose` limits: angles outside a joint's limits are an error.
-#define MW_LIMITS_ERROR 1
-
-// `MwSliceSettings.heights`: every layer `layer_height` thick.
-#define MW_HEIGHTS_UNIFORM 0
-
-// `MwSliceSettings.heights`: thickness from the surface slope within
-// `[min_height, max_height]` for the cusp tolerance `cusp`.
-#define MW_HEIGHTS_ADAPTIVE 1
-
-// `mw_slices_mask` frame: the model's XY box, the same for every layer.
-#define MW_MASK_FRAME_MODEL 0
-
-// `mw_slices_mask` frame: the layer's own XY box.
-#define MW_MASK_FRAME_LAYER 1
-
-// `mw_slices_mask` mode: each pixel's covered area fraction in [0, 1].
-#define MW_MASK_COVERAGE 0
-
-// `mw_slices_mask` mode: 1 where the pixel centre is inside, else 0.
-#define MW_MASK_BINARY 1
-
-// `MwInfillSettings.pattern`: one family of parallel lines.
-#define MW_INFILL_LINES 0
-
-// `MwInfillSettings.pattern`: two families at 0 and 90 degrees.
-#define MW_INFILL_GRID 1
-
-// `MwInfillSettings.pattern`: three families at 0, 60, 120 degrees through
-// common points.
-#define MW_INFILL_TRIANGLES 2
-
-// `MwInfillSettings.pattern`: three families forming hexagons and triangles.
-#define MW_INFILL_TRIHEXAGON 3
 
 // Result code of every fallible morphwatt call. `MW_OK` is 0; every other
 // value is an error whose message `mw_last_error()` returns. The numbers are
@@ -147,7 +86,8 @@ enum MwStatus
   // The output buffer is too small; the needed element count was written to
   // `*needed`.
   MW_ERR_BUFFER_TOO_SMALL = 3,
-  // The file could not be read or written (missing, a directory, no permission).
+  // The file could not be read or written (missing, a directory, a device
+  // or FIFO, no permission, over the size limit).
   MW_ERR_IO = 4,
   // The file is malformed; the message names the line or byte offset.
   MW_ERR_PARSE = 5,
@@ -201,13 +141,211 @@ typedef uint32_t MwFormat;
 #endif // __STDC_VERSION__ >= 202311L
 #endif // __cplusplus
 
+// `MwPrinter.kinematics`: how the printer moves.
+enum MwKinematics
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint32_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+  // Cartesian with the bed on Y.
+  MW_KINEMATICS_BED_SLINGER = 0,
+  // CoreXY with the bed on Z.
+  MW_KINEMATICS_COREXY = 1,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum MwKinematics MwKinematics;
+#else
+typedef uint32_t MwKinematics;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
+
+// `mw_chain_new` convention.
+enum MwDhConvention
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint32_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+  // Standard DH, `A_i = Rz(theta) Tz(d) Tx(a) Rx(alpha)` (the paper's Eq 17).
+  MW_DH_STANDARD = 0,
+  // Modified (Craig) DH, `A_i = Rx(alpha) Tx(a) Rz(theta) Tz(d)`, each
+  // joint's `a`, `alpha` being `a_{i-1}`, `alpha_{i-1}`.
+  MW_DH_MODIFIED = 1,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum MwDhConvention MwDhConvention;
+#else
+typedef uint32_t MwDhConvention;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
+
+// `MwDhJoint.kind`: what the joint variable moves.
+enum MwJointKind
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint32_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+  // The joint variable adds to `theta` (radians).
+  MW_JOINT_REVOLUTE = 0,
+  // The joint variable adds to `d` (length units).
+  MW_JOINT_PRISMATIC = 1,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum MwJointKind MwJointKind;
+#else
+typedef uint32_t MwJointKind;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
+
+// `mw_poser_pose` limits: what an angle outside its joint's limits does.
+enum MwLimitPolicy
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint32_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+  // It is clamped (the report counts them).
+  MW_LIMITS_CLAMP = 0,
+  // It is an error.
+  MW_LIMITS_ERROR = 1,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum MwLimitPolicy MwLimitPolicy;
+#else
+typedef uint32_t MwLimitPolicy;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
+
+// `MwMorphSettings.method`: the deformation energy.
+enum MwMorphMethod
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint32_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+  // Laplacian editing (Eq 15-16).
+  MW_MORPH_LAPLACIAN = 0,
+  // As-rigid-as-possible (Sorkine and Alexa 2007).
+  MW_MORPH_ARAP = 1,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum MwMorphMethod MwMorphMethod;
+#else
+typedef uint32_t MwMorphMethod;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
+
+// `MwMorphSettings.weights`: the Laplacian's edge weights.
+enum MwWeightScheme
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint32_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+  // Uniform (w_ij = 1; rows 1/|N_i|).
+  MW_WEIGHTS_UNIFORM = 0,
+  // Clamped cotangent (CGAL's ARAP weights).
+  MW_WEIGHTS_COTAN = 1,
+  // The paper's Gaussian-uniform weights (Eq 14).
+  MW_WEIGHTS_GAUSS = 2,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum MwWeightScheme MwWeightScheme;
+#else
+typedef uint32_t MwWeightScheme;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
+
+// `MwSliceSettings.heights`: how layer thicknesses are chosen.
+enum MwHeights
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint32_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+  // Every layer `layer_height` thick.
+  MW_HEIGHTS_UNIFORM = 0,
+  // Thickness from the surface slope within `[min_height, max_height]`
+  // for the cusp tolerance `cusp`.
+  MW_HEIGHTS_ADAPTIVE = 1,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum MwHeights MwHeights;
+#else
+typedef uint32_t MwHeights;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
+
+// `mw_slices_mask` frame: the box whose square a mask covers.
+enum MwMaskFrameKind
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint32_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+  // The model's XY box, the same for every layer.
+  MW_MASK_FRAME_MODEL = 0,
+  // The layer's own XY box.
+  MW_MASK_FRAME_LAYER = 1,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum MwMaskFrameKind MwMaskFrameKind;
+#else
+typedef uint32_t MwMaskFrameKind;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
+
+// `mw_slices_mask` mode: what a pixel holds.
+enum MwMaskMode
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint32_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+  // Each pixel's covered area fraction in [0, 1].
+  MW_MASK_COVERAGE = 0,
+  // 1 where the pixel centre is inside, else 0.
+  MW_MASK_BINARY = 1,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum MwMaskMode MwMaskMode;
+#else
+typedef uint32_t MwMaskMode;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
+
+// `MwInfillSettings.pattern`: the infill's line families.
+enum MwInfillPattern
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint32_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+  // One family of parallel lines.
+  MW_INFILL_LINES = 0,
+  // Two families at 0 and 90 degrees.
+  MW_INFILL_GRID = 1,
+  // Three families at 0, 60, 120 degrees through common points.
+  MW_INFILL_TRIANGLES = 2,
+  // Three families forming hexagons and triangles.
+  MW_INFILL_TRIHEXAGON = 3,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum MwInfillPattern MwInfillPattern;
+#else
+typedef uint32_t MwInfillPattern;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
+
 // A serial chain of DH joints (opaque). Make one with `mw_chain_new` or
 // `mw_chain_from_json`; release it with `mw_chain_free`. Immutable: several
 // threads may use one chain at once.
 typedef struct MwChain MwChain;
 
 // A print estimate (opaque). Made by `mw_energy_estimate`, freed by
-// `mw_energy_free`.
+// `mw_energy_free`. Immutable: may be read from several threads at once.
 typedef struct MwEnergyEstimate MwEnergyEstimate;
 
 // The estimate of one G-code file (opaque). Made by `mw_gcode_estimate`,
@@ -215,24 +353,30 @@ typedef struct MwEnergyEstimate MwEnergyEstimate;
 typedef struct MwGcodeEstimate MwGcodeEstimate;
 
 // The flexible grasping space of a hand (opaque). Made by `mw_grasp_space`,
-// freed by `mw_grasp_space_free`.
+// freed by `mw_grasp_space_free`. Immutable: may be read from several
+// threads at once.
 typedef struct MwGraspSpace MwGraspSpace;
 
 // An immutable indexed triangle mesh (opaque). Make one with `mw_mesh_load`
-// or `mw_mesh_from_buffers`; release it with `mw_mesh_free`.
+// or `mw_mesh_from_buffers`; release it with `mw_mesh_free`. Immutable: may
+// be read from several threads at once.
 typedef struct MwMesh MwMesh;
 
 // A factorised morph of one mesh with one handle set (opaque). Make one with
-// `mw_morpher_new`; release it with `mw_morpher_free`. Not thread-safe: use
-// one morpher per thread (solves reuse internal buffers).
+// `mw_morpher_new`; release it with `mw_morpher_free`. Mutable: the solves
+// change it (they reuse internal buffers and keep the last ARAP energies),
+// so one morpher must not be shared across threads while a call may run on
+// it; use one per thread.
 typedef struct MwMorpher MwMorpher;
 
 // A mesh bound to a rig with its morph factorised (opaque). Made by
-// `mw_poser_new`, freed by `mw_poser_free`. Not safe to use from two threads at
-// once.
+// `mw_poser_new`, freed by `mw_poser_free`. Mutable: `mw_poser_pose` changes
+// it (it reuses the morph's buffers), so one poser must not be shared
+// across threads while a call may run on it; use one per thread.
 typedef struct MwPoser MwPoser;
 
 // A hand rig (opaque). Made by `mw_rig_load`, freed by `mw_rig_free`.
+// Immutable: may be read from several threads at once.
 typedef struct MwRig MwRig;
 
 // A sliced mesh (opaque). Made by `mw_slice`, freed by `mw_slices_free`.
@@ -240,11 +384,12 @@ typedef struct MwRig MwRig;
 typedef struct MwSlices MwSlices;
 
 // Support columns of a mesh (opaque). Made by `mw_supports`, freed by
-// `mw_supports_free`.
+// `mw_supports_free`. Immutable: may be read from several threads at once.
 typedef struct MwSupports MwSupports;
 
 // Per-layer toolpaths of an `MwSlices` (opaque). Made by
-// `mw_slices_toolpaths`, freed by `mw_toolpaths_free`.
+// `mw_slices_toolpaths`, freed by `mw_toolpaths_free`. Immutable: may be
+// read from several threads at once.
 typedef struct MwToolpaths MwToolpaths;
 
 // A filament material (Eq 27's constants and print defaults). Kelvin,
@@ -278,7 +423,7 @@ typedef struct MwHeater {
 
 // A printer profile's power model and motion limits. Axes X, Y, Z, E.
 typedef struct MwPrinter {
-  // One of `MW_KINEMATICS_*`.
+  // An `MwKinematics` value.
   uint32_t kinematics;
   // 1 when the build chamber is enclosed.
   uint32_t enclosed;
@@ -314,7 +459,7 @@ typedef struct MwPrinter {
 
 // Settings of `mw_slices_toolpaths`. Lengths in mesh units (mm).
 typedef struct MwInfillSettings {
-  // One of `MW_INFILL_*`.
+  // An `MwInfillPattern` value.
   uint32_t pattern;
   // Infill density in (0, 1] (a fraction, not percent). Each line family
   // is spaced k w / density apart, k the number of families (as Cura does).
@@ -493,7 +638,7 @@ typedef struct MwDhJoint {
   double d;
   // Joint angle offset (radians); a revolute joint's variable adds to it.
   double theta;
-  // `MW_JOINT_REVOLUTE` or `MW_JOINT_PRISMATIC`.
+  // An `MwJointKind` value.
   uint32_t kind;
   // Lower limit of the joint variable; `-HUGE_VAL` for none. Not NaN.
   double lower;
@@ -579,9 +724,9 @@ typedef struct MwMeasures {
 // Settings of a morpher. Fill with `mw_morph_settings_default`, then change
 // fields.
 typedef struct MwMorphSettings {
-  // `MW_MORPH_LAPLACIAN` or `MW_MORPH_ARAP` (default).
+  // An `MwMorphMethod` value (default `MW_MORPH_ARAP`).
   uint32_t method;
-  // `MW_WEIGHTS_UNIFORM`, `MW_WEIGHTS_COTAN` (default) or `MW_WEIGHTS_GAUSS`.
+  // An `MwWeightScheme` value (default `MW_WEIGHTS_COTAN`).
   uint32_t weights;
   // 0: moved handles are hard constraints (default). > 0: soft, with this
   // weight w (the energy gains w^2 |v' - c|^2 per handle).
@@ -698,7 +843,7 @@ typedef struct MwFit {
 
 // How `mw_slice` chooses layers. All lengths in mesh units (mm).
 typedef struct MwSliceSettings {
-  // `MW_HEIGHTS_UNIFORM` or `MW_HEIGHTS_ADAPTIVE`.
+  // An `MwHeights` value.
   uint32_t heights;
   // Uniform layer height d (> 0, at most the model's height).
   double layer_height;
@@ -856,23 +1001,28 @@ extern "C" {
 #endif // __cplusplus
 
 // The library version, e.g. `"0.1.0"` (a static string; do not free).
+// Never NULL: `""` after a caught internal error.
 const char *mw_version(void);
 
 // The ABI version this library was built with; equal to `MW_ABI_VERSION` of
-// the header it was built from.
+// the header it was built from (0, which no header has, after a caught
+// internal error).
 uint32_t mw_abi_version(void);
 
-// The message of the last failed call on this thread ("" when the last call
-// succeeded). The pointer stays valid until the next morphwatt call on the same
-// thread; copy the text if you need it longer. Never NULL.
+// The message of the last failed call on this thread ("" when the last
+// fallible call succeeded; the `_free`s, `mw_version`, `mw_abi_version` and
+// this call leave it as it is). The pointer stays valid until the next
+// morphwatt call on the same thread; copy the text if you need it longer.
+// Never NULL.
 const char *mw_last_error(void);
 
 // A material by name (`"tpu"`, `"pla"`, `"petg"`, `"abs"`, case-insensitive)
 // or the path of a JSON file holding one.
 //
 // Errors: `MW_ERR_NULL_POINTER`; `MW_ERR_INVALID_ARGUMENT` (unknown name:
-// the message lists the built-in ones; a bad value in a file);
-// `MW_ERR_IO`, `MW_ERR_PARSE` for a file.
+// the message lists the built-in ones; a bad value in a file); for a file
+// `MW_ERR_IO` (missing, not a regular file, over 64 MiB) and `MW_ERR_PARSE`
+// (malformed JSON or invalid UTF-8; the message names the line).
 //
 // # Safety
 // `name` a NUL-terminated string; `out` writable.
@@ -882,7 +1032,8 @@ MW_MUST_USE MwStatus mw_material_lookup(const char *name, struct MwMaterial *out
 // to `melt_k` and melt it, `rho V [c (T_m - T_a) + X]`, into `*out_j`.
 //
 // Errors: `MW_ERR_NULL_POINTER`; `MW_ERR_INVALID_ARGUMENT` (a non-finite or
-// negative volume, non-positive temperatures, an unknown material).
+// negative volume, non-positive temperatures, an unknown material, an energy
+// that overflows).
 //
 // # Safety
 // `material` NULL (TPU) or a NUL-terminated string; `out_j` writable.
@@ -891,7 +1042,8 @@ MW_MUST_USE MwStatus mw_melting_energy(const char *material, double volume_mm3, 
 // A printer profile by name (`"mk3s"`, `"cr10"`, `"corexy"`) or the path of
 // a JSON file holding one.
 //
-// Errors: as `mw_material_lookup`.
+// Errors: as `mw_material_lookup`; `MW_ERR_INVALID_ARGUMENT` also for a
+// profile value out of range (a `bed_size_mm` that is not positive, ...).
 //
 // # Safety
 // `name` a NUL-terminated string; `out` writable.
@@ -990,19 +1142,19 @@ void mw_gcode_free(struct MwGcodeEstimate *estimate);
 MW_MUST_USE MwStatus mw_integrate(const double *t_s, const double *power_w, size_t n, double max_gap_s, struct MwIntegral *out);
 
 // Energy (J) of the samples between consecutive `bounds` (`nb` finite,
-// non-decreasing times: `nb - 1` windows) into `out_j` (capacity `cap`),
+// non-decreasing times: `nb - 1` windows) into `out_j` (capacity `len`),
 // with the power interpolated linearly at each cut and default-rule gaps
 // left out; windows covering the samples add up to `mw_integrate`'s energy.
 // `*needed` (optional) receives `nb - 1`.
 //
 // Errors: those of `mw_integrate`; `MW_ERR_INVALID_ARGUMENT` for fewer than
 // 2 bounds, a non-finite or decreasing bound; `MW_ERR_BUFFER_TOO_SMALL`
-// when `cap < nb - 1` (`*needed` is still set).
+// when `len < nb - 1` (`*needed` is still set).
 //
 // # Safety
-// `t_s`, `power_w` point to `n` doubles, `bounds` to `nb`, `out_j` to `cap`
+// `t_s`, `power_w` point to `n` doubles, `bounds` to `nb`, `out_j` to `len`
 // writable doubles; `needed` NULL or writable.
-MW_MUST_USE MwStatus mw_integrate_windows(const double *t_s, const double *power_w, size_t n, const double *bounds, size_t nb, double *out_j, size_t cap, size_t *needed);
+MW_MUST_USE MwStatus mw_integrate_windows(const double *t_s, const double *power_w, size_t n, const double *bounds, size_t nb, double *out_j, size_t len, size_t *needed);
 
 // Build a chain from `n` joints (base to tip) with identity base and tool.
 // On success `*out` receives a new handle.
@@ -1022,8 +1174,9 @@ MW_MUST_USE MwStatus mw_chain_new(const struct MwDhJoint *joints, size_t n, uint
 // "base"?: 16 numbers row-major, "tool"?: 16 numbers}`). On success `*out`
 // receives a new handle.
 //
-// Errors: `MW_ERR_NULL_POINTER`, `MW_ERR_IO`, `MW_ERR_PARSE` (malformed JSON,
-// unknown or missing keys; the message names the line),
+// Errors: `MW_ERR_NULL_POINTER`, `MW_ERR_IO` (missing, not a regular file,
+// over 64 MiB), `MW_ERR_PARSE` (malformed JSON, invalid UTF-8, unknown or
+// missing keys; the message names the line),
 // `MW_ERR_INVALID_ARGUMENT` (no joints, non-finite values, bad limits, a base
 // or tool that is not a rigid transform).
 //
@@ -1031,35 +1184,41 @@ MW_MUST_USE MwStatus mw_chain_new(const struct MwDhJoint *joints, size_t n, uint
 // `path` NULL or a NUL-terminated string; `out` NULL or writable.
 MW_MUST_USE MwStatus mw_chain_from_json(const char *path, struct MwChain **out);
 
-// The number of joints of `chain` (0 for NULL; this call does not change
-// `mw_last_error`).
+// The number of joints of `chain` to `*out`.
+//
+// Errors: `MW_ERR_NULL_POINTER` (chain or out NULL).
 //
 // # Safety
-// `chain` NULL or a live handle.
-size_t mw_chain_dof(const struct MwChain *chain);
+// `chain` NULL or a live handle; `out` NULL or writable.
+MW_MUST_USE MwStatus mw_chain_dof(const struct MwChain *chain, size_t *out);
 
 // Forward kinematics at joint variables `q` (`n_q` doubles, one per joint;
 // limits are not applied). `tip` (16 doubles) receives the world-from-tip
-// transform `base * A_1 * ... * A_n * tool`, row-major. `frames`, when not
-// NULL, receives frames 0 to n (`16 * (n + 1)` doubles, each row-major):
-// frame 0 is the base, frame i is `base * A_1 * ... * A_i`; pass NULL with
-// `frames_len` 0 to skip them. On any error nothing is written.
+// transform `base * A_1 * ... * A_n * tool`, row-major. `frames` (capacity
+// `frames_len` doubles) receives frames 0 to n (`16 * (n + 1)` doubles, each
+// row-major): frame 0 is the base, frame i is `base * A_1 * ... * A_i`; pass
+// NULL with `frames_len` 0 to skip them. `*needed` (may be NULL) receives
+// `16 * (n + 1)` on success and on `MW_ERR_BUFFER_TOO_SMALL`. On any other
+// error nothing is written.
 //
 // Errors: `MW_ERR_NULL_POINTER` (chain, q or tip NULL, or frames NULL with
 // `frames_len` > 0), `MW_ERR_INVALID_ARGUMENT` (`n_q` differs from the joint
 // count, a NaN or infinite q, naming the joint; a misaligned pointer),
-// `MW_ERR_BUFFER_TOO_SMALL` (`frames_len < 16 * (n + 1)`).
+// `MW_ERR_BUFFER_TOO_SMALL` (`0 < frames_len < 16 * (n + 1)`).
 //
 // # Safety
 // `chain` NULL or a live handle; `q` NULL or `n_q` readable doubles; `tip`
-// NULL or 16 writable doubles; `frames` NULL or `frames_len` writable doubles.
-MW_MUST_USE MwStatus mw_chain_fk(const struct MwChain *chain, const double *q, size_t n_q, double *tip, double *frames, size_t frames_len);
+// NULL or 16 writable doubles; `frames` NULL or `frames_len` writable
+// doubles; `needed` NULL or writable.
+MW_MUST_USE MwStatus mw_chain_fk(const struct MwChain *chain, const double *q, size_t n_q, double *tip, double *frames, size_t frames_len, size_t *needed);
 
 // The geometric Jacobian of the tip point at `q` (`n_q` doubles), 6 x n,
-// row-major into `jac` (`jac_len` doubles, at least `6 * n`): rows 0-2 the
-// tip's linear velocity, rows 3-5 its angular velocity, in the world frame
-// (the frame the chain's base is given in), per unit joint velocity. On any
-// error nothing is written.
+// row-major into `jac` (capacity `jac_len` doubles, `6 * n` needed): rows 0-2
+// the tip's linear velocity, rows 3-5 its angular velocity, in the world
+// frame (the frame the chain's base is given in), per unit joint velocity.
+// `*needed` (may be NULL) receives `6 * n` on success and on
+// `MW_ERR_BUFFER_TOO_SMALL` (so `jac = NULL, jac_len = 0` asks for the
+// size). On any other error nothing is written.
 //
 // Errors: `MW_ERR_NULL_POINTER`, `MW_ERR_INVALID_ARGUMENT` (`n_q` differs
 // from the joint count, a NaN or infinite q, a misaligned pointer),
@@ -1067,8 +1226,8 @@ MW_MUST_USE MwStatus mw_chain_fk(const struct MwChain *chain, const double *q, s
 //
 // # Safety
 // `chain` NULL or a live handle; `q` NULL or `n_q` readable doubles; `jac`
-// NULL or `jac_len` writable doubles.
-MW_MUST_USE MwStatus mw_chain_jacobian(const struct MwChain *chain, const double *q, size_t n_q, double *jac, size_t jac_len);
+// NULL or `jac_len` writable doubles; `needed` NULL or writable.
+MW_MUST_USE MwStatus mw_chain_jacobian(const struct MwChain *chain, const double *q, size_t n_q, double *jac, size_t jac_len, size_t *needed);
 
 // Release a chain. NULL is ignored. The handle must not be used after.
 //
@@ -1145,12 +1304,19 @@ MW_MUST_USE MwStatus mw_mesh_copy_face_normals(const struct MwMesh *mesh, double
 
 // Fill `*out` with the mesh's validation report (computed once per handle).
 //
+// Errors: `MW_ERR_NULL_POINTER`; `MW_ERR_INVALID_MESH` when the signed
+// volume overflows (coordinates beyond about 1e100).
+//
 // # Safety
 // `mesh` NULL or a live handle; `out` NULL or writable.
 MW_MUST_USE MwStatus mw_mesh_validate(const struct MwMesh *mesh, struct MwValidation *out);
 
 // Fill `*out` with the mesh's measures: area, signed volume, centroid, AABB,
 // diagonal, oriented (minimum-volume) box, and the paper's ratios.
+//
+// Errors: `MW_ERR_NULL_POINTER`; `MW_ERR_INVALID_MESH` when a measure
+// overflows f64 (coordinates beyond about 1e77: the area and the centroid's
+// moments).
 //
 // # Safety
 // `mesh` NULL or a live handle; `out` NULL or writable.
@@ -1206,8 +1372,10 @@ MW_MUST_USE MwStatus mw_morpher_setup(const struct MwMorpher *morpher, struct Mw
 // Solve for new handle positions: `targets` holds `targets_len` doubles, x, y, z
 // per moved vertex in the order given to `mw_morpher_new` (so `3 * n_moved`).
 // The deformed positions of every vertex (`3 * vertex_count` doubles) are
-// written to `out_xyz` of capacity `out_len`; `report` (may be NULL) receives
-// the energies and iteration count. On any error nothing is written.
+// written to `out_xyz` of capacity `out_len`; `*needed` (may be NULL)
+// receives `3 * vertex_count` on success and on `MW_ERR_BUFFER_TOO_SMALL`
+// (checked before solving); `report` (may be NULL) receives the energies
+// and iteration count. On any other error nothing is written.
 //
 // Errors: `MW_ERR_NULL_POINTER`, `MW_ERR_INVALID_ARGUMENT` (wrong
 // `targets_len`), `MW_ERR_NON_FINITE` (a NaN or infinite target; the message
@@ -1217,8 +1385,8 @@ MW_MUST_USE MwStatus mw_morpher_setup(const struct MwMorpher *morpher, struct Mw
 // # Safety
 // `morpher` NULL or a live handle used by no other thread; `targets` NULL (only
 // with length 0) or `targets_len` doubles; `out_xyz` `out_len` writable
-// doubles; `report` NULL or writable.
-MW_MUST_USE MwStatus mw_morpher_solve(struct MwMorpher *morpher, const double *targets, size_t targets_len, double *out_xyz, size_t out_len, struct MwMorphReport *report);
+// doubles; `needed`, `report` NULL or writable.
+MW_MUST_USE MwStatus mw_morpher_solve(struct MwMorpher *morpher, const double *targets, size_t targets_len, double *out_xyz, size_t out_len, size_t *needed, struct MwMorphReport *report);
 
 // As `mw_morpher_solve`, returning the deformed mesh (same triangles) as a new
 // handle in `*out`.
@@ -1262,6 +1430,11 @@ MW_MUST_USE MwStatus mw_mvee(const double *xyz, size_t n_points, double toleranc
 
 // Read a rig file (JSON, format `morphwatt-rig` version 1) into `*out`.
 //
+// Errors: `MW_ERR_NULL_POINTER`; `MW_ERR_IO` (missing, not a regular file,
+// larger than 64 MiB); `MW_ERR_PARSE` (malformed JSON or invalid UTF-8; the
+// message names the line); `MW_ERR_INVALID_ARGUMENT` (values that parse but
+// cannot be used).
+//
 // # Safety
 // `path` a NUL-terminated string; `out` writable.
 MW_MUST_USE MwStatus mw_rig_load(const char *path, struct MwRig **out);
@@ -1273,18 +1446,22 @@ MW_MUST_USE MwStatus mw_rig_load(const char *path, struct MwRig **out);
 MW_MUST_USE MwStatus mw_rig_dof(const struct MwRig *rig, size_t *out);
 
 // Name of joint `index` (`finger.joint`), or NULL when `rig` is NULL or the
-// index is out of range. The string lives as long as the rig.
+// index is out of range (`mw_last_error` says which). The string lives as
+// long as the rig.
 //
 // # Safety
 // `rig` NULL or a live rig.
 const char *mw_rig_joint_name(const struct MwRig *rig, size_t index);
 
 // Joint limits `[lower, upper]` of every joint (radians) into `limits`
-// (`2 * dof` doubles); a joint without limits gives -HUGE_VAL, HUGE_VAL.
+// (capacity `len` doubles, `2 * dof` needed); a joint without limits gives
+// -HUGE_VAL, HUGE_VAL. `*needed` (may be NULL) receives `2 * dof` on success
+// and on `MW_ERR_BUFFER_TOO_SMALL`.
 //
 // # Safety
-// `rig` a live rig; `limits` readable/writable for `len` doubles.
-MW_MUST_USE MwStatus mw_rig_limits(const struct MwRig *rig, double *limits, size_t len);
+// `rig` a live rig; `limits` NULL or `len` writable doubles; `needed` NULL
+// or writable.
+MW_MUST_USE MwStatus mw_rig_limits(const struct MwRig *rig, double *limits, size_t len, size_t *needed);
 
 // Number of named presets to `*out`.
 //
@@ -1292,19 +1469,23 @@ MW_MUST_USE MwStatus mw_rig_limits(const struct MwRig *rig, double *limits, size
 // `rig` a live rig; `out` writable.
 MW_MUST_USE MwStatus mw_rig_preset_count(const struct MwRig *rig, size_t *out);
 
-// Name of preset `index` (sorted order), or NULL when out of range. The string
-// lives as long as the rig.
+// Name of preset `index` (sorted order), or NULL when `rig` is NULL or the
+// index is out of range (`mw_last_error` says which). The string lives as
+// long as the rig.
 //
 // # Safety
 // `rig` NULL or a live rig.
 const char *mw_rig_preset_name(const struct MwRig *rig, size_t index);
 
 // The joint angles (radians) of preset `name` at time `t` in [0, 1] of the
-// sequence from open (t = 0) to the preset (t = 1) into `q` (`dof` doubles).
+// sequence from open (t = 0) to the preset (t = 1) into `q` (capacity `len`
+// doubles, `dof` needed); `*needed` (may be NULL) receives `dof` on success
+// and on `MW_ERR_BUFFER_TOO_SMALL`.
 //
 // # Safety
-// `rig` a live rig; `name` NUL-terminated; `q` writable for `len` doubles.
-MW_MUST_USE MwStatus mw_rig_preset(const struct MwRig *rig, const char *name, double t, double *q, size_t len);
+// `rig` a live rig; `name` NUL-terminated; `q` NULL or `len` writable
+// doubles; `needed` NULL or writable.
+MW_MUST_USE MwStatus mw_rig_preset(const struct MwRig *rig, const char *name, double t, double *q, size_t len, size_t *needed);
 
 // Free a rig (NULL is a no-op).
 //
@@ -1322,11 +1503,12 @@ void mw_rig_free(struct MwRig *rig);
 MW_MUST_USE MwStatus mw_poser_new(const struct MwMesh *mesh, const struct MwRig *rig, const struct MwMorphSettings *settings, struct MwPoser **out);
 
 // Pose the mesh by joint angles `q` (`n_q` = the rig's dof, radians relative to
-// rest) into a new mesh `*out` (free with `mw_mesh_free`). `limits` is
-// `MW_LIMITS_CLAMP` or `MW_LIMITS_ERROR`. `report` may be NULL.
+// rest) into a new mesh `*out` (free with `mw_mesh_free`). `limits` is an
+// `MwLimitPolicy` value. `report` may be NULL.
 //
 // # Safety
-// `poser` a live poser; `q` readable for `n_q` doubles; `out` writable;
+// `poser` a live poser no other thread uses during the call; `q` readable
+// for `n_q` doubles; `out` writable;
 // `report` NULL or writable.
 MW_MUST_USE MwStatus mw_poser_pose(struct MwPoser *poser, const double *q, size_t n_q, uint32_t limits, struct MwMesh **out, struct MwPoseReport *report);
 
@@ -1417,11 +1599,12 @@ MW_MUST_USE MwStatus mw_slices_loop(const struct MwSlices *slices, size_t layer,
 
 // The `n` x `n` Layer Customised Mask of layer `layer` into `pixels`
 // (capacity `len` floats, row-major, row 0 at the top), and where it lies
-// into `*frame_out` (may be NULL). `frame` is `MW_MASK_FRAME_MODEL` (the
-// model's XY box, the same for every layer) or `MW_MASK_FRAME_LAYER`; the
-// frame is the square centred on that box with the box's longer side. `mode`
-// is `MW_MASK_COVERAGE` (exact area fraction; the pixels times the pixel area
-// sum to the layer's area up to rounding) or `MW_MASK_BINARY`.
+// into `*frame_out` (may be NULL). `frame` is an `MwMaskFrameKind` value:
+// `MW_MASK_FRAME_MODEL` (the model's XY box, the same for every layer) or
+// `MW_MASK_FRAME_LAYER`; the frame is the square centred on that box with
+// the box's longer side. `mode` is an `MwMaskMode` value: `MW_MASK_COVERAGE`
+// (exact area fraction; the pixels times the pixel area sum to the layer's
+// area up to rounding) or `MW_MASK_BINARY`.
 //
 // Errors: `MW_ERR_INVALID_ARGUMENT` (no such layer, `n` is 0 or above 16384,
 // unknown frame or mode), `MW_ERR_BUFFER_TOO_SMALL` (`*needed` = n * n).
@@ -1437,8 +1620,12 @@ MW_MUST_USE MwStatus mw_slices_mask(const struct MwSlices *slices, size_t layer,
 // `slices` NULL or a handle not yet freed.
 void mw_slices_free(struct MwSlices *slices);
 
-// The defaults: triangles at 20 %, angle 0, 0.4 mm lines, 2 perimeters.
-struct MwInfillSettings mw_infill_settings_default(void);
+// Write the defaults (triangles at 20 %, angle 0, 0.4 mm lines, 2
+// perimeters) to `*out`.
+//
+// # Safety
+// `out` NULL or writable.
+MW_MUST_USE MwStatus mw_infill_settings_default(struct MwInfillSettings *out);
 
 // Perimeters and infill of every layer of `slices` under `settings` (NULL:
 // the defaults) into `*out`.
@@ -1483,8 +1670,12 @@ MW_MUST_USE MwStatus mw_toolpaths_path(const struct MwToolpaths *toolpaths, size
 // `toolpaths` NULL or a handle not yet freed.
 void mw_toolpaths_free(struct MwToolpaths *toolpaths);
 
-// The defaults: threshold 45 degrees, bed at the model's lowest z.
-struct MwSupportSettings mw_support_settings_default(void);
+// Write the defaults (threshold 45 degrees, bed at the model's lowest z) to
+// `*out`.
+//
+// # Safety
+// `out` NULL or writable.
+MW_MUST_USE MwStatus mw_support_settings_default(struct MwSupportSettings *out);
 
 // Support columns of `mesh` (closed or open, consistently oriented; an inward
 // mesh is flipped) under `settings` (NULL: the defaults) into `*out`.

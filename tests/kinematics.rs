@@ -1105,13 +1105,22 @@ fn mw_joints(c: &Chain) -> Vec<MwDhJoint> {
             d: j.d,
             theta: j.theta,
             kind: match j.kind {
-                JointType::Revolute => ffi::MW_JOINT_REVOLUTE,
-                JointType::Prismatic => ffi::MW_JOINT_PRISMATIC,
+                JointType::Revolute => ffi::MwJointKind::MW_JOINT_REVOLUTE as u32,
+                JointType::Prismatic => ffi::MwJointKind::MW_JOINT_PRISMATIC as u32,
             },
             lower: f64::NEG_INFINITY,
             upper: f64::INFINITY,
         })
         .collect()
+}
+
+/// `mw_chain_dof` (a status and an out-pointer since ABI 2).
+fn chain_dof(h: *const ffi::MwChain) -> Result<usize, MwStatus> {
+    let mut n = usize::MAX;
+    match unsafe { ffi::mw_chain_dof(h, &mut n) } {
+        MwStatus::MW_OK => Ok(n),
+        s => Err(s),
+    }
 }
 
 fn last_error() -> String {
@@ -1129,21 +1138,29 @@ fn ffi_chain_fk_and_jacobian() {
         c.tool = Matrix4::identity();
         let joints = mw_joints(&c);
         let code = match conv {
-            Convention::Standard => ffi::MW_DH_STANDARD,
-            Convention::Modified => ffi::MW_DH_MODIFIED,
+            Convention::Standard => ffi::MwDhConvention::MW_DH_STANDARD as u32,
+            Convention::Modified => ffi::MwDhConvention::MW_DH_MODIFIED as u32,
         };
         let mut h = std::ptr::null_mut();
         assert_eq!(
             unsafe { ffi::mw_chain_new(joints.as_ptr(), 5, code, &mut h) },
             MwStatus::MW_OK
         );
-        assert_eq!(unsafe { ffi::mw_chain_dof(h) }, 5);
+        assert_eq!(chain_dof(h), Ok(5));
         let q = rng.vec(5, -1.0, 1.0);
         let mut tip = [0.0; 16];
         let mut frames = vec![0.0; 16 * 6];
         assert_eq!(
             unsafe {
-                ffi::mw_chain_fk(h, q.as_ptr(), 5, tip.as_mut_ptr(), frames.as_mut_ptr(), 96)
+                ffi::mw_chain_fk(
+                    h,
+                    q.as_ptr(),
+                    5,
+                    tip.as_mut_ptr(),
+                    frames.as_mut_ptr(),
+                    96,
+                    std::ptr::null_mut(),
+                )
             },
             MwStatus::MW_OK
         );
@@ -1158,7 +1175,9 @@ fn ffi_chain_fk_and_jacobian() {
         }
         let mut jac = vec![0.0; 30];
         assert_eq!(
-            unsafe { ffi::mw_chain_jacobian(h, q.as_ptr(), 5, jac.as_mut_ptr(), 30) },
+            unsafe {
+                ffi::mw_chain_jacobian(h, q.as_ptr(), 5, jac.as_mut_ptr(), 30, std::ptr::null_mut())
+            },
             MwStatus::MW_OK
         );
         let j = c.jacobian(&q).unwrap();
@@ -1170,7 +1189,15 @@ fn ffi_chain_fk_and_jacobian() {
         // Frames are optional.
         assert_eq!(
             unsafe {
-                ffi::mw_chain_fk(h, q.as_ptr(), 5, tip.as_mut_ptr(), std::ptr::null_mut(), 0)
+                ffi::mw_chain_fk(
+                    h,
+                    q.as_ptr(),
+                    5,
+                    tip.as_mut_ptr(),
+                    std::ptr::null_mut(),
+                    0,
+                    std::ptr::null_mut(),
+                )
             },
             MwStatus::MW_OK
         );
@@ -1184,7 +1211,14 @@ fn ffi_chain_refuses_bad_arguments_and_writes_nothing() {
     let joints = mw_joints(&c);
     let mut h = std::ptr::null_mut();
     assert_eq!(
-        unsafe { ffi::mw_chain_new(joints.as_ptr(), 6, ffi::MW_DH_STANDARD, &mut h) },
+        unsafe {
+            ffi::mw_chain_new(
+                joints.as_ptr(),
+                6,
+                ffi::MwDhConvention::MW_DH_STANDARD as u32,
+                &mut h,
+            )
+        },
         MwStatus::MW_OK
     );
     let q = [0.1; 6];
@@ -1199,7 +1233,8 @@ fn ffi_chain_refuses_bad_arguments_and_writes_nothing() {
                 6,
                 tip.as_mut_ptr(),
                 std::ptr::null_mut(),
-                0
+                0,
+                std::ptr::null_mut()
             ),
             MwStatus::MW_ERR_NULL_POINTER
         );
@@ -1210,7 +1245,8 @@ fn ffi_chain_refuses_bad_arguments_and_writes_nothing() {
                 6,
                 tip.as_mut_ptr(),
                 std::ptr::null_mut(),
-                0
+                0,
+                std::ptr::null_mut()
             ),
             MwStatus::MW_ERR_NULL_POINTER
         );
@@ -1221,12 +1257,21 @@ fn ffi_chain_refuses_bad_arguments_and_writes_nothing() {
                 6,
                 std::ptr::null_mut(),
                 std::ptr::null_mut(),
-                0
+                0,
+                std::ptr::null_mut()
             ),
             MwStatus::MW_ERR_NULL_POINTER
         );
         assert_eq!(
-            ffi::mw_chain_fk(h, q.as_ptr(), 5, tip.as_mut_ptr(), std::ptr::null_mut(), 0),
+            ffi::mw_chain_fk(
+                h,
+                q.as_ptr(),
+                5,
+                tip.as_mut_ptr(),
+                std::ptr::null_mut(),
+                0,
+                std::ptr::null_mut()
+            ),
             MwStatus::MW_ERR_INVALID_ARGUMENT
         );
         assert!(last_error().contains("5 values"), "{}", last_error());
@@ -1237,12 +1282,21 @@ fn ffi_chain_refuses_bad_arguments_and_writes_nothing() {
                 6,
                 tip.as_mut_ptr(),
                 frames.as_mut_ptr(),
-                16 * 7 - 1
+                16 * 7 - 1,
+                std::ptr::null_mut()
             ),
             MwStatus::MW_ERR_BUFFER_TOO_SMALL
         );
         assert_eq!(
-            ffi::mw_chain_fk(h, q.as_ptr(), 6, tip.as_mut_ptr(), std::ptr::null_mut(), 16),
+            ffi::mw_chain_fk(
+                h,
+                q.as_ptr(),
+                6,
+                tip.as_mut_ptr(),
+                std::ptr::null_mut(),
+                16,
+                std::ptr::null_mut()
+            ),
             MwStatus::MW_ERR_NULL_POINTER
         );
         let nan_q = [0.0, 0.0, f64::NAN, 0.0, 0.0, 0.0];
@@ -1253,25 +1307,40 @@ fn ffi_chain_refuses_bad_arguments_and_writes_nothing() {
                 6,
                 tip.as_mut_ptr(),
                 frames.as_mut_ptr(),
-                112
+                112,
+                std::ptr::null_mut()
             ),
             MwStatus::MW_ERR_INVALID_ARGUMENT
         );
         assert!(last_error().contains("q[2]"), "{}", last_error());
         assert_eq!(
-            ffi::mw_chain_jacobian(h, q.as_ptr(), 6, jac.as_mut_ptr(), 35),
+            ffi::mw_chain_jacobian(h, q.as_ptr(), 6, jac.as_mut_ptr(), 35, std::ptr::null_mut()),
             MwStatus::MW_ERR_BUFFER_TOO_SMALL
         );
         assert_eq!(
-            ffi::mw_chain_jacobian(h, q.as_ptr(), 7, jac.as_mut_ptr(), 36),
+            ffi::mw_chain_jacobian(h, q.as_ptr(), 7, jac.as_mut_ptr(), 36, std::ptr::null_mut()),
             MwStatus::MW_ERR_INVALID_ARGUMENT
         );
         assert_eq!(
-            ffi::mw_chain_jacobian(h, q.as_ptr(), 6, std::ptr::null_mut(), 36),
+            ffi::mw_chain_jacobian(
+                h,
+                q.as_ptr(),
+                6,
+                std::ptr::null_mut(),
+                36,
+                std::ptr::null_mut()
+            ),
             MwStatus::MW_ERR_NULL_POINTER
         );
         assert_eq!(
-            ffi::mw_chain_jacobian(std::ptr::null(), q.as_ptr(), 6, jac.as_mut_ptr(), 36),
+            ffi::mw_chain_jacobian(
+                std::ptr::null(),
+                q.as_ptr(),
+                6,
+                jac.as_mut_ptr(),
+                36,
+                std::ptr::null_mut()
+            ),
             MwStatus::MW_ERR_NULL_POINTER
         );
     }
@@ -1281,13 +1350,18 @@ fn ffi_chain_refuses_bad_arguments_and_writes_nothing() {
     );
     // A successful call with a larger buffer succeeds and clears the message.
     assert_eq!(
-        unsafe { ffi::mw_chain_jacobian(h, q.as_ptr(), 6, jac.as_mut_ptr(), 36) },
+        unsafe {
+            ffi::mw_chain_jacobian(h, q.as_ptr(), 6, jac.as_mut_ptr(), 36, std::ptr::null_mut())
+        },
         MwStatus::MW_OK
     );
     assert_eq!(last_error(), "");
     unsafe { ffi::mw_chain_free(h) };
     unsafe { ffi::mw_chain_free(std::ptr::null_mut()) };
-    assert_eq!(unsafe { ffi::mw_chain_dof(std::ptr::null()) }, 0);
+    assert_eq!(
+        chain_dof(std::ptr::null()),
+        Err(MwStatus::MW_ERR_NULL_POINTER)
+    );
 
     // mw_chain_new: NULL out, NULL joints, empty, bad enums, NaN limits.
     let mut h = std::ptr::null_mut();
@@ -1347,11 +1421,21 @@ fn ffi_chain_from_json() {
         unsafe { ffi::mw_chain_from_json(path.as_ptr(), &mut h) },
         MwStatus::MW_OK
     );
-    assert_eq!(unsafe { ffi::mw_chain_dof(h) }, 2);
+    assert_eq!(chain_dof(h), Ok(2));
     let q = [0.25, 0.5];
     let mut tip = [0.0; 16];
     assert_eq!(
-        unsafe { ffi::mw_chain_fk(h, q.as_ptr(), 2, tip.as_mut_ptr(), std::ptr::null_mut(), 0) },
+        unsafe {
+            ffi::mw_chain_fk(
+                h,
+                q.as_ptr(),
+                2,
+                tip.as_mut_ptr(),
+                std::ptr::null_mut(),
+                0,
+                std::ptr::null_mut(),
+            )
+        },
         MwStatus::MW_OK
     );
     assert_close(

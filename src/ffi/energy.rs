@@ -1,9 +1,13 @@
 //! C ABI of the energy model: the breakdown struct every energy call fills,
 //! material and printer lookup, and the estimate for a mesh + settings.
 
-use super::mesh::{catch, MwMesh};
-use super::slice::{infill_of, mw_infill_settings_default, MwInfillSettings};
-use super::{arg_out, arg_ref, arg_str, guard, nth, MwStatus};
+use super::args::{arg_optional_str, arg_out, arg_ref, arg_str, nth};
+use super::boundary::call;
+use super::cenum::c_enum;
+use super::handle::{release, Handle};
+use super::mesh::MwMesh;
+use super::slice::{infill_default, infill_of, MwInfillSettings};
+use super::MwStatus;
 use crate::energy::material::{self, Material};
 use crate::energy::model::{self, Estimate, PrintSettings};
 use crate::energy::printer::{self, Printer};
@@ -83,16 +87,26 @@ pub struct MwHeater {
     pub loss_w_k: f64,
 }
 
-/// `MwPrinter.kinematics`: Cartesian with the bed on Y.
-pub const MW_KINEMATICS_BED_SLINGER: u32 = 0;
-/// `MwPrinter.kinematics`: CoreXY with the bed on Z.
-pub const MW_KINEMATICS_COREXY: u32 = 1;
+/// `MwPrinter.kinematics`: how the printer moves.
+#[repr(u32)]
+#[allow(non_camel_case_types)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MwKinematics {
+    /// Cartesian with the bed on Y.
+    MW_KINEMATICS_BED_SLINGER = 0,
+    /// CoreXY with the bed on Z.
+    MW_KINEMATICS_COREXY = 1,
+}
+c_enum!(MwKinematics {
+    MW_KINEMATICS_BED_SLINGER,
+    MW_KINEMATICS_COREXY
+});
 
 /// A printer profile's power model and motion limits. Axes X, Y, Z, E.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Default)]
 pub struct MwPrinter {
-    /// One of `MW_KINEMATICS_*`.
+    /// An `MwKinematics` value.
     pub kinematics: u32,
     /// 1 when the build chamber is enclosed.
     pub enclosed: u32,
@@ -159,7 +173,7 @@ pub struct MwPrintSettings {
 }
 
 /// A print estimate (opaque). Made by `mw_energy_estimate`, freed by
-/// `mw_energy_free`.
+/// `mw_energy_free`. Immutable: may be read from several threads at once.
 pub struct MwEnergyEstimate {
     estimate: Estimate,
 }
@@ -226,35 +240,44 @@ pub struct MwEnergyLayer {
     pub energy: MwBreakdown,
 }
 
-fn material_of(name: *const c_char, what: &'static str) -> Result<Material, Error> {
-    if name.is_null() {
-        return material::lookup("tpu");
+/// A material by name or JSON file; NULL is TPU.
+///
+/// # Safety
+/// `name` NULL or a NUL-terminated string.
+unsafe fn material_of(name: *const c_char, what: &'static str) -> Result<Material, Error> {
+    // SAFETY: contract above.
+    match unsafe { arg_optional_str(name, what) }? {
+        Some(n) => material::resolve(n),
+        None => material::lookup("tpu"),
     }
-    // SAFETY: NUL-terminated by the callers' contracts.
-    material::resolve(unsafe { arg_str(name, what) }?)
 }
 
-fn printer_of(name: *const c_char) -> Result<Printer, Error> {
-    if name.is_null() {
-        return printer::lookup("mk3s");
+/// A printer by name or JSON file; NULL is the mk3s.
+///
+/// # Safety
+/// `name` NULL or a NUL-terminated string.
+unsafe fn printer_of(name: *const c_char) -> Result<Printer, Error> {
+    // SAFETY: contract above.
+    match unsafe { arg_optional_str(name, "printer") }? {
+        Some(n) => printer::resolve(n),
+        None => printer::lookup("mk3s"),
     }
-    // SAFETY: NUL-terminated by the callers' contracts.
-    printer::resolve(unsafe { arg_str(name, "printer") }?)
 }
 
 /// A material by name (`"tpu"`, `"pla"`, `"petg"`, `"abs"`, case-insensitive)
 /// or the path of a JSON file holding one.
 ///
 /// Errors: `MW_ERR_NULL_POINTER`; `MW_ERR_INVALID_ARGUMENT` (unknown name:
-/// the message lists the built-in ones; a bad value in a file);
-/// `MW_ERR_IO`, `MW_ERR_PARSE` for a file.
+/// the message lists the built-in ones; a bad value in a file); for a file
+/// `MW_ERR_IO` (missing, not a regular file, over 64 MiB) and `MW_ERR_PARSE`
+/// (malformed JSON or invalid UTF-8; the message names the line).
 ///
 /// # Safety
 /// `name` a NUL-terminated string; `out` writable.
 #[no_mangle]
 #[must_use]
 pub unsafe extern "C" fn mw_material_lookup(name: *const c_char, out: *mut MwMaterial) -> MwStatus {
-    guard(|| {
+    call("mw_material_lookup", || {
         // SAFETY: contract above.
         let m = material::resolve(unsafe { arg_str(name, "name") }?)?;
         unsafe { arg_out(out, "out") }?.put(MwMaterial {
@@ -274,7 +297,8 @@ pub unsafe extern "C" fn mw_material_lookup(name: *const c_char, out: *mut MwMat
 /// to `melt_k` and melt it, `rho V [c (T_m - T_a) + X]`, into `*out_j`.
 ///
 /// Errors: `MW_ERR_NULL_POINTER`; `MW_ERR_INVALID_ARGUMENT` (a non-finite or
-/// negative volume, non-positive temperatures, an unknown material).
+/// negative volume, non-positive temperatures, an unknown material, an energy
+/// that overflows).
 ///
 /// # Safety
 /// `material` NULL (TPU) or a NUL-terminated string; `out_j` writable.
@@ -287,26 +311,10 @@ pub unsafe extern "C" fn mw_melting_energy(
     ambient_k: f64,
     out_j: *mut f64,
 ) -> MwStatus {
-    guard(|| {
-        let m = material_of(material, "material")?;
-        if !(volume_mm3.is_finite() && volume_mm3 >= 0.0) {
-            return Err(Error::InvalidArgument(format!(
-                "volume_mm3 must be finite and >= 0, got {volume_mm3}"
-            )));
-        }
-        for (what, t) in [("melt_k", melt_k), ("ambient_k", ambient_k)] {
-            if !(t.is_finite() && t > 0.0) {
-                return Err(Error::InvalidArgument(format!(
-                    "{what} must be a positive number of kelvin, got {t}"
-                )));
-            }
-        }
-        if melt_k < ambient_k {
-            return Err(Error::InvalidArgument(format!(
-                "melt_k {melt_k} K is below ambient_k {ambient_k} K"
-            )));
-        }
-        let e = material::melting_energy_j(&m, volume_mm3, melt_k, ambient_k);
+    call("mw_melting_energy", || {
+        // SAFETY: contract above.
+        let m = unsafe { material_of(material, "material") }?;
+        let e = material::melting_energy(&m, volume_mm3, melt_k, ambient_k)?;
         // SAFETY: contract above.
         unsafe { arg_out(out_j, "out_j") }?.put(e);
         Ok(())
@@ -316,14 +324,15 @@ pub unsafe extern "C" fn mw_melting_energy(
 /// A printer profile by name (`"mk3s"`, `"cr10"`, `"corexy"`) or the path of
 /// a JSON file holding one.
 ///
-/// Errors: as `mw_material_lookup`.
+/// Errors: as `mw_material_lookup`; `MW_ERR_INVALID_ARGUMENT` also for a
+/// profile value out of range (a `bed_size_mm` that is not positive, ...).
 ///
 /// # Safety
 /// `name` a NUL-terminated string; `out` writable.
 #[no_mangle]
 #[must_use]
 pub unsafe extern "C" fn mw_printer_lookup(name: *const c_char, out: *mut MwPrinter) -> MwStatus {
-    guard(|| {
+    call("mw_printer_lookup", || {
         // SAFETY: contract above.
         let p = printer::resolve(unsafe { arg_str(name, "name") }?)?;
         let h = |h: &printer::Heater| MwHeater {
@@ -334,9 +343,9 @@ pub unsafe extern "C" fn mw_printer_lookup(name: *const c_char, out: *mut MwPrin
         let l = &p.limits;
         unsafe { arg_out(out, "out") }?.put(MwPrinter {
             kinematics: match p.kinematics {
-                printer::Kinematics::BedSlinger => MW_KINEMATICS_BED_SLINGER,
-                printer::Kinematics::CoreXy => MW_KINEMATICS_COREXY,
-            },
+                printer::Kinematics::BedSlinger => MwKinematics::MW_KINEMATICS_BED_SLINGER,
+                printer::Kinematics::CoreXy => MwKinematics::MW_KINEMATICS_COREXY,
+            } as u32,
             enclosed: u32::from(p.enclosed),
             bed_size_mm: p.bed_size_mm,
             bed: h(&p.bed),
@@ -373,8 +382,9 @@ pub unsafe extern "C" fn mw_print_settings_default(
     material: *const c_char,
     out: *mut MwPrintSettings,
 ) -> MwStatus {
-    guard(|| {
-        let m = material_of(material, "material")?;
+    call("mw_print_settings_default", || {
+        // SAFETY: contract above.
+        let m = unsafe { material_of(material, "material") }?;
         let s = PrintSettings::for_material(&m);
         // SAFETY: contract above.
         unsafe { arg_out(out, "out") }?.put(MwPrintSettings {
@@ -388,7 +398,7 @@ pub unsafe extern "C" fn mw_print_settings_default(
             filament_diameter_mm: s.filament_diameter_mm,
             min_layer_time_s: s.min_layer_time_s,
             price_per_kwh: s.price_per_kwh,
-            infill: mw_infill_settings_default(),
+            infill: infill_default(),
             supports: 0,
             support_angle_deg: SupportSettings::default().threshold_deg,
         });
@@ -417,11 +427,11 @@ pub unsafe extern "C" fn mw_energy_estimate(
     settings: *const MwPrintSettings,
     out: *mut *mut MwEnergyEstimate,
 ) -> MwStatus {
-    guard(|| {
+    call("mw_energy_estimate", || {
         // SAFETY: checked by the helpers; contract above.
         let m = unsafe { arg_ref(mesh, "mesh") }?;
-        let mat = material_of(material, "material")?;
-        let prn = printer_of(printer)?;
+        let mat = unsafe { material_of(material, "material") }?;
+        let prn = unsafe { printer_of(printer) }?;
         let s = if settings.is_null() {
             PrintSettings::for_material(&mat)
         } else {
@@ -458,7 +468,7 @@ pub unsafe extern "C" fn mw_energy_estimate(
         };
         let out = unsafe { arg_out(out, "out") }?;
         let estimate = model::estimate(&m.mesh, &mat, &prn, &s)?;
-        out.put(Box::into_raw(Box::new(MwEnergyEstimate { estimate })));
+        MwEnergyEstimate { estimate }.give(out);
         Ok(())
     })
 }
@@ -473,7 +483,7 @@ pub unsafe extern "C" fn mw_energy_summary(
     estimate: *const MwEnergyEstimate,
     out: *mut MwEnergySummary,
 ) -> MwStatus {
-    guard(|| {
+    call("mw_energy_summary", || {
         // SAFETY: checked by the helpers; contract above.
         let e = &unsafe { arg_ref(estimate, "estimate") }?.estimate;
         unsafe { arg_out(out, "out") }?.put(MwEnergySummary {
@@ -510,7 +520,7 @@ pub unsafe extern "C" fn mw_energy_layer(
     layer: usize,
     out: *mut MwEnergyLayer,
 ) -> MwStatus {
-    guard(|| {
+    call("mw_energy_layer", || {
         // SAFETY: checked by the helpers; contract above.
         let e = &unsafe { arg_ref(estimate, "estimate") }?.estimate;
         let l = nth(&e.layers, layer, "layer")?;
@@ -536,8 +546,6 @@ pub unsafe extern "C" fn mw_energy_layer(
 /// `estimate` NULL or a handle from `mw_energy_estimate` not yet freed.
 #[no_mangle]
 pub unsafe extern "C" fn mw_energy_free(estimate: *mut MwEnergyEstimate) {
-    if !estimate.is_null() {
-        // SAFETY: made by Box::into_raw in `mw_energy_estimate`, freed once.
-        let _ = catch(|| drop(unsafe { Box::from_raw(estimate) }));
-    }
+    // SAFETY: contract above.
+    unsafe { release("mw_energy_free", estimate) }
 }

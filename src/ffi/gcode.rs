@@ -1,11 +1,13 @@
 //! `MwGcodeEstimate`: the time, filament and energy of a G-code file
 //! (`energy::gcode`), from C.
 
+use super::args::{arg_optional_str, arg_out, arg_path, arg_ref, nth};
+use super::boundary::call;
 use super::energy::MwBreakdown;
-use super::{arg_out, arg_path, arg_ref, guard, MwStatus};
+use super::handle::{release, Handle};
+use super::MwStatus;
 use crate::energy::gcode::{estimate_file, GcodeEstimate, GcodeOptions};
-use crate::error::Error;
-use std::ffi::{c_char, CStr};
+use std::ffi::c_char;
 
 /// The estimate of one G-code file (opaque). Made by `mw_gcode_estimate`,
 /// freed by `mw_gcode_free`. Immutable: may be read from several threads.
@@ -51,21 +53,6 @@ pub struct MwGcodeLayer {
     pub energy: MwBreakdown,
 }
 
-/// An optional name: NULL gives `default`.
-///
-/// # Safety
-/// `p`, when non-null, must point to a NUL-terminated string.
-unsafe fn arg_name(p: *const c_char, what: &str, default: &str) -> Result<String, Error> {
-    if p.is_null() {
-        return Ok(default.to_string());
-    }
-    // SAFETY: non-null and NUL-terminated by contract.
-    let c = unsafe { CStr::from_ptr(p) };
-    c.to_str()
-        .map(str::to_string)
-        .map_err(|_| Error::InvalidArgument(format!("{what} is not valid UTF-8")))
-}
-
 /// Estimate the G-code file at `path` with printer profile `printer` (a
 /// built-in name or a JSON file; NULL: "mk3s") and filament `material`
 /// (NULL: "pla"); `*out` receives a new handle.
@@ -85,15 +72,15 @@ pub unsafe extern "C" fn mw_gcode_estimate(
     material: *const c_char,
     out: *mut *mut MwGcodeEstimate,
 ) -> MwStatus {
-    guard(|| {
+    call("mw_gcode_estimate", || {
         // SAFETY: checked by the helpers; contract above.
         let path = unsafe { arg_path(path, "path") }?;
-        let printer = unsafe { arg_name(printer, "printer", "mk3s") }?;
-        let material = unsafe { arg_name(material, "material", "pla") }?;
+        let printer = unsafe { arg_optional_str(printer, "printer") }?.unwrap_or("mk3s");
+        let material = unsafe { arg_optional_str(material, "material") }?.unwrap_or("pla");
         let out = unsafe { arg_out(out, "out") }?;
-        let opts = GcodeOptions::named(&printer, &material)?;
+        let opts = GcodeOptions::named(printer, material)?;
         let estimate = estimate_file(&path, &opts)?;
-        out.put(Box::into_raw(Box::new(MwGcodeEstimate { estimate })));
+        MwGcodeEstimate { estimate }.give(out);
         Ok(())
     })
 }
@@ -108,7 +95,7 @@ pub unsafe extern "C" fn mw_gcode_summary(
     estimate: *const MwGcodeEstimate,
     out: *mut MwGcodeSummary,
 ) -> MwStatus {
-    guard(|| {
+    call("mw_gcode_summary", || {
         // SAFETY: checked by the helpers; contract above.
         let e = &unsafe { arg_ref(estimate, "estimate") }?.estimate;
         unsafe { arg_out(out, "out") }?.put(MwGcodeSummary {
@@ -140,20 +127,11 @@ pub unsafe extern "C" fn mw_gcode_layer(
     index: usize,
     out: *mut MwGcodeLayer,
 ) -> MwStatus {
-    guard(|| {
+    call("mw_gcode_layer", || {
         // SAFETY: checked by the helpers; contract above.
         let e = &unsafe { arg_ref(estimate, "estimate") }?.estimate;
         let out = unsafe { arg_out(out, "out") }?;
-        let l = e.layers.get(index).ok_or_else(|| {
-            Error::InvalidArgument(if e.layers.is_empty() {
-                format!("layer {index} does not exist (the estimate has no layers)")
-            } else {
-                format!(
-                    "layer {index} does not exist (valid: 0..={})",
-                    e.layers.len() - 1
-                )
-            })
-        })?;
+        let l = nth(&e.layers, index, "layer")?;
         out.put(MwGcodeLayer {
             z: l.z,
             time_s: l.time_s,
@@ -170,8 +148,6 @@ pub unsafe extern "C" fn mw_gcode_layer(
 /// `estimate` NULL or a handle not yet freed.
 #[no_mangle]
 pub unsafe extern "C" fn mw_gcode_free(estimate: *mut MwGcodeEstimate) {
-    if !estimate.is_null() {
-        // SAFETY: made by Box::into_raw in mw_gcode_estimate; freed once.
-        let _ = super::mesh::catch(|| drop(unsafe { Box::from_raw(estimate) }));
-    }
+    // SAFETY: contract above.
+    unsafe { release("mw_gcode_free", estimate) }
 }

@@ -1,8 +1,9 @@
 //! C ABI of the power-log integral (Eq 29): total energy by the trapezoidal
 //! rule with gaps left out, and energy per time window (per layer).
 
-use super::mesh::copy_out;
-use super::{arg_out, arg_slice, guard, MwStatus};
+use super::args::{arg_out, arg_slice, copy_out};
+use super::boundary::call;
+use super::MwStatus;
 use crate::energy::integrate::{integrate, windows, Options};
 use crate::error::Error;
 
@@ -65,7 +66,7 @@ pub unsafe extern "C" fn mw_integrate(
     max_gap_s: f64,
     out: *mut MwIntegral,
 ) -> MwStatus {
-    guard(|| {
+    call("mw_integrate", || {
         // SAFETY: checked by the helpers; contract above.
         let s = unsafe { samples_of(t_s, power_w, n) }?;
         let out = unsafe { arg_out(out, "out") }?;
@@ -81,17 +82,17 @@ pub unsafe extern "C" fn mw_integrate(
 }
 
 /// Energy (J) of the samples between consecutive `bounds` (`nb` finite,
-/// non-decreasing times: `nb - 1` windows) into `out_j` (capacity `cap`),
+/// non-decreasing times: `nb - 1` windows) into `out_j` (capacity `len`),
 /// with the power interpolated linearly at each cut and default-rule gaps
 /// left out; windows covering the samples add up to `mw_integrate`'s energy.
 /// `*needed` (optional) receives `nb - 1`.
 ///
 /// Errors: those of `mw_integrate`; `MW_ERR_INVALID_ARGUMENT` for fewer than
 /// 2 bounds, a non-finite or decreasing bound; `MW_ERR_BUFFER_TOO_SMALL`
-/// when `cap < nb - 1` (`*needed` is still set).
+/// when `len < nb - 1` (`*needed` is still set).
 ///
 /// # Safety
-/// `t_s`, `power_w` point to `n` doubles, `bounds` to `nb`, `out_j` to `cap`
+/// `t_s`, `power_w` point to `n` doubles, `bounds` to `nb`, `out_j` to `len`
 /// writable doubles; `needed` NULL or writable.
 #[no_mangle]
 #[must_use]
@@ -102,14 +103,14 @@ pub unsafe extern "C" fn mw_integrate_windows(
     bounds: *const f64,
     nb: usize,
     out_j: *mut f64,
-    cap: usize,
+    len: usize,
     needed: *mut usize,
 ) -> MwStatus {
-    guard(|| {
+    call("mw_integrate_windows", || {
         // SAFETY: checked by the helpers; contract above.
         let s = unsafe { samples_of(t_s, power_w, n) }?;
         let b = unsafe { arg_slice(bounds, nb, "bounds") }?;
         let e = windows(&s, b, &Options::default())?;
-        unsafe { copy_out(&e, out_j, cap, needed) }
+        unsafe { copy_out(&e, out_j, len, needed, "out_j") }
     })
 }

@@ -1,12 +1,17 @@
 //! `MwMesh`: load, build, inspect, validate, measure and save meshes from C.
 
-use super::{arg_out, arg_path, arg_ref, arg_slice, guard, MwStatus, Out};
+use super::args::{arg_out, arg_path, arg_ref, arg_slice, check_flags, copy_out};
+use super::boundary::call;
+use super::cenum::c_enum;
+use super::handle::{release, Handle};
+use super::MwStatus;
 use crate::error::Error;
 use crate::mesh::{Format, LoadOptions, Mesh};
 use std::ffi::c_char;
 
 /// An immutable indexed triangle mesh (opaque). Make one with `mw_mesh_load`
-/// or `mw_mesh_from_buffers`; release it with `mw_mesh_free`.
+/// or `mw_mesh_from_buffers`; release it with `mw_mesh_free`. Immutable: may
+/// be read from several threads at once.
 pub struct MwMesh {
     pub(crate) mesh: Mesh,
 }
@@ -34,6 +39,13 @@ pub enum MwFormat {
     /// OFF (full double precision).
     MW_FORMAT_OFF = 4,
 }
+c_enum!(MwFormat {
+    MW_FORMAT_AUTO,
+    MW_FORMAT_STL,
+    MW_FORMAT_STL_ASCII,
+    MW_FORMAT_OBJ,
+    MW_FORMAT_OFF
+});
 
 /// The validation report of a mesh (see `mw_mesh_validate`).
 #[repr(C)]
@@ -112,18 +124,9 @@ pub struct MwMeasures {
     pub extent_ratio: [f64; 3],
 }
 
-fn check_flags(flags: u32, allowed: u32, what: &str) -> Result<(), Error> {
-    if flags & !allowed != 0 {
-        return Err(Error::InvalidArgument(format!(
-            "{what}: unknown flag bits 0x{:x}",
-            flags & !allowed
-        )));
-    }
-    Ok(())
-}
-
-pub(crate) fn give(out: Out<*mut MwMesh>, mesh: Mesh) {
-    out.put(Box::into_raw(Box::new(MwMesh { mesh })));
+/// Hand a new mesh to C through `out`.
+pub(crate) fn give(out: super::args::Out<*mut MwMesh>, mesh: Mesh) {
+    MwMesh { mesh }.give(out);
 }
 
 /// Load a mesh file (STL binary or ASCII, OBJ, OFF; the format is told by
@@ -143,7 +146,7 @@ pub unsafe extern "C" fn mw_mesh_load(
     flags: u32,
     out: *mut *mut MwMesh,
 ) -> MwStatus {
-    guard(|| {
+    call("mw_mesh_load", || {
         // SAFETY: checked by the helpers; contract above.
         let path = unsafe { arg_path(path, "path") }?;
         let out = unsafe { arg_out(out, "out") }?;
@@ -178,7 +181,7 @@ pub unsafe extern "C" fn mw_mesh_from_buffers(
     flags: u32,
     out: *mut *mut MwMesh,
 ) -> MwStatus {
-    guard(|| {
+    call("mw_mesh_from_buffers", || {
         // SAFETY: checked by the helpers; contract above.
         let xyz = unsafe { arg_slice(xyz, xyz_len, "xyz") }?;
         let tri = unsafe { arg_slice(tri, tri_len, "tri") }?;
@@ -199,7 +202,7 @@ pub unsafe extern "C" fn mw_mesh_from_buffers(
 #[no_mangle]
 #[must_use]
 pub unsafe extern "C" fn mw_mesh_vertex_count(mesh: *const MwMesh, out: *mut usize) -> MwStatus {
-    guard(|| {
+    call("mw_mesh_vertex_count", || {
         // SAFETY: checked by the helpers; contract above.
         let m = unsafe { arg_ref(mesh, "mesh") }?;
         unsafe { arg_out(out, "out") }?.put(m.mesh.vertex_count());
@@ -214,74 +217,12 @@ pub unsafe extern "C" fn mw_mesh_vertex_count(mesh: *const MwMesh, out: *mut usi
 #[no_mangle]
 #[must_use]
 pub unsafe extern "C" fn mw_mesh_face_count(mesh: *const MwMesh, out: *mut usize) -> MwStatus {
-    guard(|| {
+    call("mw_mesh_face_count", || {
         // SAFETY: checked by the helpers; contract above.
         let m = unsafe { arg_ref(mesh, "mesh") }?;
         unsafe { arg_out(out, "out") }?.put(m.mesh.face_count());
         Ok(())
     })
-}
-
-/// Fail with `BufferTooSmall` (and `*needed = need`) when `len < need`, before
-/// computing an output that would not fit.
-///
-/// # Safety
-/// `needed` NULL or writable.
-pub(crate) unsafe fn require_room(
-    needed: *mut usize,
-    need: usize,
-    len: usize,
-) -> Result<(), Error> {
-    if len < need {
-        // SAFETY: contract above.
-        if let Some(n) = unsafe { super::arg_optional_out(needed, "needed") }? {
-            n.put(need);
-        }
-        return Err(Error::BufferTooSmall {
-            needed: need,
-            given: len,
-        });
-    }
-    Ok(())
-}
-
-/// Copy `src` into the caller's `buf` of capacity `len`, reporting the size.
-///
-/// # Safety
-/// `buf` must point to `len` writable `T` (or be NULL), `needed` NULL or writable.
-pub(crate) unsafe fn copy_out<T: Copy>(
-    src: &[T],
-    buf: *mut T,
-    len: usize,
-    needed: *mut usize,
-) -> Result<(), Error> {
-    // SAFETY (all three blocks): checked by the helpers; contract above.
-    let needed = unsafe { super::arg_optional_out(needed, "needed") }?;
-    if len < src.len() {
-        // The one failure that reports a size.
-        if let Some(n) = needed {
-            n.put(src.len());
-        }
-        return Err(Error::BufferTooSmall {
-            needed: src.len(),
-            given: len,
-        });
-    }
-    if !src.is_empty() {
-        if buf.is_null() {
-            return Err(Error::NullPointer("buf"));
-        }
-        if !buf.is_aligned() {
-            return Err(Error::InvalidArgument("buf is misaligned".into()));
-        }
-        // SAFETY: buf is non-null, aligned and holds at least src.len() elements
-        // by contract; the regions cannot overlap (src is owned by the handle).
-        unsafe { std::ptr::copy_nonoverlapping(src.as_ptr(), buf, src.len()) };
-    }
-    if let Some(n) = needed {
-        n.put(src.len());
-    }
-    Ok(())
 }
 
 /// Copy the vertex coordinates (x, y, z per vertex: `3 * vertex_count`
@@ -301,11 +242,11 @@ pub unsafe extern "C" fn mw_mesh_copy_vertices(
     len: usize,
     needed: *mut usize,
 ) -> MwStatus {
-    guard(|| {
+    call("mw_mesh_copy_vertices", || {
         // SAFETY: checked by the helpers; contract above.
         let m = unsafe { arg_ref(mesh, "mesh") }?;
         let flat = m.mesh.positions().as_flattened();
-        unsafe { copy_out(flat, buf, len, needed) }
+        unsafe { copy_out(flat, buf, len, needed, "buf") }
     })
 }
 
@@ -324,11 +265,11 @@ pub unsafe extern "C" fn mw_mesh_copy_faces(
     len: usize,
     needed: *mut usize,
 ) -> MwStatus {
-    guard(|| {
+    call("mw_mesh_copy_faces", || {
         // SAFETY: checked by the helpers; contract above.
         let m = unsafe { arg_ref(mesh, "mesh") }?;
         let flat = m.mesh.faces().as_flattened();
-        unsafe { copy_out(flat, buf, len, needed) }
+        unsafe { copy_out(flat, buf, len, needed, "buf") }
     })
 }
 
@@ -346,26 +287,29 @@ pub unsafe extern "C" fn mw_mesh_copy_face_normals(
     len: usize,
     needed: *mut usize,
 ) -> MwStatus {
-    guard(|| {
+    call("mw_mesh_copy_face_normals", || {
         // SAFETY: checked by the helpers; contract above.
         let m = unsafe { arg_ref(mesh, "mesh") }?;
         let normals = crate::mesh::measure::face_normals(&m.mesh);
-        unsafe { copy_out(normals.as_flattened(), buf, len, needed) }
+        unsafe { copy_out(normals.as_flattened(), buf, len, needed, "buf") }
     })
 }
 
 /// Fill `*out` with the mesh's validation report (computed once per handle).
+///
+/// Errors: `MW_ERR_NULL_POINTER`; `MW_ERR_INVALID_MESH` when the signed
+/// volume overflows (coordinates beyond about 1e100).
 ///
 /// # Safety
 /// `mesh` NULL or a live handle; `out` NULL or writable.
 #[no_mangle]
 #[must_use]
 pub unsafe extern "C" fn mw_mesh_validate(mesh: *const MwMesh, out: *mut MwValidation) -> MwStatus {
-    guard(|| {
+    call("mw_mesh_validate", || {
         // SAFETY: checked by the helpers; contract above.
         let m = unsafe { arg_ref(mesh, "mesh") }?;
         let out = unsafe { arg_out(out, "out") }?;
-        let v = m.mesh.validation();
+        let v = m.mesh.validation().checked()?;
         out.put(MwValidation {
             vertices: v.vertices,
             faces: v.faces,
@@ -394,16 +338,20 @@ pub unsafe extern "C" fn mw_mesh_validate(mesh: *const MwMesh, out: *mut MwValid
 /// Fill `*out` with the mesh's measures: area, signed volume, centroid, AABB,
 /// diagonal, oriented (minimum-volume) box, and the paper's ratios.
 ///
+/// Errors: `MW_ERR_NULL_POINTER`; `MW_ERR_INVALID_MESH` when a measure
+/// overflows f64 (coordinates beyond about 1e77: the area and the centroid's
+/// moments).
+///
 /// # Safety
 /// `mesh` NULL or a live handle; `out` NULL or writable.
 #[no_mangle]
 #[must_use]
 pub unsafe extern "C" fn mw_mesh_measure(mesh: *const MwMesh, out: *mut MwMeasures) -> MwStatus {
-    guard(|| {
+    call("mw_mesh_measure", || {
         // SAFETY: checked by the helpers; contract above.
         let m = unsafe { arg_ref(mesh, "mesh") }?;
         let out = unsafe { arg_out(out, "out") }?;
-        let s = m.mesh.measures();
+        let s = m.mesh.measures().checked()?;
         out.put(MwMeasures {
             area: s.area,
             volume: s.volume,
@@ -439,20 +387,20 @@ pub unsafe extern "C" fn mw_mesh_save(
     path: *const c_char,
     format: u32,
 ) -> MwStatus {
-    guard(|| {
+    call("mw_mesh_save", || {
         // SAFETY: checked by the helpers; contract above.
         let m = unsafe { arg_ref(mesh, "mesh") }?;
         let path = unsafe { arg_path(path, "path") }?;
-        let format = match format {
-            0 => None,
-            1 => Some(Format::Stl),
-            2 => Some(Format::StlAscii),
-            3 => Some(Format::Obj),
-            4 => Some(Format::Off),
-            other => {
+        let format = match MwFormat::try_from(format) {
+            Ok(MwFormat::MW_FORMAT_AUTO) => None,
+            Ok(MwFormat::MW_FORMAT_STL) => Some(Format::Stl),
+            Ok(MwFormat::MW_FORMAT_STL_ASCII) => Some(Format::StlAscii),
+            Ok(MwFormat::MW_FORMAT_OBJ) => Some(Format::Obj),
+            Ok(MwFormat::MW_FORMAT_OFF) => Some(Format::Off),
+            Err(e) => {
                 return Err(Error::UnsupportedFormat {
                     source_name: path.display().to_string(),
-                    reason: format!("format value {other} is not an MwFormat"),
+                    reason: e.describe("format"),
                 })
             }
         };
@@ -466,12 +414,6 @@ pub unsafe extern "C" fn mw_mesh_save(
 /// `mesh` must be NULL or a handle from morphwatt not yet freed.
 #[no_mangle]
 pub unsafe extern "C" fn mw_mesh_free(mesh: *mut MwMesh) {
-    if !mesh.is_null() {
-        // SAFETY: a handle made by Box::into_raw in `give`, freed once by contract.
-        let _ = catch(|| drop(unsafe { Box::from_raw(mesh) }));
-    }
-}
-
-pub(crate) fn catch(f: impl FnOnce()) -> Result<(), ()> {
-    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).map_err(|_| ())
+    // SAFETY: contract above.
+    unsafe { release("mw_mesh_free", mesh) }
 }

@@ -1,31 +1,59 @@
 //! `MwMorpher`: Laplacian / ARAP deformation from C, factorised once per handle
 //! set and solved for any number of handle positions.
 
-use super::mesh::{catch, copy_out, give, MwMesh};
-use super::{arg_out, arg_ref, arg_slice, guard, MwStatus};
+use super::args::{
+    arg_buf, arg_enum, arg_mut, arg_optional_out, arg_out, arg_ref, arg_slice, copy_out, points_of,
+};
+use super::boundary::call;
+use super::cenum::c_enum;
+use super::handle::{release, Handle};
+use super::mesh::{give, MwMesh};
+use super::MwStatus;
 use crate::error::Error;
 use crate::mesh::Mesh;
 use crate::morph::{Constraint, Handles, Method, MorphSettings, Morpher, WeightScheme};
 
-/// `MwMorphSettings.method`: Laplacian editing (Eq 15-16).
-pub const MW_MORPH_LAPLACIAN: u32 = 0;
-/// `MwMorphSettings.method`: as-rigid-as-possible (Sorkine and Alexa 2007).
-pub const MW_MORPH_ARAP: u32 = 1;
-/// `MwMorphSettings.weights`: uniform (w_ij = 1; rows 1/|N_i|).
-pub const MW_WEIGHTS_UNIFORM: u32 = 0;
-/// `MwMorphSettings.weights`: clamped cotangent (CGAL's ARAP weights).
-pub const MW_WEIGHTS_COTAN: u32 = 1;
-/// `MwMorphSettings.weights`: the paper's Gaussian-uniform weights (Eq 14).
-pub const MW_WEIGHTS_GAUSS: u32 = 2;
+/// `MwMorphSettings.method`: the deformation energy.
+#[repr(u32)]
+#[allow(non_camel_case_types)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MwMorphMethod {
+    /// Laplacian editing (Eq 15-16).
+    MW_MORPH_LAPLACIAN = 0,
+    /// As-rigid-as-possible (Sorkine and Alexa 2007).
+    MW_MORPH_ARAP = 1,
+}
+c_enum!(MwMorphMethod {
+    MW_MORPH_LAPLACIAN,
+    MW_MORPH_ARAP
+});
+
+/// `MwMorphSettings.weights`: the Laplacian's edge weights.
+#[repr(u32)]
+#[allow(non_camel_case_types)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MwWeightScheme {
+    /// Uniform (w_ij = 1; rows 1/|N_i|).
+    MW_WEIGHTS_UNIFORM = 0,
+    /// Clamped cotangent (CGAL's ARAP weights).
+    MW_WEIGHTS_COTAN = 1,
+    /// The paper's Gaussian-uniform weights (Eq 14).
+    MW_WEIGHTS_GAUSS = 2,
+}
+c_enum!(MwWeightScheme {
+    MW_WEIGHTS_UNIFORM,
+    MW_WEIGHTS_COTAN,
+    MW_WEIGHTS_GAUSS
+});
 
 /// Settings of a morpher. Fill with `mw_morph_settings_default`, then change
 /// fields.
 #[repr(C)]
 #[derive(Debug, Clone, Copy)]
 pub struct MwMorphSettings {
-    /// `MW_MORPH_LAPLACIAN` or `MW_MORPH_ARAP` (default).
+    /// An `MwMorphMethod` value (default `MW_MORPH_ARAP`).
     pub method: u32,
-    /// `MW_WEIGHTS_UNIFORM`, `MW_WEIGHTS_COTAN` (default) or `MW_WEIGHTS_GAUSS`.
+    /// An `MwWeightScheme` value (default `MW_WEIGHTS_COTAN`).
     pub weights: u32,
     /// 0: moved handles are hard constraints (default). > 0: soft, with this
     /// weight w (the energy gains w^2 |v' - c|^2 per handle).
@@ -74,8 +102,10 @@ pub struct MwMorphReport {
 }
 
 /// A factorised morph of one mesh with one handle set (opaque). Make one with
-/// `mw_morpher_new`; release it with `mw_morpher_free`. Not thread-safe: use
-/// one morpher per thread (solves reuse internal buffers).
+/// `mw_morpher_new`; release it with `mw_morpher_free`. Mutable: the solves
+/// change it (they reuse internal buffers and keep the last ARAP energies),
+/// so one morpher must not be shared across threads while a call may run on
+/// it; use one per thread.
 pub struct MwMorpher {
     morpher: Morpher,
     faces: Vec<[u32; 3]>,
@@ -90,11 +120,11 @@ pub struct MwMorpher {
 #[no_mangle]
 #[must_use]
 pub unsafe extern "C" fn mw_morph_settings_default(out: *mut MwMorphSettings) -> MwStatus {
-    guard(|| {
+    call("mw_morph_settings_default", || {
         // SAFETY: checked by the helper; contract above.
         unsafe { arg_out(out, "out") }?.put(MwMorphSettings {
-            method: MW_MORPH_ARAP,
-            weights: MW_WEIGHTS_COTAN,
+            method: MwMorphMethod::MW_MORPH_ARAP as u32,
+            weights: MwWeightScheme::MW_WEIGHTS_COTAN as u32,
             soft_weight: 0.0,
             iterations: 10,
             tolerance: 0.0,
@@ -104,24 +134,14 @@ pub unsafe extern "C" fn mw_morph_settings_default(out: *mut MwMorphSettings) ->
 }
 
 pub(super) fn settings_from(s: &MwMorphSettings) -> Result<MorphSettings, Error> {
-    let method = match s.method {
-        MW_MORPH_LAPLACIAN => Method::Laplacian,
-        MW_MORPH_ARAP => Method::Arap,
-        m => {
-            return Err(Error::InvalidArgument(format!(
-                "settings.method = {m} is not MW_MORPH_LAPLACIAN (0) or MW_MORPH_ARAP (1)"
-            )))
-        }
+    let method = match arg_enum(s.method, "settings.method")? {
+        MwMorphMethod::MW_MORPH_LAPLACIAN => Method::Laplacian,
+        MwMorphMethod::MW_MORPH_ARAP => Method::Arap,
     };
-    let weights = match s.weights {
-        MW_WEIGHTS_UNIFORM => WeightScheme::Uniform,
-        MW_WEIGHTS_COTAN => WeightScheme::Cotangent,
-        MW_WEIGHTS_GAUSS => WeightScheme::Gauss,
-        w => {
-            return Err(Error::InvalidArgument(format!(
-                "settings.weights = {w} is not MW_WEIGHTS_UNIFORM (0), MW_WEIGHTS_COTAN (1) or MW_WEIGHTS_GAUSS (2)"
-            )))
-        }
+    let weights = match arg_enum(s.weights, "settings.weights")? {
+        MwWeightScheme::MW_WEIGHTS_UNIFORM => WeightScheme::Uniform,
+        MwWeightScheme::MW_WEIGHTS_COTAN => WeightScheme::Cotangent,
+        MwWeightScheme::MW_WEIGHTS_GAUSS => WeightScheme::Gauss,
     };
     let constraint = if s.soft_weight == 0.0 {
         Constraint::Hard
@@ -166,7 +186,7 @@ pub unsafe extern "C" fn mw_morpher_new(
     n_roi: usize,
     out: *mut *mut MwMorpher,
 ) -> MwStatus {
-    guard(|| {
+    call("mw_morpher_new", || {
         // SAFETY: checked by the helpers; contract above.
         let m = unsafe { arg_ref(mesh, "mesh") }?;
         let s = unsafe { arg_ref(settings, "settings") }?;
@@ -188,11 +208,12 @@ pub unsafe extern "C" fn mw_morpher_new(
             roi,
         };
         let morpher = Morpher::new(&m.mesh, &handles, &settings)?;
-        out.put(Box::into_raw(Box::new(MwMorpher {
+        MwMorpher {
             morpher,
             faces: m.mesh.faces().to_vec(),
             last_arap_energy: Vec::new(),
-        })));
+        }
+        .give(out);
         Ok(())
     })
 }
@@ -207,7 +228,7 @@ pub unsafe extern "C" fn mw_morpher_setup(
     morpher: *const MwMorpher,
     out: *mut MwMorphSetup,
 ) -> MwStatus {
-    guard(|| {
+    call("mw_morpher_setup", || {
         // SAFETY: checked by the helpers; contract above.
         let m = unsafe { arg_ref(morpher, "morpher") }?;
         let s = m.morpher.setup();
@@ -224,16 +245,6 @@ pub unsafe extern "C" fn mw_morpher_setup(
     })
 }
 
-fn targets_of(flat: &[f64], what: &str) -> Result<Vec<[f64; 3]>, Error> {
-    if !flat.len().is_multiple_of(3) {
-        return Err(Error::InvalidArgument(format!(
-            "{what}: length {} is not a multiple of 3",
-            flat.len()
-        )));
-    }
-    Ok(flat.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect())
-}
-
 /// Read the targets, solve, and keep the per-iteration ARAP energies for
 /// `mw_morpher_arap_energies`: the deformed positions and the report.
 ///
@@ -246,7 +257,7 @@ unsafe fn solve_checked(
 ) -> Result<(Vec<[f64; 3]>, MwMorphReport), Error> {
     // SAFETY: checked by the helper; contract above.
     let flat = unsafe { arg_slice(targets, targets_len, "targets") }?;
-    let t = targets_of(flat, "targets")?;
+    let t = points_of(flat, "targets")?;
     let o = m.morpher.solve(&t)?;
     let report = MwMorphReport {
         energy: o.energy,
@@ -262,8 +273,10 @@ unsafe fn solve_checked(
 /// Solve for new handle positions: `targets` holds `targets_len` doubles, x, y, z
 /// per moved vertex in the order given to `mw_morpher_new` (so `3 * n_moved`).
 /// The deformed positions of every vertex (`3 * vertex_count` doubles) are
-/// written to `out_xyz` of capacity `out_len`; `report` (may be NULL) receives
-/// the energies and iteration count. On any error nothing is written.
+/// written to `out_xyz` of capacity `out_len`; `*needed` (may be NULL)
+/// receives `3 * vertex_count` on success and on `MW_ERR_BUFFER_TOO_SMALL`
+/// (checked before solving); `report` (may be NULL) receives the energies
+/// and iteration count. On any other error nothing is written.
 ///
 /// Errors: `MW_ERR_NULL_POINTER`, `MW_ERR_INVALID_ARGUMENT` (wrong
 /// `targets_len`), `MW_ERR_NON_FINITE` (a NaN or infinite target; the message
@@ -273,7 +286,7 @@ unsafe fn solve_checked(
 /// # Safety
 /// `morpher` NULL or a live handle used by no other thread; `targets` NULL (only
 /// with length 0) or `targets_len` doubles; `out_xyz` `out_len` writable
-/// doubles; `report` NULL or writable.
+/// doubles; `needed`, `report` NULL or writable.
 #[no_mangle]
 #[must_use]
 pub unsafe extern "C" fn mw_morpher_solve(
@@ -282,32 +295,17 @@ pub unsafe extern "C" fn mw_morpher_solve(
     targets_len: usize,
     out_xyz: *mut f64,
     out_len: usize,
+    needed: *mut usize,
     report: *mut MwMorphReport,
 ) -> MwStatus {
-    guard(|| {
+    call("mw_morpher_solve", || {
         // SAFETY: checked by the helpers; contract above.
-        let m = unsafe { super::arg_mut(morpher, "morpher") }?;
-        let report = unsafe { super::arg_optional_out(report, "report") }?;
-        let needed = 3 * m.morpher.vertex_count();
-        if out_len < needed {
-            return Err(Error::BufferTooSmall {
-                needed,
-                given: out_len,
-            });
-        }
-        if needed > 0 && out_xyz.is_null() {
-            return Err(Error::NullPointer("buf"));
-        }
+        let m = unsafe { arg_mut(morpher, "morpher") }?;
+        let report = unsafe { arg_optional_out(report, "report") }?;
+        let need = 3 * m.morpher.vertex_count();
+        let buf = unsafe { arg_buf(out_xyz, out_len, needed, need, "out_xyz") }?;
         let (positions, rep) = unsafe { solve_checked(m, targets, targets_len) }?;
-        // SAFETY: non-null and large enough (checked above); contract above.
-        unsafe {
-            copy_out(
-                positions.as_flattened(),
-                out_xyz,
-                out_len,
-                std::ptr::null_mut(),
-            )
-        }?;
+        buf.fill(positions.as_flattened())?;
         if let Some(r) = report {
             r.put(rep);
         }
@@ -329,10 +327,10 @@ pub unsafe extern "C" fn mw_morpher_solve_mesh(
     out: *mut *mut MwMesh,
     report: *mut MwMorphReport,
 ) -> MwStatus {
-    guard(|| {
+    call("mw_morpher_solve_mesh", || {
         // SAFETY: checked by the helpers; contract above.
-        let m = unsafe { super::arg_mut(morpher, "morpher") }?;
-        let report = unsafe { super::arg_optional_out(report, "report") }?;
+        let m = unsafe { arg_mut(morpher, "morpher") }?;
+        let report = unsafe { arg_optional_out(report, "report") }?;
         let out = unsafe { arg_out(out, "out") }?;
         let (positions, rep) = unsafe { solve_checked(m, targets, targets_len) }?;
         give(out, Mesh::new(positions, m.faces.clone())?);
@@ -358,10 +356,10 @@ pub unsafe extern "C" fn mw_morpher_arap_energies(
     len: usize,
     needed: *mut usize,
 ) -> MwStatus {
-    guard(|| {
+    call("mw_morpher_arap_energies", || {
         // SAFETY: checked by the helpers; contract above.
         let m = unsafe { arg_ref(morpher, "morpher") }?;
-        unsafe { copy_out(&m.last_arap_energy, buf, len, needed) }
+        unsafe { copy_out(&m.last_arap_energy, buf, len, needed, "buf") }
     })
 }
 
@@ -371,8 +369,6 @@ pub unsafe extern "C" fn mw_morpher_arap_energies(
 /// `morpher` must be NULL or a handle from `mw_morpher_new` not yet freed.
 #[no_mangle]
 pub unsafe extern "C" fn mw_morpher_free(morpher: *mut MwMorpher) {
-    if !morpher.is_null() {
-        // SAFETY: made by Box::into_raw in mw_morpher_new, freed once by contract.
-        let _ = catch(|| drop(unsafe { Box::from_raw(morpher) }));
-    }
+    // SAFETY: contract above.
+    unsafe { release("mw_morpher_free", morpher) }
 }

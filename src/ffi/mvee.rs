@@ -1,8 +1,9 @@
 //! `mw_mvee`: the minimum-volume enclosing ellipsoid of a point buffer
 //! (`grasp::ellipsoid`, Eq 5-11).
 
-use super::{arg_out, arg_slice, guard, MwStatus};
-use crate::error::Error;
+use super::args::{arg_out, arg_points};
+use super::boundary::call;
+use super::MwStatus;
 use crate::grasp::ellipsoid::{mvee, Ellipsoid, MveeSettings};
 
 /// An ellipsoid `{x : (x - center)^T matrix (x - center) <= 1}` (Eq 5) with
@@ -70,15 +71,10 @@ pub unsafe extern "C" fn mw_mvee(
     tolerance: f64,
     out: *mut MwEllipsoid,
 ) -> MwStatus {
-    guard(|| {
+    call("mw_mvee", || {
         // SAFETY: checked by the helper; contract above.
         let out = unsafe { arg_out(out, "out") }?;
-        let len = n_points
-            .checked_mul(3)
-            .ok_or_else(|| Error::InvalidArgument(format!("n_points = {n_points} is too large")))?;
-        // SAFETY: checked by the helper; contract above.
-        let flat = unsafe { arg_slice(xyz, len, "xyz") }?;
-        let points: Vec<[f64; 3]> = flat.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+        let points = unsafe { arg_points(xyz, n_points, "xyz") }?;
         let settings = MveeSettings {
             tolerance,
             ..MveeSettings::default()

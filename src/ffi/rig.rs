@@ -2,25 +2,42 @@
 //! presets), posing a mesh through a rig and the morph engine, and the flexible
 //! grasping space, from C.
 
-use super::mesh::{catch, copy_out, give, MwMesh};
+use super::args::{
+    arg_enum, arg_mut, arg_optional_out, arg_optional_str, arg_out, arg_path, arg_points, arg_ref,
+    arg_slice, arg_str, copy_out, nth,
+};
+use super::boundary::call;
+use super::cenum::c_enum;
+use super::handle::{release, Handle};
+use super::mesh::{give, MwMesh};
 use super::morph::{settings_from, MwMorphSettings};
 use super::mvee::MwEllipsoid;
-use super::{arg_optional_out, arg_out, arg_path, arg_ref, arg_slice, guard, MwStatus};
+use super::MwStatus;
 use crate::error::Error;
 use crate::grasp::ellipsoid::MveeSettings;
 use crate::grasp::kinematics::LimitPolicy;
 use crate::grasp::pose::{PoseSettings, Poser};
 use crate::grasp::rig::Rig;
 use crate::grasp::space::{GraspSpace, SpaceSettings};
-use std::ffi::{c_char, CStr, CString};
+use std::ffi::{c_char, CString};
 
-/// `mw_poser_pose` limits: angles outside a joint's limits are clamped (the
-/// report counts them).
-pub const MW_LIMITS_CLAMP: u32 = 0;
-/// `mw_poser_pose` limits: angles outside a joint's limits are an error.
-pub const MW_LIMITS_ERROR: u32 = 1;
+/// `mw_poser_pose` limits: what an angle outside its joint's limits does.
+#[repr(u32)]
+#[allow(non_camel_case_types)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MwLimitPolicy {
+    /// It is clamped (the report counts them).
+    MW_LIMITS_CLAMP = 0,
+    /// It is an error.
+    MW_LIMITS_ERROR = 1,
+}
+c_enum!(MwLimitPolicy {
+    MW_LIMITS_CLAMP,
+    MW_LIMITS_ERROR
+});
 
 /// A hand rig (opaque). Made by `mw_rig_load`, freed by `mw_rig_free`.
+/// Immutable: may be read from several threads at once.
 pub struct MwRig {
     rig: Rig,
     joint_names: Vec<CString>,
@@ -28,8 +45,9 @@ pub struct MwRig {
 }
 
 /// A mesh bound to a rig with its morph factorised (opaque). Made by
-/// `mw_poser_new`, freed by `mw_poser_free`. Not safe to use from two threads at
-/// once.
+/// `mw_poser_new`, freed by `mw_poser_free`. Mutable: `mw_poser_pose` changes
+/// it (it reuses the morph's buffers), so one poser must not be shared
+/// across threads while a call may run on it; use one per thread.
 pub struct MwPoser {
     poser: Poser,
 }
@@ -66,23 +84,29 @@ fn cstrings(v: impl IntoIterator<Item = String>) -> Vec<CString> {
 
 /// Read a rig file (JSON, format `morphwatt-rig` version 1) into `*out`.
 ///
+/// Errors: `MW_ERR_NULL_POINTER`; `MW_ERR_IO` (missing, not a regular file,
+/// larger than 64 MiB); `MW_ERR_PARSE` (malformed JSON or invalid UTF-8; the
+/// message names the line); `MW_ERR_INVALID_ARGUMENT` (values that parse but
+/// cannot be used).
+///
 /// # Safety
 /// `path` a NUL-terminated string; `out` writable.
 #[no_mangle]
 #[must_use]
 pub unsafe extern "C" fn mw_rig_load(path: *const c_char, out: *mut *mut MwRig) -> MwStatus {
-    guard(|| {
+    call("mw_rig_load", || {
         // SAFETY: checked by the helpers; contract above.
         let path = unsafe { arg_path(path, "path") }?;
         let out = unsafe { arg_out(out, "out") }?;
         let rig = Rig::load(&path)?;
         let joint_names = cstrings(rig.joint_names());
         let preset_names = cstrings(rig.preset_names().into_iter().map(String::from));
-        out.put(Box::into_raw(Box::new(MwRig {
+        MwRig {
             rig,
             joint_names,
             preset_names,
-        })));
+        }
+        .give(out);
         Ok(())
     })
 }
@@ -94,7 +118,7 @@ pub unsafe extern "C" fn mw_rig_load(path: *const c_char, out: *mut *mut MwRig) 
 #[no_mangle]
 #[must_use]
 pub unsafe extern "C" fn mw_rig_dof(rig: *const MwRig, out: *mut usize) -> MwStatus {
-    guard(|| {
+    call("mw_rig_dof", || {
         // SAFETY: checked by the helpers; contract above.
         let r = unsafe { arg_ref(rig, "rig") }?;
         unsafe { arg_out(out, "out") }?.put(r.rig.dof());
@@ -103,40 +127,42 @@ pub unsafe extern "C" fn mw_rig_dof(rig: *const MwRig, out: *mut usize) -> MwSta
 }
 
 /// Name of joint `index` (`finger.joint`), or NULL when `rig` is NULL or the
-/// index is out of range. The string lives as long as the rig.
+/// index is out of range (`mw_last_error` says which). The string lives as
+/// long as the rig.
 ///
 /// # Safety
 /// `rig` NULL or a live rig.
 #[no_mangle]
 pub unsafe extern "C" fn mw_rig_joint_name(rig: *const MwRig, index: usize) -> *const c_char {
-    // SAFETY: checked by the helper; contract above.
-    match unsafe { arg_ref(rig, "rig") } {
-        Ok(r) => r
-            .joint_names
-            .get(index)
-            .map_or(std::ptr::null(), |s| s.as_ptr()),
-        Err(_) => std::ptr::null(),
-    }
+    call("mw_rig_joint_name", || {
+        // SAFETY: checked by the helper; contract above.
+        let r = unsafe { arg_ref(rig, "rig") }?;
+        Ok(nth(&r.joint_names, index, "joint")?.as_ptr())
+    })
 }
 
 /// Joint limits `[lower, upper]` of every joint (radians) into `limits`
-/// (`2 * dof` doubles); a joint without limits gives -HUGE_VAL, HUGE_VAL.
+/// (capacity `len` doubles, `2 * dof` needed); a joint without limits gives
+/// -HUGE_VAL, HUGE_VAL. `*needed` (may be NULL) receives `2 * dof` on success
+/// and on `MW_ERR_BUFFER_TOO_SMALL`.
 ///
 /// # Safety
-/// `rig` a live rig; `limits` readable/writable for `len` doubles.
+/// `rig` a live rig; `limits` NULL or `len` writable doubles; `needed` NULL
+/// or writable.
 #[no_mangle]
 #[must_use]
 pub unsafe extern "C" fn mw_rig_limits(
     rig: *const MwRig,
     limits: *mut f64,
     len: usize,
+    needed: *mut usize,
 ) -> MwStatus {
-    guard(|| {
+    call("mw_rig_limits", || {
         // SAFETY: checked by the helpers; contract above.
         let r = unsafe { arg_ref(rig, "rig") }?;
         let lim = r.rig.limits();
         let flat: Vec<f64> = lim.iter().flatten().copied().collect();
-        unsafe { copy_out(&flat, limits, len, std::ptr::null_mut()) }
+        unsafe { copy_out(&flat, limits, len, needed, "limits") }
     })
 }
 
@@ -147,7 +173,7 @@ pub unsafe extern "C" fn mw_rig_limits(
 #[no_mangle]
 #[must_use]
 pub unsafe extern "C" fn mw_rig_preset_count(rig: *const MwRig, out: *mut usize) -> MwStatus {
-    guard(|| {
+    call("mw_rig_preset_count", || {
         // SAFETY: checked by the helpers; contract above.
         let r = unsafe { arg_ref(rig, "rig") }?;
         unsafe { arg_out(out, "out") }?.put(r.preset_names.len());
@@ -155,28 +181,29 @@ pub unsafe extern "C" fn mw_rig_preset_count(rig: *const MwRig, out: *mut usize)
     })
 }
 
-/// Name of preset `index` (sorted order), or NULL when out of range. The string
-/// lives as long as the rig.
+/// Name of preset `index` (sorted order), or NULL when `rig` is NULL or the
+/// index is out of range (`mw_last_error` says which). The string lives as
+/// long as the rig.
 ///
 /// # Safety
 /// `rig` NULL or a live rig.
 #[no_mangle]
 pub unsafe extern "C" fn mw_rig_preset_name(rig: *const MwRig, index: usize) -> *const c_char {
-    // SAFETY: checked by the helper; contract above.
-    match unsafe { arg_ref(rig, "rig") } {
-        Ok(r) => r
-            .preset_names
-            .get(index)
-            .map_or(std::ptr::null(), |s| s.as_ptr()),
-        Err(_) => std::ptr::null(),
-    }
+    call("mw_rig_preset_name", || {
+        // SAFETY: checked by the helper; contract above.
+        let r = unsafe { arg_ref(rig, "rig") }?;
+        Ok(nth(&r.preset_names, index, "preset")?.as_ptr())
+    })
 }
 
 /// The joint angles (radians) of preset `name` at time `t` in [0, 1] of the
-/// sequence from open (t = 0) to the preset (t = 1) into `q` (`dof` doubles).
+/// sequence from open (t = 0) to the preset (t = 1) into `q` (capacity `len`
+/// doubles, `dof` needed); `*needed` (may be NULL) receives `dof` on success
+/// and on `MW_ERR_BUFFER_TOO_SMALL`.
 ///
 /// # Safety
-/// `rig` a live rig; `name` NUL-terminated; `q` writable for `len` doubles.
+/// `rig` a live rig; `name` NUL-terminated; `q` NULL or `len` writable
+/// doubles; `needed` NULL or writable.
 #[no_mangle]
 #[must_use]
 pub unsafe extern "C" fn mw_rig_preset(
@@ -185,19 +212,14 @@ pub unsafe extern "C" fn mw_rig_preset(
     t: f64,
     q: *mut f64,
     len: usize,
+    needed: *mut usize,
 ) -> MwStatus {
-    guard(|| {
+    call("mw_rig_preset", || {
         // SAFETY: checked by the helpers; contract above.
         let r = unsafe { arg_ref(rig, "rig") }?;
-        if name.is_null() {
-            return Err(Error::NullPointer("name"));
-        }
-        // SAFETY: non-null, NUL-terminated by contract.
-        let name = unsafe { CStr::from_ptr(name) }
-            .to_str()
-            .map_err(|_| Error::InvalidArgument("name is not valid UTF-8".into()))?;
+        let name = unsafe { arg_str(name, "name") }?;
         let angles = r.rig.preset_at(name, t)?;
-        unsafe { copy_out(&angles, q, len, std::ptr::null_mut()) }
+        unsafe { copy_out(&angles, q, len, needed, "q") }
     })
 }
 
@@ -207,10 +229,8 @@ pub unsafe extern "C" fn mw_rig_preset(
 /// `rig` NULL or a live rig, freed once.
 #[no_mangle]
 pub unsafe extern "C" fn mw_rig_free(rig: *mut MwRig) {
-    if !rig.is_null() {
-        // SAFETY: made by Box::into_raw in mw_rig_load, freed once by contract.
-        let _ = catch(|| drop(unsafe { Box::from_raw(rig) }));
-    }
+    // SAFETY: contract above.
+    unsafe { release("mw_rig_free", rig) }
 }
 
 /// Bind `mesh` (in the rig's rest pose and units) to `rig` and factorise the
@@ -228,7 +248,7 @@ pub unsafe extern "C" fn mw_poser_new(
     settings: *const MwMorphSettings,
     out: *mut *mut MwPoser,
 ) -> MwStatus {
-    guard(|| {
+    call("mw_poser_new", || {
         // SAFETY: checked by the helpers; contract above.
         let m = unsafe { arg_ref(mesh, "mesh") }?;
         let r = unsafe { arg_ref(rig, "rig") }?;
@@ -238,17 +258,18 @@ pub unsafe extern "C" fn mw_poser_new(
         }
         let out = unsafe { arg_out(out, "out") }?;
         let poser = Poser::new(&m.mesh, r.rig.clone(), &ps)?;
-        out.put(Box::into_raw(Box::new(MwPoser { poser })));
+        MwPoser { poser }.give(out);
         Ok(())
     })
 }
 
 /// Pose the mesh by joint angles `q` (`n_q` = the rig's dof, radians relative to
-/// rest) into a new mesh `*out` (free with `mw_mesh_free`). `limits` is
-/// `MW_LIMITS_CLAMP` or `MW_LIMITS_ERROR`. `report` may be NULL.
+/// rest) into a new mesh `*out` (free with `mw_mesh_free`). `limits` is an
+/// `MwLimitPolicy` value. `report` may be NULL.
 ///
 /// # Safety
-/// `poser` a live poser; `q` readable for `n_q` doubles; `out` writable;
+/// `poser` a live poser no other thread uses during the call; `q` readable
+/// for `n_q` doubles; `out` writable;
 /// `report` NULL or writable.
 #[no_mangle]
 #[must_use]
@@ -260,20 +281,15 @@ pub unsafe extern "C" fn mw_poser_pose(
     out: *mut *mut MwMesh,
     report: *mut MwPoseReport,
 ) -> MwStatus {
-    guard(|| {
+    call("mw_poser_pose", || {
         // SAFETY: checked by the helpers; contract above.
-        let p = unsafe { super::arg_mut(poser, "poser") }?;
+        let p = unsafe { arg_mut(poser, "poser") }?;
         let q = unsafe { arg_slice(q, n_q, "q") }?;
         let out = unsafe { arg_out(out, "out") }?;
         let report = unsafe { arg_optional_out(report, "report") }?;
-        let policy = match limits {
-            MW_LIMITS_CLAMP => LimitPolicy::Clamp,
-            MW_LIMITS_ERROR => LimitPolicy::Error,
-            other => {
-                return Err(Error::InvalidArgument(format!(
-                    "limits = {other} is not MW_LIMITS_CLAMP (0) or MW_LIMITS_ERROR (1)"
-                )))
-            }
+        let policy = match arg_enum(limits, "limits")? {
+            MwLimitPolicy::MW_LIMITS_CLAMP => LimitPolicy::Clamp,
+            MwLimitPolicy::MW_LIMITS_ERROR => LimitPolicy::Error,
         };
         let posed = p.poser.pose_with(q, policy)?;
         if let Some(r) = report {
@@ -301,14 +317,13 @@ pub unsafe extern "C" fn mw_poser_pose(
 /// `poser` NULL or a live poser, freed once.
 #[no_mangle]
 pub unsafe extern "C" fn mw_poser_free(poser: *mut MwPoser) {
-    if !poser.is_null() {
-        // SAFETY: made by Box::into_raw in mw_poser_new, freed once by contract.
-        let _ = catch(|| drop(unsafe { Box::from_raw(poser) }));
-    }
+    // SAFETY: contract above.
+    unsafe { release("mw_poser_free", poser) }
 }
 
 /// The flexible grasping space of a hand (opaque). Made by `mw_grasp_space`,
-/// freed by `mw_grasp_space_free`.
+/// freed by `mw_grasp_space_free`. Immutable: may be read from several
+/// threads at once.
 pub struct MwGraspSpace {
     space: GraspSpace,
 }
@@ -365,20 +380,11 @@ pub unsafe extern "C" fn mw_grasp_space(
     include_palm: bool,
     out: *mut *mut MwGraspSpace,
 ) -> MwStatus {
-    guard(|| {
+    call("mw_grasp_space", || {
         // SAFETY: checked by the helpers; contract above.
         let m = unsafe { arg_ref(mesh, "mesh") }?;
         let r = unsafe { arg_ref(rig, "rig") }?;
-        let preset = if preset.is_null() {
-            None
-        } else {
-            // SAFETY: non-null, NUL-terminated by contract.
-            Some(
-                unsafe { CStr::from_ptr(preset) }
-                    .to_str()
-                    .map_err(|_| Error::InvalidArgument("preset is not valid UTF-8".into()))?,
-            )
-        };
+        let preset = unsafe { arg_optional_str(preset, "preset") }?;
         let out = unsafe { arg_out(out, "out") }?;
         let settings = SpaceSettings {
             mvee: MveeSettings {
@@ -389,7 +395,7 @@ pub unsafe extern "C" fn mw_grasp_space(
             ..SpaceSettings::default()
         };
         let space = GraspSpace::of_rig(&m.mesh, &r.rig, preset, steps, &settings)?;
-        out.put(Box::into_raw(Box::new(MwGraspSpace { space })));
+        MwGraspSpace { space }.give(out);
         Ok(())
     })
 }
@@ -404,7 +410,7 @@ pub unsafe extern "C" fn mw_grasp_space_summary(
     space: *const MwGraspSpace,
     out: *mut MwGraspSpaceSummary,
 ) -> MwStatus {
-    guard(|| {
+    call("mw_grasp_space_summary", || {
         // SAFETY: checked by the helpers; contract above.
         let s = &unsafe { arg_ref(space, "space") }?.space;
         unsafe { arg_out(out, "out") }?.put(MwGraspSpaceSummary {
@@ -435,18 +441,13 @@ pub unsafe extern "C" fn mw_grasp_space_ellipsoid(
     pose: *mut usize,
     bone: *mut i64,
 ) -> MwStatus {
-    guard(|| {
+    call("mw_grasp_space_ellipsoid", || {
         // SAFETY: checked by the helpers; contract above.
         let s = &unsafe { arg_ref(space, "space") }?.space;
         let out = unsafe { arg_out(out, "out") }?;
         let pose = unsafe { arg_optional_out(pose, "pose") }?;
         let bone = unsafe { arg_optional_out(bone, "bone") }?;
-        let e = s.ellipsoids.get(index).ok_or_else(|| {
-            Error::InvalidArgument(format!(
-                "ellipsoid index {index} is out of range (the space has {})",
-                s.ellipsoids.len()
-            ))
-        })?;
+        let e = nth(&s.ellipsoids, index, "ellipsoid")?;
         out.put(MwEllipsoid::from(&e.ellipsoid));
         if let Some(p) = pose {
             p.put(e.pose);
@@ -468,7 +469,7 @@ pub unsafe extern "C" fn mw_grasp_space_hull(
     space: *const MwGraspSpace,
     out: *mut *mut MwMesh,
 ) -> MwStatus {
-    guard(|| {
+    call("mw_grasp_space_hull", || {
         // SAFETY: checked by the helpers; contract above.
         let s = &unsafe { arg_ref(space, "space") }?.space;
         give(unsafe { arg_out(out, "out") }?, s.hull.clone());
@@ -489,23 +490,20 @@ pub unsafe extern "C" fn mw_grasp_space_fit(
     n_points: usize,
     out: *mut MwFit,
 ) -> MwStatus {
-    guard(|| {
+    call("mw_grasp_space_fit", || {
         // SAFETY: checked by the helpers; contract above.
         let s = &unsafe { arg_ref(space, "space") }?.space;
-        let len = n_points
-            .checked_mul(3)
-            .ok_or_else(|| Error::InvalidArgument(format!("n_points {n_points} is too large")))?;
-        let flat = unsafe { arg_slice(xyz, len, "xyz") }?;
+        let pts = unsafe { arg_points(xyz, n_points, "xyz") }?;
         let out = unsafe { arg_out(out, "out") }?;
-        let mut pts = Vec::with_capacity(n_points);
-        for (i, c) in flat.chunks_exact(3).enumerate() {
-            if let Some(&v) = c.iter().find(|v| !v.is_finite()) {
-                return Err(Error::NonFinite {
-                    vertex: i,
-                    value: v,
-                });
-            }
-            pts.push([c[0], c[1], c[2]]);
+        if let Some((i, &v)) = pts
+            .iter()
+            .enumerate()
+            .find_map(|(i, p)| p.iter().find(|v| !v.is_finite()).map(|v| (i, v)))
+        {
+            return Err(Error::NonFinite {
+                vertex: i,
+                value: v,
+            });
         }
         let f = s.fit(&pts)?;
         out.put(MwFit {
@@ -524,8 +522,6 @@ pub unsafe extern "C" fn mw_grasp_space_fit(
 /// `space` NULL or a live grasp space, freed once.
 #[no_mangle]
 pub unsafe extern "C" fn mw_grasp_space_free(space: *mut MwGraspSpace) {
-    if !space.is_null() {
-        // SAFETY: made by Box::into_raw in mw_grasp_space, freed once by contract.
-        let _ = catch(|| drop(unsafe { Box::from_raw(space) }));
-    }
+    // SAFETY: contract above.
+    unsafe { release("mw_grasp_space_free", space) }
 }

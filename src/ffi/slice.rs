@@ -1,33 +1,68 @@
 //! `MwSlices`: a mesh sliced into layers of oriented loops (Eq 30-31), their
 //! Layer Customised Masks and their infill toolpaths, from C.
 
-use super::mesh::{copy_out, require_room, MwMesh};
-use super::{arg_optional_out, arg_out, arg_ref, guard, MwStatus};
+use super::args::{arg_buf, arg_enum, arg_optional_out, arg_out, arg_ref, copy_out, nth};
+use super::boundary::call;
+use super::cenum::c_enum;
+use super::handle::{release, Handle};
+use super::mesh::MwMesh;
+use super::MwStatus;
 use crate::error::Error;
 use crate::slice::infill::{toolpaths, InfillSettings, LayerPaths, Pattern};
 use crate::slice::mask::{self, MaskMode};
-use crate::slice::{slice, Heights, Layer, Loop, SliceSettings, Slices};
+use crate::slice::{slice, Heights, SliceSettings, Slices};
 
-/// `MwSliceSettings.heights`: every layer `layer_height` thick.
-pub const MW_HEIGHTS_UNIFORM: u32 = 0;
-/// `MwSliceSettings.heights`: thickness from the surface slope within
-/// `[min_height, max_height]` for the cusp tolerance `cusp`.
-pub const MW_HEIGHTS_ADAPTIVE: u32 = 1;
+/// `MwSliceSettings.heights`: how layer thicknesses are chosen.
+#[repr(u32)]
+#[allow(non_camel_case_types)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MwHeights {
+    /// Every layer `layer_height` thick.
+    MW_HEIGHTS_UNIFORM = 0,
+    /// Thickness from the surface slope within `[min_height, max_height]`
+    /// for the cusp tolerance `cusp`.
+    MW_HEIGHTS_ADAPTIVE = 1,
+}
+c_enum!(MwHeights {
+    MW_HEIGHTS_UNIFORM,
+    MW_HEIGHTS_ADAPTIVE
+});
 
-/// `mw_slices_mask` frame: the model's XY box, the same for every layer.
-pub const MW_MASK_FRAME_MODEL: u32 = 0;
-/// `mw_slices_mask` frame: the layer's own XY box.
-pub const MW_MASK_FRAME_LAYER: u32 = 1;
-/// `mw_slices_mask` mode: each pixel's covered area fraction in [0, 1].
-pub const MW_MASK_COVERAGE: u32 = 0;
-/// `mw_slices_mask` mode: 1 where the pixel centre is inside, else 0.
-pub const MW_MASK_BINARY: u32 = 1;
+/// `mw_slices_mask` frame: the box whose square a mask covers.
+#[repr(u32)]
+#[allow(non_camel_case_types)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MwMaskFrameKind {
+    /// The model's XY box, the same for every layer.
+    MW_MASK_FRAME_MODEL = 0,
+    /// The layer's own XY box.
+    MW_MASK_FRAME_LAYER = 1,
+}
+c_enum!(MwMaskFrameKind {
+    MW_MASK_FRAME_MODEL,
+    MW_MASK_FRAME_LAYER
+});
+
+/// `mw_slices_mask` mode: what a pixel holds.
+#[repr(u32)]
+#[allow(non_camel_case_types)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MwMaskMode {
+    /// Each pixel's covered area fraction in [0, 1].
+    MW_MASK_COVERAGE = 0,
+    /// 1 where the pixel centre is inside, else 0.
+    MW_MASK_BINARY = 1,
+}
+c_enum!(MwMaskMode {
+    MW_MASK_COVERAGE,
+    MW_MASK_BINARY
+});
 
 /// How `mw_slice` chooses layers. All lengths in mesh units (mm).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Default)]
 pub struct MwSliceSettings {
-    /// `MW_HEIGHTS_UNIFORM` or `MW_HEIGHTS_ADAPTIVE`.
+    /// An `MwHeights` value.
     pub heights: u32,
     /// Uniform layer height d (> 0, at most the model's height).
     pub layer_height: f64,
@@ -113,37 +148,14 @@ pub struct MwMaskFrame {
 
 fn settings_of(s: &MwSliceSettings) -> Result<SliceSettings, Error> {
     Ok(SliceSettings {
-        heights: match s.heights {
-            MW_HEIGHTS_UNIFORM => Heights::Uniform(s.layer_height),
-            MW_HEIGHTS_ADAPTIVE => Heights::Adaptive {
+        heights: match arg_enum(s.heights, "settings.heights")? {
+            MwHeights::MW_HEIGHTS_UNIFORM => Heights::Uniform(s.layer_height),
+            MwHeights::MW_HEIGHTS_ADAPTIVE => Heights::Adaptive {
                 min: s.min_height,
                 max: s.max_height,
                 cusp: s.cusp,
             },
-            other => {
-                return Err(Error::InvalidArgument(format!(
-                    "heights {other} is neither MW_HEIGHTS_UNIFORM (0) nor MW_HEIGHTS_ADAPTIVE (1)"
-                )))
-            }
         },
-    })
-}
-
-fn layer_at(s: &Slices, index: usize) -> Result<&Layer, Error> {
-    s.layers.get(index).ok_or_else(|| {
-        Error::InvalidArgument(format!(
-            "layer {index} does not exist (there are {})",
-            s.layers.len()
-        ))
-    })
-}
-
-fn loop_at(l: &Layer, layer: usize, index: usize) -> Result<&Loop, Error> {
-    l.loops.get(index).ok_or_else(|| {
-        Error::InvalidArgument(format!(
-            "loop {index} does not exist in layer {layer} (it has {})",
-            l.loops.len()
-        ))
     })
 }
 
@@ -162,14 +174,14 @@ pub unsafe extern "C" fn mw_slice(
     settings: *const MwSliceSettings,
     out: *mut *mut MwSlices,
 ) -> MwStatus {
-    guard(|| {
+    call("mw_slice", || {
         // SAFETY: checked by the helpers; contract above.
         let m = unsafe { arg_ref(mesh, "mesh") }?;
         let st = settings_of(unsafe { arg_ref(settings, "settings") }?)?;
         let out = unsafe { arg_out(out, "out") }?;
         let slices = slice(&m.mesh, &st)?;
         let model_box = mask::model_box(&slices);
-        out.put(Box::into_raw(Box::new(MwSlices { slices, model_box })));
+        MwSlices { slices, model_box }.give(out);
         Ok(())
     })
 }
@@ -184,7 +196,7 @@ pub unsafe extern "C" fn mw_slices_summary(
     slices: *const MwSlices,
     out: *mut MwSlicesSummary,
 ) -> MwStatus {
-    guard(|| {
+    call("mw_slices_summary", || {
         // SAFETY: checked by the helpers; contract above.
         let h = unsafe { arg_ref(slices, "slices") }?;
         let s = &h.slices;
@@ -214,10 +226,10 @@ pub unsafe extern "C" fn mw_slices_layer(
     index: usize,
     out: *mut MwLayerInfo,
 ) -> MwStatus {
-    guard(|| {
+    call("mw_slices_layer", || {
         // SAFETY: checked by the helpers; contract above.
         let s = &unsafe { arg_ref(slices, "slices") }?.slices;
-        let l = layer_at(s, index)?;
+        let l = nth(&s.layers, index, "layer")?;
         unsafe { arg_out(out, "out") }?.put(MwLayerInfo {
             z: l.z,
             thickness: l.thickness,
@@ -254,13 +266,14 @@ pub unsafe extern "C" fn mw_slices_loop(
     len: usize,
     needed: *mut usize,
 ) -> MwStatus {
-    guard(|| {
+    call("mw_slices_loop", || {
         // SAFETY: checked by the helpers; contract above.
         let s = &unsafe { arg_ref(slices, "slices") }?.slices;
-        let p = loop_at(layer_at(s, layer)?, layer, index)?;
+        let l = nth(&s.layers, layer, "layer")?;
+        let p = nth(&l.loops, index, &format!("layer {layer}: loop"))?;
         let info = unsafe { arg_optional_out(info, "info") }?;
         let flat: &[f64] = p.points.as_flattened();
-        unsafe { copy_out(flat, xy, len, needed) }?;
+        unsafe { copy_out(flat, xy, len, needed, "xy") }?;
         if let Some(i) = info {
             i.put(MwLoopInfo {
                 points: p.points.len(),
@@ -274,11 +287,12 @@ pub unsafe extern "C" fn mw_slices_loop(
 
 /// The `n` x `n` Layer Customised Mask of layer `layer` into `pixels`
 /// (capacity `len` floats, row-major, row 0 at the top), and where it lies
-/// into `*frame_out` (may be NULL). `frame` is `MW_MASK_FRAME_MODEL` (the
-/// model's XY box, the same for every layer) or `MW_MASK_FRAME_LAYER`; the
-/// frame is the square centred on that box with the box's longer side. `mode`
-/// is `MW_MASK_COVERAGE` (exact area fraction; the pixels times the pixel area
-/// sum to the layer's area up to rounding) or `MW_MASK_BINARY`.
+/// into `*frame_out` (may be NULL). `frame` is an `MwMaskFrameKind` value:
+/// `MW_MASK_FRAME_MODEL` (the model's XY box, the same for every layer) or
+/// `MW_MASK_FRAME_LAYER`; the frame is the square centred on that box with
+/// the box's longer side. `mode` is an `MwMaskMode` value: `MW_MASK_COVERAGE`
+/// (exact area fraction; the pixels times the pixel area sum to the layer's
+/// area up to rounding) or `MW_MASK_BINARY`.
 ///
 /// Errors: `MW_ERR_INVALID_ARGUMENT` (no such layer, `n` is 0 or above 16384,
 /// unknown frame or mode), `MW_ERR_BUFFER_TOO_SMALL` (`*needed` = n * n).
@@ -300,27 +314,17 @@ pub unsafe extern "C" fn mw_slices_mask(
     needed: *mut usize,
     frame_out: *mut MwMaskFrame,
 ) -> MwStatus {
-    guard(|| {
+    call("mw_slices_mask", || {
         // SAFETY: checked by the helpers; contract above.
         let h = unsafe { arg_ref(slices, "slices") }?;
-        let l = layer_at(&h.slices, layer)?;
-        let bounds = match frame {
-            MW_MASK_FRAME_MODEL => h.model_box,
-            MW_MASK_FRAME_LAYER => mask::layer_box(l),
-            other => {
-                return Err(Error::InvalidArgument(format!(
-                "mask frame {other} is neither MW_MASK_FRAME_MODEL (0) nor MW_MASK_FRAME_LAYER (1)"
-            )))
-            }
+        let l = nth(&h.slices.layers, layer, "layer")?;
+        let bounds = match arg_enum(frame, "mask frame")? {
+            MwMaskFrameKind::MW_MASK_FRAME_MODEL => h.model_box,
+            MwMaskFrameKind::MW_MASK_FRAME_LAYER => mask::layer_box(l),
         };
-        let mode = match mode {
-            MW_MASK_COVERAGE => MaskMode::Coverage,
-            MW_MASK_BINARY => MaskMode::Binary,
-            other => {
-                return Err(Error::InvalidArgument(format!(
-                    "mask mode {other} is neither MW_MASK_COVERAGE (0) nor MW_MASK_BINARY (1)"
-                )))
-            }
+        let mode = match arg_enum(mode, "mask mode")? {
+            MwMaskMode::MW_MASK_COVERAGE => MaskMode::Coverage,
+            MwMaskMode::MW_MASK_BINARY => MaskMode::Binary,
         };
         let frame_out = unsafe { arg_optional_out(frame_out, "frame_out") }?;
         // Size check before the work.
@@ -330,9 +334,9 @@ pub unsafe extern "C" fn mw_slices_mask(
                 mask::MAX_RESOLUTION
             )));
         }
-        unsafe { require_room(needed, n * n, len) }?;
+        let buf = unsafe { arg_buf(pixels, len, needed, n * n, "pixels") }?;
         let m = mask::rasterize_in(l, n, bounds, mode)?;
-        unsafe { copy_out(&m.pixels, pixels, len, needed) }?;
+        buf.fill(&m.pixels)?;
         if let Some(f) = frame_out {
             f.put(MwMaskFrame {
                 origin: m.origin,
@@ -349,27 +353,36 @@ pub unsafe extern "C" fn mw_slices_mask(
 /// `slices` NULL or a handle not yet freed.
 #[no_mangle]
 pub unsafe extern "C" fn mw_slices_free(slices: *mut MwSlices) {
-    if !slices.is_null() {
-        // SAFETY: made by Box::into_raw in mw_slice; freed once by contract.
-        let _ = super::mesh::catch(|| drop(unsafe { Box::from_raw(slices) }));
-    }
+    // SAFETY: contract above.
+    unsafe { release("mw_slices_free", slices) }
 }
 
-/// `MwInfillSettings.pattern`: one family of parallel lines.
-pub const MW_INFILL_LINES: u32 = 0;
-/// `MwInfillSettings.pattern`: two families at 0 and 90 degrees.
-pub const MW_INFILL_GRID: u32 = 1;
-/// `MwInfillSettings.pattern`: three families at 0, 60, 120 degrees through
-/// common points.
-pub const MW_INFILL_TRIANGLES: u32 = 2;
-/// `MwInfillSettings.pattern`: three families forming hexagons and triangles.
-pub const MW_INFILL_TRIHEXAGON: u32 = 3;
+/// `MwInfillSettings.pattern`: the infill's line families.
+#[repr(u32)]
+#[allow(non_camel_case_types)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MwInfillPattern {
+    /// One family of parallel lines.
+    MW_INFILL_LINES = 0,
+    /// Two families at 0 and 90 degrees.
+    MW_INFILL_GRID = 1,
+    /// Three families at 0, 60, 120 degrees through common points.
+    MW_INFILL_TRIANGLES = 2,
+    /// Three families forming hexagons and triangles.
+    MW_INFILL_TRIHEXAGON = 3,
+}
+c_enum!(MwInfillPattern {
+    MW_INFILL_LINES,
+    MW_INFILL_GRID,
+    MW_INFILL_TRIANGLES,
+    MW_INFILL_TRIHEXAGON
+});
 
 /// Settings of `mw_slices_toolpaths`. Lengths in mesh units (mm).
 #[repr(C)]
 #[derive(Debug, Clone, Copy)]
 pub struct MwInfillSettings {
-    /// One of `MW_INFILL_*`.
+    /// An `MwInfillPattern` value.
     pub pattern: u32,
     /// Infill density in (0, 1] (a fraction, not percent). Each line family
     /// is spaced k w / density apart, k the number of families (as Cura does).
@@ -383,7 +396,8 @@ pub struct MwInfillSettings {
 }
 
 /// Per-layer toolpaths of an `MwSlices` (opaque). Made by
-/// `mw_slices_toolpaths`, freed by `mw_toolpaths_free`.
+/// `mw_slices_toolpaths`, freed by `mw_toolpaths_free`. Immutable: may be
+/// read from several threads at once.
 pub struct MwToolpaths {
     layers: Vec<LayerPaths>,
     spacing: f64,
@@ -429,16 +443,11 @@ pub struct MwLayerToolpaths {
 /// The core settings of a C `MwInfillSettings` (the pattern code checked).
 pub(crate) fn infill_of(c: &MwInfillSettings) -> Result<InfillSettings, Error> {
     Ok(InfillSettings {
-        pattern: match c.pattern {
-            MW_INFILL_LINES => Pattern::Lines,
-            MW_INFILL_GRID => Pattern::Grid,
-            MW_INFILL_TRIANGLES => Pattern::Triangles,
-            MW_INFILL_TRIHEXAGON => Pattern::Trihexagon,
-            other => {
-                return Err(Error::InvalidArgument(format!(
-                    "infill pattern {other} is not one of MW_INFILL_LINES (0), _GRID (1), _TRIANGLES (2), _TRIHEXAGON (3)"
-                )))
-            }
+        pattern: match arg_enum(c.pattern, "settings.pattern")? {
+            MwInfillPattern::MW_INFILL_LINES => Pattern::Lines,
+            MwInfillPattern::MW_INFILL_GRID => Pattern::Grid,
+            MwInfillPattern::MW_INFILL_TRIANGLES => Pattern::Triangles,
+            MwInfillPattern::MW_INFILL_TRIHEXAGON => Pattern::Trihexagon,
         },
         density: c.density,
         angle_deg: c.angle_deg,
@@ -447,17 +456,36 @@ pub(crate) fn infill_of(c: &MwInfillSettings) -> Result<InfillSettings, Error> {
     })
 }
 
-/// The defaults: triangles at 20 %, angle 0, 0.4 mm lines, 2 perimeters.
-#[no_mangle]
-pub extern "C" fn mw_infill_settings_default() -> MwInfillSettings {
+/// The C form of `InfillSettings::default()`.
+pub(crate) fn infill_default() -> MwInfillSettings {
     let d = InfillSettings::default();
     MwInfillSettings {
-        pattern: MW_INFILL_TRIANGLES,
+        pattern: match d.pattern {
+            Pattern::Lines => MwInfillPattern::MW_INFILL_LINES,
+            Pattern::Grid => MwInfillPattern::MW_INFILL_GRID,
+            Pattern::Triangles => MwInfillPattern::MW_INFILL_TRIANGLES,
+            Pattern::Trihexagon => MwInfillPattern::MW_INFILL_TRIHEXAGON,
+        } as u32,
         density: d.density,
         angle_deg: d.angle_deg,
         line_width: d.line_width,
         perimeters: d.perimeters,
     }
+}
+
+/// Write the defaults (triangles at 20 %, angle 0, 0.4 mm lines, 2
+/// perimeters) to `*out`.
+///
+/// # Safety
+/// `out` NULL or writable.
+#[no_mangle]
+#[must_use]
+pub unsafe extern "C" fn mw_infill_settings_default(out: *mut MwInfillSettings) -> MwStatus {
+    call("mw_infill_settings_default", || {
+        // SAFETY: checked by the helper; contract above.
+        unsafe { arg_out(out, "out") }?.put(infill_default());
+        Ok(())
+    })
 }
 
 /// Perimeters and infill of every layer of `slices` under `settings` (NULL:
@@ -477,7 +505,7 @@ pub unsafe extern "C" fn mw_slices_toolpaths(
     settings: *const MwInfillSettings,
     out: *mut *mut MwToolpaths,
 ) -> MwStatus {
-    guard(|| {
+    call("mw_slices_toolpaths", || {
         // SAFETY: checked by the helpers; contract above.
         let s = &unsafe { arg_ref(slices, "slices") }?.slices;
         let st = if settings.is_null() {
@@ -487,10 +515,11 @@ pub unsafe extern "C" fn mw_slices_toolpaths(
         };
         let out = unsafe { arg_out(out, "out") }?;
         let layers = toolpaths(s, &st)?;
-        out.put(Box::into_raw(Box::new(MwToolpaths {
+        MwToolpaths {
             layers,
             spacing: st.spacing(),
-        })));
+        }
+        .give(out);
         Ok(())
     })
 }
@@ -505,7 +534,7 @@ pub unsafe extern "C" fn mw_toolpaths_summary(
     toolpaths: *const MwToolpaths,
     out: *mut MwToolpathsSummary,
 ) -> MwStatus {
-    guard(|| {
+    call("mw_toolpaths_summary", || {
         // SAFETY: checked by the helpers; contract above.
         let t = unsafe { arg_ref(toolpaths, "toolpaths") }?;
         let mut s = MwToolpathsSummary {
@@ -524,15 +553,6 @@ pub unsafe extern "C" fn mw_toolpaths_summary(
     })
 }
 
-fn paths_at(t: &MwToolpaths, layer: usize) -> Result<&LayerPaths, Error> {
-    t.layers.get(layer).ok_or_else(|| {
-        Error::InvalidArgument(format!(
-            "layer {layer} does not exist (there are {})",
-            t.layers.len()
-        ))
-    })
-}
-
 /// The toolpaths of layer `layer`.
 ///
 /// Errors: `MW_ERR_INVALID_ARGUMENT` for a layer past the last.
@@ -546,10 +566,10 @@ pub unsafe extern "C" fn mw_toolpaths_layer(
     layer: usize,
     out: *mut MwLayerToolpaths,
 ) -> MwStatus {
-    guard(|| {
+    call("mw_toolpaths_layer", || {
         // SAFETY: checked by the helpers; contract above.
         let t = unsafe { arg_ref(toolpaths, "toolpaths") }?;
-        let l = paths_at(t, layer)?;
+        let l = nth(&t.layers, layer, "layer")?;
         unsafe { arg_out(out, "out") }?.put(MwLayerToolpaths {
             extrusion_length: l.extrusion_length,
             infill_length: l.infill_length,
@@ -581,17 +601,13 @@ pub unsafe extern "C" fn mw_toolpaths_path(
     len: usize,
     needed: *mut usize,
 ) -> MwStatus {
-    guard(|| {
+    call("mw_toolpaths_path", || {
         // SAFETY: checked by the helpers; contract above.
         let t = unsafe { arg_ref(toolpaths, "toolpaths") }?;
-        let l = paths_at(t, layer)?;
-        let count = l.perimeters.len() + l.infill.len();
-        let p = l.paths().nth(index).ok_or_else(|| {
-            Error::InvalidArgument(format!(
-                "path {index} does not exist in layer {layer} (it has {count})"
-            ))
-        })?;
-        unsafe { copy_out(p.as_flattened(), xy, len, needed) }
+        let l = nth(&t.layers, layer, "layer")?;
+        let paths: Vec<&Vec<[f64; 2]>> = l.paths().collect();
+        let p = nth(&paths, index, &format!("layer {layer}: path"))?;
+        unsafe { copy_out(p.as_flattened(), xy, len, needed, "xy") }
     })
 }
 
@@ -601,8 +617,6 @@ pub unsafe extern "C" fn mw_toolpaths_path(
 /// `toolpaths` NULL or a handle not yet freed.
 #[no_mangle]
 pub unsafe extern "C" fn mw_toolpaths_free(toolpaths: *mut MwToolpaths) {
-    if !toolpaths.is_null() {
-        // SAFETY: made by Box::into_raw in mw_slices_toolpaths; freed once.
-        let _ = super::mesh::catch(|| drop(unsafe { Box::from_raw(toolpaths) }));
-    }
+    // SAFETY: contract above.
+    unsafe { release("mw_toolpaths_free", toolpaths) }
 }

@@ -19,7 +19,8 @@ pub enum MwStatus {
     /// The output buffer is too small; the needed element count was written to
     /// `*needed`.
     MW_ERR_BUFFER_TOO_SMALL = 3,
-    /// The file could not be read or written (missing, a directory, no permission).
+    /// The file could not be read or written (missing, a directory, a device
+    /// or FIFO, no permission, over the size limit).
     MW_ERR_IO = 4,
     /// The file is malformed; the message names the line or byte offset.
     MW_ERR_PARSE = 5,

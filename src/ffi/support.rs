@@ -1,8 +1,11 @@
 //! `MwSupports`: vertical support columns under a mesh's overhangs (paper Fig 8b,
 //! section 5.2), from C.
 
-use super::mesh::{copy_out, MwMesh};
-use super::{arg_out, arg_ref, guard, MwStatus};
+use super::args::{arg_out, arg_ref, copy_out};
+use super::boundary::call;
+use super::handle::{release, Handle};
+use super::mesh::MwMesh;
+use super::MwStatus;
 use crate::slice::support::{supports, SupportSettings, Supports};
 
 /// Settings of `mw_supports`. Lengths in mesh units (mm), angles in degrees.
@@ -65,21 +68,30 @@ pub struct MwSupportColumn {
 }
 
 /// Support columns of a mesh (opaque). Made by `mw_supports`, freed by
-/// `mw_supports_free`.
+/// `mw_supports_free`. Immutable: may be read from several threads at once.
 pub struct MwSupports {
     supports: Supports,
     columns: Vec<MwSupportColumn>,
 }
 
-/// The defaults: threshold 45 degrees, bed at the model's lowest z.
+/// Write the defaults (threshold 45 degrees, bed at the model's lowest z) to
+/// `*out`.
+///
+/// # Safety
+/// `out` NULL or writable.
 #[no_mangle]
-pub extern "C" fn mw_support_settings_default() -> MwSupportSettings {
-    let d = SupportSettings::default();
-    MwSupportSettings {
-        threshold_deg: d.threshold_deg,
-        has_bed_z: d.bed_z.is_some(),
-        bed_z: d.bed_z.unwrap_or(0.0),
-    }
+#[must_use]
+pub unsafe extern "C" fn mw_support_settings_default(out: *mut MwSupportSettings) -> MwStatus {
+    call("mw_support_settings_default", || {
+        let d = SupportSettings::default();
+        // SAFETY: checked by the helper; contract above.
+        unsafe { arg_out(out, "out") }?.put(MwSupportSettings {
+            threshold_deg: d.threshold_deg,
+            has_bed_z: d.bed_z.is_some(),
+            bed_z: d.bed_z.unwrap_or(0.0),
+        });
+        Ok(())
+    })
 }
 
 /// Support columns of `mesh` (closed or open, consistently oriented; an inward
@@ -98,7 +110,7 @@ pub unsafe extern "C" fn mw_supports(
     settings: *const MwSupportSettings,
     out: *mut *mut MwSupports,
 ) -> MwStatus {
-    guard(|| {
+    call("mw_supports", || {
         // SAFETY: checked by the helpers; contract above.
         let m = unsafe { arg_ref(mesh, "mesh") }?;
         let st = if settings.is_null() {
@@ -122,7 +134,7 @@ pub unsafe extern "C" fn mw_supports(
                 on_bed: c.on_bed,
             })
             .collect();
-        out.put(Box::into_raw(Box::new(MwSupports { supports, columns })));
+        MwSupports { supports, columns }.give(out);
         Ok(())
     })
 }
@@ -138,7 +150,7 @@ pub unsafe extern "C" fn mw_supports_summary(
     supports: *const MwSupports,
     out: *mut MwSupportSummary,
 ) -> MwStatus {
-    guard(|| {
+    call("mw_supports_summary", || {
         // SAFETY: checked by the helpers; contract above.
         let s = &unsafe { arg_ref(supports, "supports") }?.supports;
         let l = &s.length;
@@ -174,10 +186,10 @@ pub unsafe extern "C" fn mw_supports_columns(
     len: usize,
     needed: *mut usize,
 ) -> MwStatus {
-    guard(|| {
+    call("mw_supports_columns", || {
         // SAFETY: checked by the helpers; contract above.
         let s = unsafe { arg_ref(supports, "supports") }?;
-        unsafe { copy_out(&s.columns, buf, len, needed) }
+        unsafe { copy_out(&s.columns, buf, len, needed, "buf") }
     })
 }
 
@@ -187,8 +199,6 @@ pub unsafe extern "C" fn mw_supports_columns(
 /// `supports` NULL or a handle not yet freed.
 #[no_mangle]
 pub unsafe extern "C" fn mw_supports_free(supports: *mut MwSupports) {
-    if !supports.is_null() {
-        // SAFETY: made by Box::into_raw in mw_supports; freed once by contract.
-        let _ = super::mesh::catch(|| drop(unsafe { Box::from_raw(supports) }));
-    }
+    // SAFETY: contract above.
+    unsafe { release("mw_supports_free", supports) }
 }

@@ -109,9 +109,41 @@ static void test_energy(void)
  * unevenly on [0, 10] s, is integrated exactly by the trapezoid rule:
  * E = 100 (b - a) + 10 (b^2 - a^2) J on [a, b]. */
 
+/* Material and printer files that are no regular file or no UTF-8; an
+   energy that overflows. */
+static void test_energy_bad_input(const char *tmp_dir)
+{
+    MwMaterial mat, mat0;
+    MwPrinter prn, prn0;
+    double j = SENTINEL_DOUBLE;
+    char path[4096];
+
+    memset(&mat, 0xA5, sizeof mat);
+    memset(&prn, 0xA5, sizeof prn);
+    mat0 = mat;
+    prn0 = prn;
+    join(path, sizeof path, tmp_dir, "zero.json");
+    if (CHECK(symlink("/dev/zero", path) == 0)) {
+        EXPECT_ERR(mw_material_lookup(path, &mat), MW_ERR_IO, "not a regular file");
+        EXPECT_ERR(mw_printer_lookup(path, &prn), MW_ERR_IO, "not a regular file");
+    }
+    join(path, sizeof path, tmp_dir, "latin1.json");
+    if (CHECK(write_file(path, "{\"name\": \"p\xe9t\"}", 15))) {
+        EXPECT_ERR(mw_material_lookup(path, &mat), MW_ERR_PARSE, "invalid UTF-8 at byte 11");
+        EXPECT_ERR(mw_printer_lookup(path, &prn), MW_ERR_PARSE, "line 1");
+    }
+    CHECK(memcmp(&mat, &mat0, sizeof mat) == 0);
+    CHECK(memcmp(&prn, &prn0, sizeof prn) == 0);
+    /* rho V [c (T_m - T_a) + X] for V = 1e308 mm^3 is past f64. */
+    EXPECT_ERR(mw_melting_energy("pla", 1e308, 483.15, 295.15, &j), MW_ERR_INVALID_ARGUMENT, "overflows");
+    CHECK(j == SENTINEL_DOUBLE);
+    EXPECT_OK(mw_melting_energy("pla", 1e3, 483.15, 295.15, &j));
+    CHECK(j > 0 && j < 1e6);
+}
+
 void mw_test_run(const char *data_dir, const char *tmp_dir)
 {
     (void)data_dir;
-    (void)tmp_dir;
     test_energy();
+    test_energy_bad_input(tmp_dir);
 }

@@ -45,7 +45,7 @@ static void test_gcode(const char *dir)
         CHECK_REL(l.filament_mm, 5.0, 1e-12);
         CHECK_REL(l.energy.total, s.energy.total, 1e-9);
     }
-    EXPECT_ERR(mw_gcode_layer(e, 1, &l), MW_ERR_INVALID_ARGUMENT, "0..=0");
+    EXPECT_ERR(mw_gcode_layer(e, 1, &l), MW_ERR_INVALID_ARGUMENT, "layer 1 does not exist (there are 1)");
     EXPECT_ERR(mw_gcode_layer(e, 0, NULL), MW_ERR_NULL_POINTER, "out");
     EXPECT_ERR(mw_gcode_summary(NULL, &s), MW_ERR_NULL_POINTER, "estimate");
     mw_gcode_free(e);

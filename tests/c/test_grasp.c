@@ -251,7 +251,7 @@ static void test_grasp_space(const char *data_dir)
     e = untouched;
     pose = SENTINEL_SIZE;
     bone = 12345;
-    EXPECT_ERR(mw_grasp_space_ellipsoid(gs, sum.ellipsoids, &e, &pose, &bone), MW_ERR_INVALID_ARGUMENT, "out of range");
+    EXPECT_ERR(mw_grasp_space_ellipsoid(gs, sum.ellipsoids, &e, &pose, &bone), MW_ERR_INVALID_ARGUMENT, "does not exist (there are");
     EXPECT_ERR(mw_grasp_space_ellipsoid(gs, SIZE_MAX, &e, &pose, &bone), MW_ERR_INVALID_ARGUMENT, "76");
     EXPECT_ERR(mw_grasp_space_ellipsoid(NULL, 0, &e, &pose, &bone), MW_ERR_NULL_POINTER, "space");
     EXPECT_ERR(mw_grasp_space_ellipsoid(gs, 0, NULL, &pose, &bone), MW_ERR_NULL_POINTER, "out");

@@ -592,6 +592,53 @@ static void test_threads(void)
     mw_mesh_free(cube);
 }
 
+/* Coordinates whose measures overflow f64: an error, never inf or NaN with MW_OK. */
+static void test_overflow(void)
+{
+    static const uint32_t tri[12] = {0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3};
+    double xyz[12] = {0};
+    MwMeasures meas, meas0;
+    MwValidation val, val0;
+    MwMesh *m;
+
+    memset(&meas, 0xA5, sizeof meas);
+    memset(&val, 0xA5, sizeof val);
+    meas0 = meas;
+    val0 = val;
+    /* The tetrahedron (0, s e_x, s e_y, s e_z): volume s^3 / 6. */
+    xyz[3] = xyz[7] = xyz[11] = 1e50;
+    m = MAKE_MESH(xyz, 12, tri, 12, 0);
+    if (m != NULL) {
+        if (EXPECT_OK(mw_mesh_measure(m, &meas)))
+            CHECK_REL(meas.volume, 1e150 / 6.0, 1e-12);
+        if (EXPECT_OK(mw_mesh_validate(m, &val)))
+            CHECK_REL(val.signed_volume, 1e150 / 6.0, 1e-12);
+        mw_mesh_free(m);
+    }
+    memset(&meas, 0xA5, sizeof meas);
+    memset(&val, 0xA5, sizeof val);
+    /* s = 1e200: area s^2 and volume s^3 are past f64. */
+    xyz[3] = xyz[7] = xyz[11] = 1e200;
+    m = MAKE_MESH(xyz, 12, tri, 12, 0);
+    if (m != NULL) {
+        EXPECT_ERR(mw_mesh_measure(m, &meas), MW_ERR_INVALID_MESH, "overflows");
+        EXPECT_ERR(mw_mesh_validate(m, &val), MW_ERR_INVALID_MESH, "signed volume overflows");
+        CHECK(memcmp(&meas, &meas0, sizeof meas) == 0);
+        CHECK(memcmp(&val, &val0, sizeof val) == 0);
+        mw_mesh_free(m);
+    }
+    /* s = 1e100: the volume (s^3) fits, the area's squared cross products and
+       the centroid's moments (s^4) do not. */
+    xyz[3] = xyz[7] = xyz[11] = 1e100;
+    m = MAKE_MESH(xyz, 12, tri, 12, 0);
+    if (m != NULL) {
+        EXPECT_ERR(mw_mesh_measure(m, &meas), MW_ERR_INVALID_MESH, "area overflows");
+        if (EXPECT_OK(mw_mesh_validate(m, &val)))
+            CHECK_REL(val.signed_volume, 1e300 / 6.0, 1e-12);
+        mw_mesh_free(m);
+    }
+}
+
 void mw_test_run(const char *data_dir, const char *tmp_dir)
 {
     (void)data_dir;
@@ -605,4 +652,5 @@ void mw_test_run(const char *data_dir, const char *tmp_dir)
     test_buffer_too_small();
     test_from_buffers_errors();
     test_threads();
+    test_overflow();
 }

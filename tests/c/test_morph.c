@@ -54,7 +54,9 @@ static void test_morph(const char *data_dir)
     /* Zero displacement: the identity. */
     for (k = 0; k < nm; ++k)
         memcpy(tgt + 3 * k, xyz + 3 * moved[k], 3 * sizeof *tgt);
-    EXPECT_OK(mw_morpher_solve(mo, tgt, 3 * nm, got, len, &rep));
+    EXPECT_OK(mw_morpher_solve(mo, tgt, 3 * nm, got, len, &needed, &rep));
+    CHECK_SIZE(needed, len);
+    needed = SENTINEL_SIZE;
     worst = 0;
     for (i = 0; i < len; ++i)
         worst = fmax(worst, fabs(got[i] - xyz[i]));
@@ -66,7 +68,7 @@ static void test_morph(const char *data_dir)
     for (k = 0; k < nm; ++k)
         for (i = 0; i < 3; ++i)
             tgt[3 * k + i] = xyz[3 * moved[k] + i] + t[i];
-    EXPECT_OK(mw_morpher_solve(mo, tgt, 3 * nm, got, len, &rep));
+    EXPECT_OK(mw_morpher_solve(mo, tgt, 3 * nm, got, len, NULL, &rep));
     for (k = 0; k < nm; ++k)
         for (i = 0; i < 3; ++i)
             CHECK_NEAR(got[3 * moved[k] + i], tgt[3 * k + i], 0.0);
@@ -95,13 +97,20 @@ static void test_morph(const char *data_dir)
     /* Bad solves write nothing. */
     for (i = 0; i < len; ++i)
         got[i] = SENTINEL_DOUBLE;
-    EXPECT_ERR(mw_morpher_solve(mo, tgt, 3 * nm - 1, got, len, NULL), MW_ERR_INVALID_ARGUMENT, "multiple of 3");
-    EXPECT_ERR(mw_morpher_solve(mo, tgt, 3 * nm - 3, got, len, NULL), MW_ERR_INVALID_ARGUMENT, "targets given");
-    EXPECT_ERR(mw_morpher_solve(mo, tgt, 3 * nm, got, len - 1, NULL), MW_ERR_BUFFER_TOO_SMALL, NULL);
-    EXPECT_ERR(mw_morpher_solve(mo, tgt, 3 * nm, NULL, len, NULL), MW_ERR_NULL_POINTER, "buf");
-    EXPECT_ERR(mw_morpher_solve(NULL, tgt, 3 * nm, got, len, NULL), MW_ERR_NULL_POINTER, "morpher");
+    EXPECT_ERR(mw_morpher_solve(mo, tgt, 3 * nm - 1, got, len, NULL, NULL), MW_ERR_INVALID_ARGUMENT, "multiple of 3");
+    EXPECT_ERR(mw_morpher_solve(mo, tgt, 3 * nm - 3, got, len, NULL, NULL), MW_ERR_INVALID_ARGUMENT, "targets given");
+    EXPECT_ERR(mw_morpher_solve(mo, tgt, 3 * nm, got, len - 1, NULL, NULL), MW_ERR_BUFFER_TOO_SMALL, NULL);
+    /* The size query: `needed` gets 3 * vertex_count, before any solve. */
+    needed = SENTINEL_SIZE;
+    EXPECT_ERR(mw_morpher_solve(mo, tgt, 3 * nm, NULL, 0, &needed, NULL), MW_ERR_BUFFER_TOO_SMALL, NULL);
+    CHECK_SIZE(needed, len);
+    needed = SENTINEL_SIZE;
+    EXPECT_ERR(mw_morpher_solve(mo, tgt, 3 * nm - 1, got, len, &needed, NULL), MW_ERR_INVALID_ARGUMENT, "multiple of 3");
+    CHECK_SIZE(needed, SENTINEL_SIZE);
+    EXPECT_ERR(mw_morpher_solve(mo, tgt, 3 * nm, NULL, len, NULL, NULL), MW_ERR_NULL_POINTER, "out_xyz");
+    EXPECT_ERR(mw_morpher_solve(NULL, tgt, 3 * nm, got, len, NULL, NULL), MW_ERR_NULL_POINTER, "morpher");
     tgt[4] = NAN;
-    EXPECT_ERR(mw_morpher_solve(mo, tgt, 3 * nm, got, len, NULL), MW_ERR_NON_FINITE, "non-finite");
+    EXPECT_ERR(mw_morpher_solve(mo, tgt, 3 * nm, got, len, NULL, NULL), MW_ERR_NON_FINITE, "non-finite");
     for (i = 0; i < len; ++i)
         if (got[i] != SENTINEL_DOUBLE)
             break;
@@ -141,7 +150,7 @@ static void test_morph(const char *data_dir)
         b.soft_weight = 100.0;
         EXPECT_OK(mw_morpher_new(m, &b, fixed, nf, moved, nm, NULL, 0, &bad));
         tgt[4] = xyz[3 * moved[1] + 1] + t[1];
-        EXPECT_OK(mw_morpher_solve(bad, tgt, 3 * nm, got, len, &rep));
+        EXPECT_OK(mw_morpher_solve(bad, tgt, 3 * nm, got, len, NULL, &rep));
         CHECK(rep.iterations == 1 && rep.arap_energy == 0.0);
         EXPECT_OK(mw_morpher_arap_energies(bad, NULL, 0, &needed));
         CHECK_SIZE(needed, 0);

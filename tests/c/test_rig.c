@@ -12,7 +12,7 @@ static void test_rig(const char *data_dir)
     MwPoseReport rep;
     MwMeasures before, after;
     double q[20], lim[40], *xyz = NULL, *got = NULL, worst;
-    size_t dof = SENTINEL_SIZE, count = SENTINEL_SIZE, n, len, len2, i;
+    size_t dof = SENTINEL_SIZE, count = SENTINEL_SIZE, needed = SENTINEL_SIZE, n, len, len2, i;
     const char *name;
 
     join(path, sizeof path, MW_RIG_DIR, "hand_webxr_right.rig.json");
@@ -23,18 +23,33 @@ static void test_rig(const char *data_dir)
     CHECK_SIZE(dof, 20);
     name = mw_rig_joint_name(rig, 0);
     CHECK(name != NULL && strcmp(name, "thumb.cmc_abduction") == 0);
+    CHECK(mw_last_error()[0] == '\0');
+    /* A NULL name says why in mw_last_error(). */
     CHECK(mw_rig_joint_name(rig, 20) == NULL);
+    CHECK(strstr(mw_last_error(), "joint 20 does not exist (there are 20)") != NULL);
     CHECK(mw_rig_joint_name(NULL, 0) == NULL);
-    EXPECT_ERR(mw_rig_limits(rig, lim, 39), MW_ERR_BUFFER_TOO_SMALL, "40");
-    EXPECT_OK(mw_rig_limits(rig, lim, 40));
+    CHECK(strstr(mw_last_error(), "rig") != NULL);
+    EXPECT_ERR(mw_rig_limits(rig, lim, 39, NULL), MW_ERR_BUFFER_TOO_SMALL, "40");
+    EXPECT_ERR(mw_rig_limits(rig, NULL, 0, &needed), MW_ERR_BUFFER_TOO_SMALL, "40");
+    CHECK_SIZE(needed, 40);
+    needed = SENTINEL_SIZE;
+    EXPECT_OK(mw_rig_limits(rig, lim, 40, &needed));
+    CHECK_SIZE(needed, 40);
     for (i = 0; i < 20; ++i)
         CHECK(lim[2 * i] < lim[2 * i + 1]);
     EXPECT_OK(mw_rig_preset_count(rig, &count));
     CHECK(count >= 6);
     CHECK(mw_rig_preset_name(rig, count) == NULL);
-    EXPECT_ERR(mw_rig_preset(rig, "wave", 1.0, q, 20), MW_ERR_INVALID_ARGUMENT, "capisce");
-    EXPECT_ERR(mw_rig_preset(rig, "power", 2.0, q, 20), MW_ERR_INVALID_ARGUMENT, "[0, 1]");
-    EXPECT_ERR(mw_rig_preset(rig, NULL, 1.0, q, 20), MW_ERR_NULL_POINTER, "name");
+    CHECK(strstr(mw_last_error(), "preset") != NULL);
+    needed = SENTINEL_SIZE;
+    EXPECT_ERR(mw_rig_preset(rig, "power", 1.0, q, 19, &needed), MW_ERR_BUFFER_TOO_SMALL, "20");
+    CHECK_SIZE(needed, 20);
+    needed = SENTINEL_SIZE;
+    EXPECT_OK(mw_rig_preset(rig, "power", 1.0, q, 20, &needed));
+    CHECK_SIZE(needed, 20);
+    EXPECT_ERR(mw_rig_preset(rig, "wave", 1.0, q, 20, NULL), MW_ERR_INVALID_ARGUMENT, "capisce");
+    EXPECT_ERR(mw_rig_preset(rig, "power", 2.0, q, 20, NULL), MW_ERR_INVALID_ARGUMENT, "[0, 1]");
+    EXPECT_ERR(mw_rig_preset(rig, NULL, 1.0, q, 20, NULL), MW_ERR_NULL_POINTER, "name");
     EXPECT_ERR(mw_rig_load(NULL, &rig), MW_ERR_NULL_POINTER, "path");
     join(path, sizeof path, data_dir, "torus.obj");
     {
@@ -94,7 +109,7 @@ static void test_rig(const char *data_dir)
     EXPECT_OK(mw_rig_load(path, &rig));
     if (rig == NULL)
         goto done;
-    EXPECT_OK(mw_rig_preset(rig, "power", 1.0, q, 20));
+    EXPECT_OK(mw_rig_preset(rig, "power", 1.0, q, 20, NULL));
     EXPECT_OK(mw_poser_pose(poser, q, 20, MW_LIMITS_ERROR, &posed, &rep));
     if (posed != NULL) {
         EXPECT_OK(mw_mesh_measure(m, &before));
@@ -114,8 +129,25 @@ done:
     mw_rig_free(NULL);
 }
 
+/* A rig path that is no regular file, or no UTF-8: refused at once. */
+static void test_rig_files(const char *tmp_dir)
+{
+    MwRig *rig = (MwRig *)(void *)&g_sentinel_storage;
+    char path[4096];
+
+    EXPECT_ERR(mw_rig_load("/dev/zero", &rig), MW_ERR_IO, "not a regular file");
+    join(path, sizeof path, tmp_dir, "zero.rig.json");
+    if (CHECK(symlink("/dev/zero", path) == 0))
+        EXPECT_ERR(mw_rig_load(path, &rig), MW_ERR_IO, "not a regular file");
+    EXPECT_ERR(mw_rig_load(tmp_dir, &rig), MW_ERR_IO, "directory");
+    join(path, sizeof path, tmp_dir, "latin1.rig.json");
+    if (CHECK(write_file(path, "{\n\"format\": \"r\xe9g\"}\n", 19)))
+        EXPECT_ERR(mw_rig_load(path, &rig), MW_ERR_PARSE, "line 2: invalid UTF-8 at byte 14");
+    CHECK(rig == (MwRig *)(void *)&g_sentinel_storage);
+}
+
 void mw_test_run(const char *data_dir, const char *tmp_dir)
 {
-    (void)tmp_dir;
     test_rig(data_dir);
+    test_rig_files(tmp_dir);
 }

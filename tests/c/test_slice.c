@@ -81,9 +81,9 @@ static void test_slices(const char *data_dir)
             EXPECT_ERR(mw_slices_mask(s, 0, 1u << 20, MW_MASK_FRAME_MODEL, MW_MASK_BINARY, px, 256, NULL, NULL),
                        MW_ERR_INVALID_ARGUMENT, "16384");
             EXPECT_ERR(mw_slices_mask(s, 0, 16, 7, MW_MASK_BINARY, px, 256, NULL, NULL), MW_ERR_INVALID_ARGUMENT,
-                       "frame 7");
+                       "mask frame = 7");
             EXPECT_ERR(mw_slices_mask(s, 0, 16, MW_MASK_FRAME_LAYER, 9, px, 256, NULL, NULL),
-                       MW_ERR_INVALID_ARGUMENT, "mode 9");
+                       MW_ERR_INVALID_ARGUMENT, "mask mode = 9");
             EXPECT_ERR(mw_slices_mask(s, 0, 16, MW_MASK_FRAME_LAYER, MW_MASK_BINARY, NULL, 256, NULL, NULL),
                        MW_ERR_NULL_POINTER, "");
             free(px);
@@ -116,7 +116,7 @@ static void test_slices(const char *data_dir)
     st.max_height = 0.01;
     EXPECT_ERR(mw_slice(cube, &st, &s), MW_ERR_INVALID_ARGUMENT, "below the minimum");
     st.heights = 5;
-    EXPECT_ERR(mw_slice(cube, &st, &s), MW_ERR_INVALID_ARGUMENT, "heights 5");
+    EXPECT_ERR(mw_slice(cube, &st, &s), MW_ERR_INVALID_ARGUMENT, "heights = 5");
     st.heights = MW_HEIGHTS_UNIFORM;
     st.layer_height = 0;
     EXPECT_ERR(mw_slice(cube, &st, &s), MW_ERR_INVALID_ARGUMENT, "layer height 0");
@@ -234,9 +234,13 @@ static void test_toolpaths(void)
     MwSlices *s = NULL;
     MwToolpaths *t = NULL, *untouched = (MwToolpaths *)(void *)&g_sentinel_storage;
     MwSliceSettings st = {MW_HEIGHTS_UNIFORM, 0.5, 0, 0, 0};
-    MwInfillSettings in = mw_infill_settings_default();
+    MwInfillSettings in;
     MwToolpathsSummary sum;
     MwLayerToolpaths lt;
+
+    EXPECT_ERR(mw_infill_settings_default(NULL), MW_ERR_NULL_POINTER, "out");
+    if (!EXPECT_OK(mw_infill_settings_default(&in)))
+        return;
 
     CHECK(in.pattern == MW_INFILL_TRIANGLES);
     CHECK_NEAR(in.density, 0.2, 0);
@@ -295,7 +299,7 @@ static void test_toolpaths(void)
         mw_toolpaths_free(t);
     t = untouched;
     in.pattern = 9;
-    EXPECT_ERR(mw_slices_toolpaths(s, &in, &t), MW_ERR_INVALID_ARGUMENT, "pattern 9");
+    EXPECT_ERR(mw_slices_toolpaths(s, &in, &t), MW_ERR_INVALID_ARGUMENT, "pattern = 9");
     in.pattern = MW_INFILL_GRID;
     in.density = 0;
     EXPECT_ERR(mw_slices_toolpaths(s, &in, &t), MW_ERR_INVALID_ARGUMENT, "density");

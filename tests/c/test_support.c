@@ -18,8 +18,11 @@ static void test_supports(void)
     MwSupports *s = NULL;
     MwSupportSummary sum;
     MwSupportColumn cols[4];
-    MwSupportSettings st = mw_support_settings_default();
+    MwSupportSettings st;
 
+    EXPECT_ERR(mw_support_settings_default(NULL), MW_ERR_NULL_POINTER, "out");
+    if (!EXPECT_OK(mw_support_settings_default(&st)))
+        return;
     CHECK_NEAR(st.threshold_deg, 45.0, 0);
     CHECK(!st.has_bed_z);
     for (i = 0; i < 24; ++i) {
