@@ -386,8 +386,11 @@ use morphwatt::energy::{material, printer};
 use morphwatt::grasp::kinematics::Chain;
 use morphwatt::grasp::rig::Rig;
 
+/// A JSON loader by path, its result dropped.
+type Loader = fn(&Path) -> Result<(), Error>;
+
 /// Every JSON loader, by path.
-fn json_loaders() -> Vec<(&'static str, fn(&Path) -> Result<(), Error>)> {
+fn json_loaders() -> Vec<(&'static str, Loader)> {
     vec![
         ("rig", |p| Rig::load(p).map(drop)),
         ("DH chain", |p| Chain::load(p).map(drop)),
