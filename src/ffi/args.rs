@@ -238,12 +238,14 @@ pub(crate) fn check_flags(flags: u32, allowed: u32, what: &str) -> Result<(), Er
 
 /// Item `index` of `items`, or an error naming `what` and how many exist.
 pub(crate) fn nth<'a, T>(items: &'a [T], index: usize, what: &str) -> Result<&'a T, Error> {
-    items.get(index).ok_or_else(|| {
-        Error::InvalidArgument(format!(
-            "{what} {index} does not exist (there are {})",
-            items.len()
-        ))
-    })
+    items
+        .get(index)
+        .ok_or_else(|| out_of_range(what, index, items.len()))
+}
+
+/// The error of [`nth`]: item `index` of `count` does not exist.
+pub(crate) fn out_of_range(what: &str, index: usize, count: usize) -> Error {
+    Error::InvalidArgument(format!("{what} {index} does not exist (there are {count})"))
 }
 
 /// A caller's copy-out buffer, checked before the work: `buf` holds `len`

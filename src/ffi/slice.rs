@@ -1,7 +1,9 @@
 //! `MwSlices`: a mesh sliced into layers of oriented loops (Eq 30-31), their
 //! Layer Customised Masks and their infill toolpaths, from C.
 
-use super::args::{arg_buf, arg_enum, arg_optional_out, arg_out, arg_ref, copy_out, nth};
+use super::args::{
+    arg_buf, arg_enum, arg_optional_out, arg_out, arg_ref, copy_out, nth, out_of_range,
+};
 use super::boundary::call;
 use super::cenum::c_enum;
 use super::handle::{release, Handle};
@@ -605,8 +607,13 @@ pub unsafe extern "C" fn mw_toolpaths_path(
         // SAFETY: checked by the helpers; contract above.
         let t = unsafe { arg_ref(toolpaths, "toolpaths") }?;
         let l = nth(&t.layers, layer, "layer")?;
-        let paths: Vec<&Vec<[f64; 2]>> = l.paths().collect();
-        let p = nth(&paths, index, &format!("layer {layer}: path"))?;
+        // Print order: the perimeters, then the infill segments.
+        let (np, count) = (l.perimeters.len(), l.perimeters.len() + l.infill.len());
+        let p = l
+            .perimeters
+            .get(index)
+            .or_else(|| l.infill.get(index - np))
+            .ok_or_else(|| out_of_range(&format!("layer {layer}: path"), index, count))?;
         unsafe { copy_out(p.as_flattened(), xy, len, needed, "xy") }
     })
 }
