@@ -3,8 +3,9 @@
 //! every binding uses the library's one rounding rule and one encoder
 //! (`slice::mask::gray_level`, `slice::mask::encode_png`).
 
-use super::mesh::{copy_out, require_room};
-use super::{arg_slice, guard, MwStatus};
+use super::args::{arg_slice, copy_out};
+use super::boundary::call;
+use super::MwStatus;
 use crate::error::Error;
 use crate::slice::mask;
 
@@ -49,12 +50,11 @@ pub unsafe extern "C" fn mw_mask_gray(
     len: usize,
     needed: *mut usize,
 ) -> MwStatus {
-    guard(|| {
+    call("mw_mask_gray", || {
         // SAFETY: checked by the helpers; contract above.
         let px = unsafe { mask_pixels(pixels, n) }?;
-        unsafe { require_room(needed, px.len(), len) }?;
         let levels: Vec<u8> = px.iter().map(|&v| mask::gray_level(v)).collect();
-        unsafe { copy_out(&levels, buf, len, needed) }
+        unsafe { copy_out(&levels, buf, len, needed, "buf") }
     })
 }
 
@@ -81,10 +81,10 @@ pub unsafe extern "C" fn mw_mask_png(
     len: usize,
     needed: *mut usize,
 ) -> MwStatus {
-    guard(|| {
+    call("mw_mask_png", || {
         // SAFETY: checked by the helpers; contract above.
         let px = unsafe { mask_pixels(pixels, n) }?;
         let png = mask::encode_png(n, px)?;
-        unsafe { copy_out(&png, buf, len, needed) }
+        unsafe { copy_out(&png, buf, len, needed, "buf") }
     })
 }
