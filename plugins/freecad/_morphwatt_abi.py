@@ -38,93 +38,21 @@ def _plain(v):
 #: Version of the C ABI described by `morphwatt.h`. It changes whenever a
 #: declaration in the header changes incompatibly; compare it with
 #: `mw_abi_version()` at load time (the FreeCAD adapter does).
-MW_ABI_VERSION = 1
-#: `MwPrinter.kinematics`: Cartesian with the bed on Y.
-MW_KINEMATICS_BED_SLINGER = 0
-#: `MwPrinter.kinematics`: CoreXY with the bed on Z.
-MW_KINEMATICS_COREXY = 1
-#: `mw_chain_new` convention: standard DH, `A_i = Rz(theta) Tz(d) Tx(a)
-#: Rx(alpha)` (the paper's Eq 17).
-MW_DH_STANDARD = 0
-#: `mw_chain_new` convention: modified (Craig) DH, `A_i = Rx(alpha) Tx(a)
-#: Rz(theta) Tz(d)`, each joint's `a`, `alpha` being `a_{i-1}`, `alpha_{i-1}`.
-MW_DH_MODIFIED = 1
-#: `MwDhJoint.kind`: the joint variable adds to `theta` (radians).
-MW_JOINT_REVOLUTE = 0
-#: `MwDhJoint.kind`: the joint variable adds to `d` (length units).
-MW_JOINT_PRISMATIC = 1
+#: Version 2: counts and defaults through out-pointers, `needed` on every
+#: copy-out buffer (`docs/c-api-changes.md`).
+MW_ABI_VERSION = 2
 #: `mw_mesh_load` flag: keep the file's vertices as they are (do not weld
 #: vertices at the same position). STL is always welded.
 MW_LOAD_KEEP_VERTICES = 1
 #: `mw_mesh_from_buffers` flag: weld vertices at exactly the same position
 #: (and drop vertices no triangle uses).
 MW_BUFFERS_WELD = 2
-#: `MwMorphSettings.method`: Laplacian editing (Eq 15-16).
-MW_MORPH_LAPLACIAN = 0
-#: `MwMorphSettings.method`: as-rigid-as-possible (Sorkine and Alexa 2007).
-MW_MORPH_ARAP = 1
-#: `MwMorphSettings.weights`: uniform (w_ij = 1; rows 1/|N_i|).
-MW_WEIGHTS_UNIFORM = 0
-#: `MwMorphSettings.weights`: clamped cotangent (CGAL's ARAP weights).
-MW_WEIGHTS_COTAN = 1
-#: `MwMorphSettings.weights`: the paper's Gaussian-uniform weights (Eq 14).
-MW_WEIGHTS_GAUSS = 2
-#: `mw_poser_pose` limits: angles outside a joint's limits are clamped (the
-#: report counts them).
-MW_LIMITS_CLAMP = 0
-#: `mw_poser_pose` limits: angles outside a joint's limits are an error.
-MW_LIMITS_ERROR = 1
-#: `MwSliceSettings.heights`: every layer `layer_height` thick.
-MW_HEIGHTS_UNIFORM = 0
-#: `MwSliceSettings.heights`: thickness from the surface slope within
-#: `[min_height, max_height]` for the cusp tolerance `cusp`.
-MW_HEIGHTS_ADAPTIVE = 1
-#: `mw_slices_mask` frame: the model's XY box, the same for every layer.
-MW_MASK_FRAME_MODEL = 0
-#: `mw_slices_mask` frame: the layer's own XY box.
-MW_MASK_FRAME_LAYER = 1
-#: `mw_slices_mask` mode: each pixel's covered area fraction in [0, 1].
-MW_MASK_COVERAGE = 0
-#: `mw_slices_mask` mode: 1 where the pixel centre is inside, else 0.
-MW_MASK_BINARY = 1
-#: `MwInfillSettings.pattern`: one family of parallel lines.
-MW_INFILL_LINES = 0
-#: `MwInfillSettings.pattern`: two families at 0 and 90 degrees.
-MW_INFILL_GRID = 1
-#: `MwInfillSettings.pattern`: three families at 0, 60, 120 degrees through
-#: common points.
-MW_INFILL_TRIANGLES = 2
-#: `MwInfillSettings.pattern`: three families forming hexagons and triangles.
-MW_INFILL_TRIHEXAGON = 3
 
 #: Every #define, by name.
 CONSTANTS = {
     "MW_ABI_VERSION": MW_ABI_VERSION,
-    "MW_KINEMATICS_BED_SLINGER": MW_KINEMATICS_BED_SLINGER,
-    "MW_KINEMATICS_COREXY": MW_KINEMATICS_COREXY,
-    "MW_DH_STANDARD": MW_DH_STANDARD,
-    "MW_DH_MODIFIED": MW_DH_MODIFIED,
-    "MW_JOINT_REVOLUTE": MW_JOINT_REVOLUTE,
-    "MW_JOINT_PRISMATIC": MW_JOINT_PRISMATIC,
     "MW_LOAD_KEEP_VERTICES": MW_LOAD_KEEP_VERTICES,
     "MW_BUFFERS_WELD": MW_BUFFERS_WELD,
-    "MW_MORPH_LAPLACIAN": MW_MORPH_LAPLACIAN,
-    "MW_MORPH_ARAP": MW_MORPH_ARAP,
-    "MW_WEIGHTS_UNIFORM": MW_WEIGHTS_UNIFORM,
-    "MW_WEIGHTS_COTAN": MW_WEIGHTS_COTAN,
-    "MW_WEIGHTS_GAUSS": MW_WEIGHTS_GAUSS,
-    "MW_LIMITS_CLAMP": MW_LIMITS_CLAMP,
-    "MW_LIMITS_ERROR": MW_LIMITS_ERROR,
-    "MW_HEIGHTS_UNIFORM": MW_HEIGHTS_UNIFORM,
-    "MW_HEIGHTS_ADAPTIVE": MW_HEIGHTS_ADAPTIVE,
-    "MW_MASK_FRAME_MODEL": MW_MASK_FRAME_MODEL,
-    "MW_MASK_FRAME_LAYER": MW_MASK_FRAME_LAYER,
-    "MW_MASK_COVERAGE": MW_MASK_COVERAGE,
-    "MW_MASK_BINARY": MW_MASK_BINARY,
-    "MW_INFILL_LINES": MW_INFILL_LINES,
-    "MW_INFILL_GRID": MW_INFILL_GRID,
-    "MW_INFILL_TRIANGLES": MW_INFILL_TRIANGLES,
-    "MW_INFILL_TRIHEXAGON": MW_INFILL_TRIHEXAGON,
 }
 
 # ---------------------------------------------------------------------------
@@ -144,7 +72,8 @@ MW_ERR_INVALID_ARGUMENT = 2
 #: The output buffer is too small; the needed element count was written to
 #: `*needed`.
 MW_ERR_BUFFER_TOO_SMALL = 3
-#: The file could not be read or written (missing, a directory, no permission).
+#: The file could not be read or written (missing, a directory, a device
+#: or FIFO, no permission, over the size limit).
 MW_ERR_IO = 4
 #: The file is malformed; the message names the line or byte offset.
 MW_ERR_PARSE = 5
@@ -178,6 +107,84 @@ MW_FORMAT_OBJ = 3
 #: OFF (full double precision).
 MW_FORMAT_OFF = 4
 
+#: `MwPrinter.kinematics`: how the printer moves.
+MwKinematics = ctypes.c_uint32
+#: Cartesian with the bed on Y.
+MW_KINEMATICS_BED_SLINGER = 0
+#: CoreXY with the bed on Z.
+MW_KINEMATICS_COREXY = 1
+
+#: `mw_chain_new` convention.
+MwDhConvention = ctypes.c_uint32
+#: Standard DH, `A_i = Rz(theta) Tz(d) Tx(a) Rx(alpha)` (the paper's Eq 17).
+MW_DH_STANDARD = 0
+#: Modified (Craig) DH, `A_i = Rx(alpha) Tx(a) Rz(theta) Tz(d)`, each
+#: joint's `a`, `alpha` being `a_{i-1}`, `alpha_{i-1}`.
+MW_DH_MODIFIED = 1
+
+#: `MwDhJoint.kind`: what the joint variable moves.
+MwJointKind = ctypes.c_uint32
+#: The joint variable adds to `theta` (radians).
+MW_JOINT_REVOLUTE = 0
+#: The joint variable adds to `d` (length units).
+MW_JOINT_PRISMATIC = 1
+
+#: `mw_poser_pose` limits: what an angle outside its joint's limits does.
+MwLimitPolicy = ctypes.c_uint32
+#: It is clamped (the report counts them).
+MW_LIMITS_CLAMP = 0
+#: It is an error.
+MW_LIMITS_ERROR = 1
+
+#: `MwMorphSettings.method`: the deformation energy.
+MwMorphMethod = ctypes.c_uint32
+#: Laplacian editing (Eq 15-16).
+MW_MORPH_LAPLACIAN = 0
+#: As-rigid-as-possible (Sorkine and Alexa 2007).
+MW_MORPH_ARAP = 1
+
+#: `MwMorphSettings.weights`: the Laplacian's edge weights.
+MwWeightScheme = ctypes.c_uint32
+#: Uniform (w_ij = 1; rows 1/|N_i|).
+MW_WEIGHTS_UNIFORM = 0
+#: Clamped cotangent (CGAL's ARAP weights).
+MW_WEIGHTS_COTAN = 1
+#: The paper's Gaussian-uniform weights (Eq 14).
+MW_WEIGHTS_GAUSS = 2
+
+#: `MwSliceSettings.heights`: how layer thicknesses are chosen.
+MwHeights = ctypes.c_uint32
+#: Every layer `layer_height` thick.
+MW_HEIGHTS_UNIFORM = 0
+#: Thickness from the surface slope within `[min_height, max_height]`
+#: for the cusp tolerance `cusp`.
+MW_HEIGHTS_ADAPTIVE = 1
+
+#: `mw_slices_mask` frame: the box whose square a mask covers.
+MwMaskFrameKind = ctypes.c_uint32
+#: The model's XY box, the same for every layer.
+MW_MASK_FRAME_MODEL = 0
+#: The layer's own XY box.
+MW_MASK_FRAME_LAYER = 1
+
+#: `mw_slices_mask` mode: what a pixel holds.
+MwMaskMode = ctypes.c_uint32
+#: Each pixel's covered area fraction in [0, 1].
+MW_MASK_COVERAGE = 0
+#: 1 where the pixel centre is inside, else 0.
+MW_MASK_BINARY = 1
+
+#: `MwInfillSettings.pattern`: the infill's line families.
+MwInfillPattern = ctypes.c_uint32
+#: One family of parallel lines.
+MW_INFILL_LINES = 0
+#: Two families at 0 and 90 degrees.
+MW_INFILL_GRID = 1
+#: Three families at 0, 60, 120 degrees through common points.
+MW_INFILL_TRIANGLES = 2
+#: Three families forming hexagons and triangles.
+MW_INFILL_TRIHEXAGON = 3
+
 #: Every enum's members, by enum name and member name.
 ENUMS = {
     "MwStatus": {
@@ -202,6 +209,49 @@ ENUMS = {
         "MW_FORMAT_OBJ": MW_FORMAT_OBJ,
         "MW_FORMAT_OFF": MW_FORMAT_OFF,
     },
+    "MwKinematics": {
+        "MW_KINEMATICS_BED_SLINGER": MW_KINEMATICS_BED_SLINGER,
+        "MW_KINEMATICS_COREXY": MW_KINEMATICS_COREXY,
+    },
+    "MwDhConvention": {
+        "MW_DH_STANDARD": MW_DH_STANDARD,
+        "MW_DH_MODIFIED": MW_DH_MODIFIED,
+    },
+    "MwJointKind": {
+        "MW_JOINT_REVOLUTE": MW_JOINT_REVOLUTE,
+        "MW_JOINT_PRISMATIC": MW_JOINT_PRISMATIC,
+    },
+    "MwLimitPolicy": {
+        "MW_LIMITS_CLAMP": MW_LIMITS_CLAMP,
+        "MW_LIMITS_ERROR": MW_LIMITS_ERROR,
+    },
+    "MwMorphMethod": {
+        "MW_MORPH_LAPLACIAN": MW_MORPH_LAPLACIAN,
+        "MW_MORPH_ARAP": MW_MORPH_ARAP,
+    },
+    "MwWeightScheme": {
+        "MW_WEIGHTS_UNIFORM": MW_WEIGHTS_UNIFORM,
+        "MW_WEIGHTS_COTAN": MW_WEIGHTS_COTAN,
+        "MW_WEIGHTS_GAUSS": MW_WEIGHTS_GAUSS,
+    },
+    "MwHeights": {
+        "MW_HEIGHTS_UNIFORM": MW_HEIGHTS_UNIFORM,
+        "MW_HEIGHTS_ADAPTIVE": MW_HEIGHTS_ADAPTIVE,
+    },
+    "MwMaskFrameKind": {
+        "MW_MASK_FRAME_MODEL": MW_MASK_FRAME_MODEL,
+        "MW_MASK_FRAME_LAYER": MW_MASK_FRAME_LAYER,
+    },
+    "MwMaskMode": {
+        "MW_MASK_COVERAGE": MW_MASK_COVERAGE,
+        "MW_MASK_BINARY": MW_MASK_BINARY,
+    },
+    "MwInfillPattern": {
+        "MW_INFILL_LINES": MW_INFILL_LINES,
+        "MW_INFILL_GRID": MW_INFILL_GRID,
+        "MW_INFILL_TRIANGLES": MW_INFILL_TRIANGLES,
+        "MW_INFILL_TRIHEXAGON": MW_INFILL_TRIHEXAGON,
+    },
 }
 
 # ---------------------------------------------------------------------------
@@ -216,7 +266,7 @@ class MwChain(ctypes.Structure):
 
 class MwEnergyEstimate(ctypes.Structure):
     """A print estimate (opaque). Made by `mw_energy_estimate`, freed by
-    `mw_energy_free`."""
+    `mw_energy_free`. Immutable: may be read from several threads at once."""
 
 
 class MwGcodeEstimate(ctypes.Structure):
@@ -226,28 +276,34 @@ class MwGcodeEstimate(ctypes.Structure):
 
 class MwGraspSpace(ctypes.Structure):
     """The flexible grasping space of a hand (opaque). Made by `mw_grasp_space`,
-    freed by `mw_grasp_space_free`."""
+    freed by `mw_grasp_space_free`. Immutable: may be read from several
+    threads at once."""
 
 
 class MwMesh(ctypes.Structure):
     """An immutable indexed triangle mesh (opaque). Make one with `mw_mesh_load`
-    or `mw_mesh_from_buffers`; release it with `mw_mesh_free`."""
+    or `mw_mesh_from_buffers`; release it with `mw_mesh_free`. Immutable: may
+    be read from several threads at once."""
 
 
 class MwMorpher(ctypes.Structure):
     """A factorised morph of one mesh with one handle set (opaque). Make one with
-    `mw_morpher_new`; release it with `mw_morpher_free`. Not thread-safe: use
-    one morpher per thread (solves reuse internal buffers)."""
+    `mw_morpher_new`; release it with `mw_morpher_free`. Mutable: the solves
+    change it (they reuse internal buffers and keep the last ARAP energies),
+    so one morpher must not be shared across threads while a call may run on
+    it; use one per thread."""
 
 
 class MwPoser(ctypes.Structure):
     """A mesh bound to a rig with its morph factorised (opaque). Made by
-    `mw_poser_new`, freed by `mw_poser_free`. Not safe to use from two threads at
-    once."""
+    `mw_poser_new`, freed by `mw_poser_free`. Mutable: `mw_poser_pose` changes
+    it (it reuses the morph's buffers), so one poser must not be shared
+    across threads while a call may run on it; use one per thread."""
 
 
 class MwRig(ctypes.Structure):
-    """A hand rig (opaque). Made by `mw_rig_load`, freed by `mw_rig_free`."""
+    """A hand rig (opaque). Made by `mw_rig_load`, freed by `mw_rig_free`.
+    Immutable: may be read from several threads at once."""
 
 
 class MwSlices(ctypes.Structure):
@@ -257,12 +313,13 @@ class MwSlices(ctypes.Structure):
 
 class MwSupports(ctypes.Structure):
     """Support columns of a mesh (opaque). Made by `mw_supports`, freed by
-    `mw_supports_free`."""
+    `mw_supports_free`. Immutable: may be read from several threads at once."""
 
 
 class MwToolpaths(ctypes.Structure):
     """Per-layer toolpaths of an `MwSlices` (opaque). Made by
-    `mw_slices_toolpaths`, freed by `mw_toolpaths_free`."""
+    `mw_slices_toolpaths`, freed by `mw_toolpaths_free`. Immutable: may be
+    read from several threads at once."""
 
 
 # ---------------------------------------------------------------------------
@@ -317,7 +374,7 @@ class MwPrinter(Struct):
 
     Fields:
 
-    - ``kinematics`` (uint32_t): One of `MW_KINEMATICS_*`.
+    - ``kinematics`` (uint32_t): An `MwKinematics` value.
     - ``enclosed`` (uint32_t): 1 when the build chamber is enclosed.
     - ``bed_size_mm`` (double[2]): Heated-bed size X, Y (mm).
     - ``bed`` (struct MwHeater): The heated bed.
@@ -359,7 +416,7 @@ class MwInfillSettings(Struct):
 
     Fields:
 
-    - ``pattern`` (uint32_t): One of `MW_INFILL_*`.
+    - ``pattern`` (uint32_t): An `MwInfillPattern` value.
     - ``density`` (double): Infill density in (0, 1] (a fraction, not percent). Each line
       family is spaced k w / density apart, k the number of families (as Cura does).
     - ``angle_deg`` (double): Direction of the first line family (degrees from +x).
@@ -585,7 +642,7 @@ class MwDhJoint(Struct):
     - ``alpha`` (double): Link twist (radians).
     - ``d`` (double): Link offset; a prismatic joint's variable adds to it.
     - ``theta`` (double): Joint angle offset (radians); a revolute joint's variable adds to it.
-    - ``kind`` (uint32_t): `MW_JOINT_REVOLUTE` or `MW_JOINT_PRISMATIC`.
+    - ``kind`` (uint32_t): An `MwJointKind` value.
     - ``lower`` (double): Lower limit of the joint variable; `-HUGE_VAL` for none. Not NaN.
     - ``upper`` (double): Upper limit of the joint variable; `HUGE_VAL` for none. Not NaN, and
       `lower <= upper`. Limits are stored with the chain; FK does not apply them.
@@ -700,9 +757,8 @@ class MwMorphSettings(Struct):
 
     Fields:
 
-    - ``method`` (uint32_t): `MW_MORPH_LAPLACIAN` or `MW_MORPH_ARAP` (default).
-    - ``weights`` (uint32_t): `MW_WEIGHTS_UNIFORM`, `MW_WEIGHTS_COTAN` (default) or
-      `MW_WEIGHTS_GAUSS`.
+    - ``method`` (uint32_t): An `MwMorphMethod` value (default `MW_MORPH_ARAP`).
+    - ``weights`` (uint32_t): An `MwWeightScheme` value (default `MW_WEIGHTS_COTAN`).
     - ``soft_weight`` (double): 0: moved handles are hard constraints (default). > 0: soft,
       with this weight w (the energy gains w^2 |v' - c|^2 per handle).
     - ``iterations`` (uint32_t): ARAP iterations (at most; >= 1; default 10).
@@ -863,7 +919,7 @@ class MwSliceSettings(Struct):
 
     Fields:
 
-    - ``heights`` (uint32_t): `MW_HEIGHTS_UNIFORM` or `MW_HEIGHTS_ADAPTIVE`.
+    - ``heights`` (uint32_t): An `MwHeights` value.
     - ``layer_height`` (double): Uniform layer height d (> 0, at most the model's height).
     - ``min_height`` (double): Adaptive: thinnest layer d_min (> 0).
     - ``max_height`` (double): Adaptive: thickest layer d_max (>= d_min).
@@ -1138,15 +1194,19 @@ OPAQUE = (
 
 PROTOTYPES = {
     #: The library version, e.g. `"0.1.0"` (a static string; do not free).
+    #: Never NULL: `""` after a caught internal error.
     # const char *mw_version(void)
     "mw_version": (ctypes.c_char_p, [], ()),
     #: The ABI version this library was built with; equal to `MW_ABI_VERSION` of
-    #: the header it was built from.
+    #: the header it was built from (0, which no header has, after a caught
+    #: internal error).
     # uint32_t mw_abi_version(void)
     "mw_abi_version": (ctypes.c_uint32, [], ()),
-    #: The message of the last failed call on this thread ("" when the last call
-    #: succeeded). The pointer stays valid until the next morphwatt call on the same
-    #: thread; copy the text if you need it longer. Never NULL.
+    #: The message of the last failed call on this thread ("" when the last
+    #: fallible call succeeded; the `_free`s, `mw_version`, `mw_abi_version` and
+    #: this call leave it as it is). The pointer stays valid until the next
+    #: morphwatt call on the same thread; copy the text if you need it longer.
+    #: Never NULL.
     # const char *mw_last_error(void)
     "mw_last_error": (ctypes.c_char_p, [], ()),
     #: A material by name (`"tpu"`, `"pla"`, `"petg"`, `"abs"`, case-insensitive)
@@ -1296,12 +1356,12 @@ PROTOTYPES = {
         ("t_s", "power_w", "n", "max_gap_s", "out"),
     ),
     #: Energy (J) of the samples between consecutive `bounds` (`nb` finite,
-    #: non-decreasing times: `nb - 1` windows) into `out_j` (capacity `cap`),
+    #: non-decreasing times: `nb - 1` windows) into `out_j` (capacity `len`),
     #: with the power interpolated linearly at each cut and default-rule gaps
     #: left out; windows covering the samples add up to `mw_integrate`'s energy.
     #: `*needed` (optional) receives `nb - 1`.
     # MwStatus mw_integrate_windows(const double *t_s, const double *power_w,
-    #     size_t n, const double *bounds, size_t nb, double *out_j, size_t cap,
+    #     size_t n, const double *bounds, size_t nb, double *out_j, size_t len,
     #     size_t *needed)
     "mw_integrate_windows": (
         MwStatus,
@@ -1315,7 +1375,7 @@ PROTOTYPES = {
             ctypes.c_size_t,
             ctypes.POINTER(ctypes.c_size_t),
         ],
-        ("t_s", "power_w", "n", "bounds", "nb", "out_j", "cap", "needed"),
+        ("t_s", "power_w", "n", "bounds", "nb", "out_j", "len", "needed"),
     ),
     #: Build a chain from `n` joints (base to tip) with identity base and tool.
     #: On success `*out` receives a new handle.
@@ -1345,18 +1405,27 @@ PROTOTYPES = {
         ],
         ("path", "out"),
     ),
-    #: The number of joints of `chain` (0 for NULL; this call does not change
-    #: `mw_last_error`).
-    # size_t mw_chain_dof(const struct MwChain *chain)
-    "mw_chain_dof": (ctypes.c_size_t, [ctypes.POINTER(MwChain)], ("chain",)),
+    #: The number of joints of `chain` to `*out`.
+    # MwStatus mw_chain_dof(const struct MwChain *chain, size_t *out)
+    "mw_chain_dof": (
+        MwStatus,
+        [
+            ctypes.POINTER(MwChain),
+            ctypes.POINTER(ctypes.c_size_t),
+        ],
+        ("chain", "out"),
+    ),
     #: Forward kinematics at joint variables `q` (`n_q` doubles, one per joint;
     #: limits are not applied). `tip` (16 doubles) receives the world-from-tip
-    #: transform `base * A_1 * ... * A_n * tool`, row-major. `frames`, when not
-    #: NULL, receives frames 0 to n (`16 * (n + 1)` doubles, each row-major):
-    #: frame 0 is the base, frame i is `base * A_1 * ... * A_i`; pass NULL with
-    #: `frames_len` 0 to skip them. On any error nothing is written.
+    #: transform `base * A_1 * ... * A_n * tool`, row-major. `frames` (capacity
+    #: `frames_len` doubles) receives frames 0 to n (`16 * (n + 1)` doubles, each
+    #: row-major): frame 0 is the base, frame i is `base * A_1 * ... * A_i`; pass
+    #: NULL with `frames_len` 0 to skip them. `*needed` (may be NULL) receives
+    #: `16 * (n + 1)` on success and on `MW_ERR_BUFFER_TOO_SMALL`. On any other
+    #: error nothing is written.
     # MwStatus mw_chain_fk(const struct MwChain *chain, const double *q,
-    #     size_t n_q, double *tip, double *frames, size_t frames_len)
+    #     size_t n_q, double *tip, double *frames, size_t frames_len,
+    #     size_t *needed)
     "mw_chain_fk": (
         MwStatus,
         [
@@ -1366,16 +1435,19 @@ PROTOTYPES = {
             ctypes.POINTER(ctypes.c_double),
             ctypes.POINTER(ctypes.c_double),
             ctypes.c_size_t,
+            ctypes.POINTER(ctypes.c_size_t),
         ],
-        ("chain", "q", "n_q", "tip", "frames", "frames_len"),
+        ("chain", "q", "n_q", "tip", "frames", "frames_len", "needed"),
     ),
     #: The geometric Jacobian of the tip point at `q` (`n_q` doubles), 6 x n,
-    #: row-major into `jac` (`jac_len` doubles, at least `6 * n`): rows 0-2 the
-    #: tip's linear velocity, rows 3-5 its angular velocity, in the world frame
-    #: (the frame the chain's base is given in), per unit joint velocity. On any
-    #: error nothing is written.
+    #: row-major into `jac` (capacity `jac_len` doubles, `6 * n` needed): rows 0-2
+    #: the tip's linear velocity, rows 3-5 its angular velocity, in the world
+    #: frame (the frame the chain's base is given in), per unit joint velocity.
+    #: `*needed` (may be NULL) receives `6 * n` on success and on
+    #: `MW_ERR_BUFFER_TOO_SMALL` (so `jac = NULL, jac_len = 0` asks for the
+    #: size). On any other error nothing is written.
     # MwStatus mw_chain_jacobian(const struct MwChain *chain, const double *q,
-    #     size_t n_q, double *jac, size_t jac_len)
+    #     size_t n_q, double *jac, size_t jac_len, size_t *needed)
     "mw_chain_jacobian": (
         MwStatus,
         [
@@ -1384,8 +1456,9 @@ PROTOTYPES = {
             ctypes.c_size_t,
             ctypes.POINTER(ctypes.c_double),
             ctypes.c_size_t,
+            ctypes.POINTER(ctypes.c_size_t),
         ],
-        ("chain", "q", "n_q", "jac", "jac_len"),
+        ("chain", "q", "n_q", "jac", "jac_len", "needed"),
     ),
     #: Release a chain. NULL is ignored. The handle must not be used after.
     # void mw_chain_free(struct MwChain *chain)
@@ -1572,11 +1645,13 @@ PROTOTYPES = {
     #: Solve for new handle positions: `targets` holds `targets_len` doubles, x, y, z
     #: per moved vertex in the order given to `mw_morpher_new` (so `3 * n_moved`).
     #: The deformed positions of every vertex (`3 * vertex_count` doubles) are
-    #: written to `out_xyz` of capacity `out_len`; `report` (may be NULL) receives
-    #: the energies and iteration count. On any error nothing is written.
+    #: written to `out_xyz` of capacity `out_len`; `*needed` (may be NULL)
+    #: receives `3 * vertex_count` on success and on `MW_ERR_BUFFER_TOO_SMALL`
+    #: (checked before solving); `report` (may be NULL) receives the energies
+    #: and iteration count. On any other error nothing is written.
     # MwStatus mw_morpher_solve(struct MwMorpher *morpher,
     #     const double *targets, size_t targets_len, double *out_xyz,
-    #     size_t out_len, struct MwMorphReport *report)
+    #     size_t out_len, size_t *needed, struct MwMorphReport *report)
     "mw_morpher_solve": (
         MwStatus,
         [
@@ -1585,9 +1660,10 @@ PROTOTYPES = {
             ctypes.c_size_t,
             ctypes.POINTER(ctypes.c_double),
             ctypes.c_size_t,
+            ctypes.POINTER(ctypes.c_size_t),
             ctypes.POINTER(MwMorphReport),
         ],
-        ("morpher", "targets", "targets_len", "out_xyz", "out_len", "report"),
+        ("morpher", "targets", "targets_len", "out_xyz", "out_len", "needed", "report"),
     ),
     #: As `mw_morpher_solve`, returning the deformed mesh (same triangles) as a new
     #: handle in `*out`.
@@ -1699,7 +1775,8 @@ PROTOTYPES = {
         ("rig", "out"),
     ),
     #: Name of joint `index` (`finger.joint`), or NULL when `rig` is NULL or the
-    #: index is out of range. The string lives as long as the rig.
+    #: index is out of range (`mw_last_error` says which). The string lives as
+    #: long as the rig.
     # const char *mw_rig_joint_name(const struct MwRig *rig, size_t index)
     "mw_rig_joint_name": (
         ctypes.c_char_p,
@@ -1710,17 +1787,20 @@ PROTOTYPES = {
         ("rig", "index"),
     ),
     #: Joint limits `[lower, upper]` of every joint (radians) into `limits`
-    #: (`2 * dof` doubles); a joint without limits gives -HUGE_VAL, HUGE_VAL.
+    #: (capacity `len` doubles, `2 * dof` needed); a joint without limits gives
+    #: -HUGE_VAL, HUGE_VAL. `*needed` (may be NULL) receives `2 * dof` on success
+    #: and on `MW_ERR_BUFFER_TOO_SMALL`.
     # MwStatus mw_rig_limits(const struct MwRig *rig, double *limits,
-    #     size_t len)
+    #     size_t len, size_t *needed)
     "mw_rig_limits": (
         MwStatus,
         [
             ctypes.POINTER(MwRig),
             ctypes.POINTER(ctypes.c_double),
             ctypes.c_size_t,
+            ctypes.POINTER(ctypes.c_size_t),
         ],
-        ("rig", "limits", "len"),
+        ("rig", "limits", "len", "needed"),
     ),
     #: Number of named presets to `*out`.
     # MwStatus mw_rig_preset_count(const struct MwRig *rig, size_t *out)
@@ -1732,8 +1812,9 @@ PROTOTYPES = {
         ],
         ("rig", "out"),
     ),
-    #: Name of preset `index` (sorted order), or NULL when out of range. The string
-    #: lives as long as the rig.
+    #: Name of preset `index` (sorted order), or NULL when `rig` is NULL or the
+    #: index is out of range (`mw_last_error` says which). The string lives as
+    #: long as the rig.
     # const char *mw_rig_preset_name(const struct MwRig *rig, size_t index)
     "mw_rig_preset_name": (
         ctypes.c_char_p,
@@ -1744,9 +1825,11 @@ PROTOTYPES = {
         ("rig", "index"),
     ),
     #: The joint angles (radians) of preset `name` at time `t` in [0, 1] of the
-    #: sequence from open (t = 0) to the preset (t = 1) into `q` (`dof` doubles).
+    #: sequence from open (t = 0) to the preset (t = 1) into `q` (capacity `len`
+    #: doubles, `dof` needed); `*needed` (may be NULL) receives `dof` on success
+    #: and on `MW_ERR_BUFFER_TOO_SMALL`.
     # MwStatus mw_rig_preset(const struct MwRig *rig, const char *name,
-    #     double t, double *q, size_t len)
+    #     double t, double *q, size_t len, size_t *needed)
     "mw_rig_preset": (
         MwStatus,
         [
@@ -1755,8 +1838,9 @@ PROTOTYPES = {
             ctypes.c_double,
             ctypes.POINTER(ctypes.c_double),
             ctypes.c_size_t,
+            ctypes.POINTER(ctypes.c_size_t),
         ],
-        ("rig", "name", "t", "q", "len"),
+        ("rig", "name", "t", "q", "len", "needed"),
     ),
     #: Free a rig (NULL is a no-op).
     # void mw_rig_free(struct MwRig *rig)
@@ -1778,8 +1862,8 @@ PROTOTYPES = {
         ("mesh", "rig", "settings", "out"),
     ),
     #: Pose the mesh by joint angles `q` (`n_q` = the rig's dof, radians relative to
-    #: rest) into a new mesh `*out` (free with `mw_mesh_free`). `limits` is
-    #: `MW_LIMITS_CLAMP` or `MW_LIMITS_ERROR`. `report` may be NULL.
+    #: rest) into a new mesh `*out` (free with `mw_mesh_free`). `limits` is an
+    #: `MwLimitPolicy` value. `report` may be NULL.
     # MwStatus mw_poser_pose(struct MwPoser *poser, const double *q,
     #     size_t n_q, uint32_t limits, struct MwMesh **out,
     #     struct MwPoseReport *report)
@@ -1928,11 +2012,12 @@ PROTOTYPES = {
     ),
     #: The `n` x `n` Layer Customised Mask of layer `layer` into `pixels`
     #: (capacity `len` floats, row-major, row 0 at the top), and where it lies
-    #: into `*frame_out` (may be NULL). `frame` is `MW_MASK_FRAME_MODEL` (the
-    #: model's XY box, the same for every layer) or `MW_MASK_FRAME_LAYER`; the
-    #: frame is the square centred on that box with the box's longer side. `mode`
-    #: is `MW_MASK_COVERAGE` (exact area fraction; the pixels times the pixel area
-    #: sum to the layer's area up to rounding) or `MW_MASK_BINARY`.
+    #: into `*frame_out` (may be NULL). `frame` is an `MwMaskFrameKind` value:
+    #: `MW_MASK_FRAME_MODEL` (the model's XY box, the same for every layer) or
+    #: `MW_MASK_FRAME_LAYER`; the frame is the square centred on that box with
+    #: the box's longer side. `mode` is an `MwMaskMode` value: `MW_MASK_COVERAGE`
+    #: (exact area fraction; the pixels times the pixel area sum to the layer's
+    #: area up to rounding) or `MW_MASK_BINARY`.
     # MwStatus mw_slices_mask(const struct MwSlices *slices, size_t layer,
     #     size_t n, uint32_t frame, uint32_t mode, float *pixels, size_t len,
     #     size_t *needed, struct MwMaskFrame *frame_out)
@@ -1954,9 +2039,10 @@ PROTOTYPES = {
     #: Free a handle from `mw_slice`. NULL is ignored.
     # void mw_slices_free(struct MwSlices *slices)
     "mw_slices_free": (None, [ctypes.POINTER(MwSlices)], ("slices",)),
-    #: The defaults: triangles at 20 %, angle 0, 0.4 mm lines, 2 perimeters.
-    # struct MwInfillSettings mw_infill_settings_default(void)
-    "mw_infill_settings_default": (MwInfillSettings, [], ()),
+    #: Write the defaults (triangles at 20 %, angle 0, 0.4 mm lines, 2
+    #: perimeters) to `*out`.
+    # MwStatus mw_infill_settings_default(struct MwInfillSettings *out)
+    "mw_infill_settings_default": (MwStatus, [ctypes.POINTER(MwInfillSettings)], ("out",)),
     #: Perimeters and infill of every layer of `slices` under `settings` (NULL:
     #: the defaults) into `*out`.
     # MwStatus mw_slices_toolpaths(const struct MwSlices *slices,
@@ -2012,9 +2098,10 @@ PROTOTYPES = {
     #: Free a handle from `mw_slices_toolpaths`. NULL is ignored.
     # void mw_toolpaths_free(struct MwToolpaths *toolpaths)
     "mw_toolpaths_free": (None, [ctypes.POINTER(MwToolpaths)], ("toolpaths",)),
-    #: The defaults: threshold 45 degrees, bed at the model's lowest z.
-    # struct MwSupportSettings mw_support_settings_default(void)
-    "mw_support_settings_default": (MwSupportSettings, [], ()),
+    #: Write the defaults (threshold 45 degrees, bed at the model's lowest z) to
+    #: `*out`.
+    # MwStatus mw_support_settings_default(struct MwSupportSettings *out)
+    "mw_support_settings_default": (MwStatus, [ctypes.POINTER(MwSupportSettings)], ("out",)),
     #: Support columns of `mesh` (closed or open, consistently oriented; an inward
     #: mesh is flipped) under `settings` (NULL: the defaults) into `*out`.
     # MwStatus mw_supports(const struct MwMesh *mesh,

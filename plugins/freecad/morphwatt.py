@@ -59,7 +59,7 @@ __all__ = [
 #: constants and prototypes come from ``_morphwatt_abi`` (generated from
 #: morphwatt.h); after an ABI change, regenerate it, adapt the calls here and
 #: raise this number with it.
-ABI_VERSION = 1
+ABI_VERSION = 2
 if abi.MW_ABI_VERSION != ABI_VERSION:  # pragma: no cover - a half-done ABI update
     raise ImportError("_morphwatt_abi.py describes C ABI version %d, but morphwatt.py is "
                       "written for version %d: use the two files of one release"
@@ -511,7 +511,7 @@ class Rig(_Handle):
         """(lower, upper) per joint, radians; +-inf for a joint without limits."""
         n = 2 * self.dof
         buf = (c_double * n)()
-        _call("mw_rig_limits", self.handle, buf, n)
+        _call("mw_rig_limits", self.handle, buf, n, None)
         return [(buf[i], buf[i + 1]) for i in range(0, n, 2)]
 
     def preset_names(self):
@@ -525,7 +525,7 @@ class Rig(_Handle):
         sequence from open (t = 0) to the preset (t = 1)."""
         n = self.dof
         buf = (c_double * n)()
-        _call("mw_rig_preset", self.handle, _cstr(name), float(t), buf, n)
+        _call("mw_rig_preset", self.handle, _cstr(name), float(t), buf, n, None)
         return list(buf)
 
 

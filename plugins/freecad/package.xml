@@ -4,7 +4,7 @@
      project has a public repository. -->
 <package format="1" xmlns="https://wiki.freecad.org/Package_Metadata">
   <name>MorphWatt</name>
-  <description>Pose a hand mesh with a rig, show its grasp space (ellipsoids and hull), slice it into layer contours and estimate the time, filament and energy of printing it, through the morphwatt library (libmorphwatt, C ABI version 1).</description>
+  <description>Pose a hand mesh with a rig, show its grasp space (ellipsoids and hull), slice it into layer contours and estimate the time, filament and energy of printing it, through the morphwatt library (libmorphwatt, C ABI version 2).</description>
   <version>0.1.0</version>
   <date>2026-12-16</date>
   <maintainer>morphwatt contributors</maintainer>

@@ -529,7 +529,7 @@ def run(tmp):
         mw.ABI_VERSION = 99
         try:
             expect_raises(mw.AbiMismatchError, mw.load_library,
-                          ["ABI version 1", "version 99"], "library: ABI mismatch")
+                          ["ABI version 2", "version 99"], "library: ABI mismatch")
         finally:
             mw.ABI_VERSION = saved_abi
         check(mw.load_library().path == mw.library().path, "library: loads again when restored")
