@@ -6,8 +6,8 @@
 //! energy's is the model's estimate in kJ; library errors name the CLI's
 //! flags only through the CLI.
 
-use std::path::{Path, PathBuf};
 use crate::common::bin;
+use std::path::{Path, PathBuf};
 use std::process::{Output, Stdio};
 
 fn root() -> &'static Path {
