@@ -81,9 +81,9 @@ impl SliceSettings {
     }
 
     /// Check the settings on their own (the model's height is checked by
-    /// [`slice`]): every height and the cusp tolerance positive and finite,
+    /// [`slice()`]): every height and the cusp tolerance positive and finite,
     /// the maximum not below the minimum; the error names the setting.
-    /// [`slice`] calls it first.
+    /// [`slice()`] calls it first.
     pub fn validate(&self) -> Result<()> {
         let positive = |name: &str, v: f64| {
             if v.is_finite() && v > 0.0 {
