@@ -12,7 +12,7 @@
 //! * on `Error::Parse`: the location is inside the input (a line number from 1
 //!   to the number of lines, a byte offset at most the length).
 //!
-//! This file has no dependency on libfuzzer: `tests/fuzz_regressions.rs`
+//! This file has no dependency on libfuzzer: `tests/it/core/fuzz_regressions.rs`
 //! includes it with `#[path]`, so the regression test replays saved inputs
 //! through exactly the same cases and checks.
 //!
@@ -29,7 +29,7 @@ mod power_log;
 mod rig;
 mod slice;
 
-// The fuzz targets use these; `tests/fuzz_regressions.rs`, which includes
+// The fuzz targets use these; `tests/it/core/fuzz_regressions.rs`, which includes
 // this file as a private module, uses only some.
 #[allow(unused_imports)]
 pub use gcode::run_gcode;
