@@ -31,6 +31,7 @@ pub mod grasp;
 pub mod mesh;
 pub mod morph;
 pub mod power;
+pub mod raster;
 pub mod report;
 pub mod scad;
 pub mod slice;

@@ -1,9 +1,10 @@
 //! The report's figures as PNG files: line charts, stacked bars, orthographic
 //! views of a mesh, and mask montages. Drawn with plotters into an RGB buffer
 //! (text with the bundled DejaVu Sans, `data/fonts/`, so no system font is
-//! needed) and encoded with the `image` crate.
+//! needed) and written by [`crate::raster`].
 
 use crate::mesh::Mesh;
+use crate::raster::{self, Channels};
 use crate::slice::mask::Mask;
 use crate::{Error, Result};
 use plotters::coord::ranged1d::SegmentValue;
@@ -40,20 +41,7 @@ fn render(
         draw(&root)?;
         root.present().map_err(|e| draw_err("the canvas", e))?;
     }
-    let img = image::RgbImage::from_raw(w, h, buf)
-        .ok_or_else(|| Error::Internal("plot buffer size".into()))?;
-    save(path, image::DynamicImage::ImageRgb8(img))
-}
-
-fn save(path: &Path, img: image::DynamicImage) -> Result<()> {
-    img.save_with_format(path, image::ImageFormat::Png)
-        .map_err(|e| match e {
-            image::ImageError::IoError(source) => Error::Io {
-                path: path.to_path_buf(),
-                source,
-            },
-            other => Error::Internal(format!("{}: {other}", path.display())),
-        })
+    raster::write(path, w, h, Channels::Rgb, &buf)
 }
 
 /// The `i`-th colour of a palette that tells neighbours apart.
@@ -374,7 +362,7 @@ pub fn montage(path: &Path, rows: &[Vec<&Mask>]) -> Result<()> {
     let cols = rows.iter().map(|r| r.len()).max().unwrap_or(0);
     let w = cols * tile + (cols + 1) * gap;
     let h = rows.len() * tile + (rows.len() + 1) * gap;
-    let mut img = image::GrayImage::from_pixel(w as u32, h as u32, image::Luma([128]));
+    let mut img = vec![128u8; w * h];
     for (r, row) in rows.iter().enumerate() {
         for (c, m) in row.iter().enumerate() {
             if m.pixels.len() != m.n * m.n {
@@ -391,20 +379,30 @@ pub fn montage(path: &Path, rows: &[Vec<&Mask>]) -> Result<()> {
                     // Nearest-neighbour resampling for masks smaller than the tile.
                     let v = m.pixels[(y * m.n / tile) * m.n + x * m.n / tile];
                     let g = (v.clamp(0.0, 1.0) * 255.0).round() as u8;
-                    img.put_pixel((x0 + x) as u32, (y0 + y) as u32, image::Luma([g]));
+                    img[(y0 + y) * w + x0 + x] = g;
                 }
             }
         }
     }
-    save(path, image::DynamicImage::ImageLuma8(img))
+    let size = |v: usize| {
+        u32::try_from(v)
+            .map_err(|_| Error::InvalidArgument(format!("a montage {w} x {h} pixels is too large")))
+    };
+    raster::write(path, size(w)?, size(h)?, Channels::Gray, &img)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    fn png(path: &Path) -> image::DynamicImage {
-        image::open(path).unwrap()
+    fn png(path: &Path) -> raster::Raster {
+        raster::read(path).unwrap()
+    }
+
+    /// The RGB triples of an RGB raster.
+    fn rgb(img: &raster::Raster) -> impl Iterator<Item = [u8; 3]> + '_ {
+        assert_eq!(img.channels, Channels::Rgb);
+        img.data.chunks_exact(3).map(|p| [p[0], p[1], p[2]])
     }
 
     #[test]
@@ -418,12 +416,12 @@ mod tests {
                 .collect(),
         };
         line_chart(&p, (400, 300), "t", "x", "y", &[s]).unwrap();
-        let img = png(&p).to_rgb8();
-        assert_eq!(img.dimensions(), (400, 300));
+        let img = png(&p);
+        assert_eq!((img.width, img.height), (400, 300));
         // The first palette colour appears (the line), and text was drawn (dark pixels).
         let c = colour(0);
-        assert!(img.pixels().any(|q| q.0 == [c.0, c.1, c.2]));
-        assert!(img.pixels().filter(|q| q.0.iter().all(|&v| v < 60)).count() > 100);
+        assert!(rgb(&img).any(|q| q == [c.0, c.1, c.2]));
+        assert!(rgb(&img).filter(|q| q.iter().all(|&v| v < 60)).count() > 100);
         let none = Series {
             name: "n".into(),
             points: vec![(f64::NAN, 1.0)],
@@ -445,9 +443,9 @@ mod tests {
             &[("x".into(), vec![1.0, 2.0]), ("y".into(), vec![0.5, 0.0])],
         )
         .unwrap();
-        let img = png(&p).to_rgb8();
+        let img = png(&p);
         let c = colour(1);
-        assert!(img.pixels().any(|q| q.0 == [c.0, c.1, c.2]));
+        assert!(rgb(&img).any(|q| q == [c.0, c.1, c.2]));
         let short = stacked_bars(&p, (400, 300), "t", "kJ", &cats, &[("x".into(), vec![1.0])]);
         assert!(short.unwrap_err().to_string().contains("1 values for 2"));
         let neg = stacked_bars(
@@ -476,11 +474,12 @@ mod tests {
             ..full.clone()
         };
         montage(&p, &[vec![&full, &empty]]).unwrap();
-        let img = png(&p).to_luma8();
-        assert_eq!(img.dimensions(), (2 * 8 + 3 * 4, 8 + 2 * 4));
-        assert_eq!(img.get_pixel(4, 4).0, [255]);
-        assert_eq!(img.get_pixel(4 + 8 + 4, 4).0, [0]);
-        assert_eq!(img.get_pixel(0, 0).0, [128]);
+        let img = png(&p);
+        assert_eq!(img.channels, Channels::Gray);
+        assert_eq!((img.width, img.height), (2 * 8 + 3 * 4, 8 + 2 * 4));
+        assert_eq!(img.pixel(4, 4), Some(&[255][..]));
+        assert_eq!(img.pixel(4 + 8 + 4, 4), Some(&[0][..]));
+        assert_eq!(img.pixel(0, 0), Some(&[128][..]));
         assert!(montage(&p, &[]).is_err());
     }
 }

@@ -84,10 +84,8 @@ pub fn gray_level(v: f32) -> u8 {
 
 /// The 8-bit greyscale PNG of an `n` x `n` mask (`pixels` row-major, row 0 at
 /// the top), each pixel's level by [`gray_level`]: the bytes `morphwatt slice
-/// --masks` writes (the `image` crate's PNG encoder with its default
-/// compression and adaptive filtering).
+/// --masks` writes ([`crate::raster::encode`]).
 pub fn encode_png(n: usize, pixels: &[f32]) -> Result<Vec<u8>> {
-    use image::ImageEncoder;
     check_n(n)?;
     if pixels.len() != n * n {
         return Err(Error::InvalidArgument(format!(
@@ -97,12 +95,8 @@ pub fn encode_png(n: usize, pixels: &[f32]) -> Result<Vec<u8>> {
         )));
     }
     let gray: Vec<u8> = pixels.iter().map(|&v| gray_level(v)).collect();
-    let mut out = Vec::new();
     // n <= MAX_RESOLUTION, so it fits a u32.
-    image::codecs::png::PngEncoder::new(&mut out)
-        .write_image(&gray, n as u32, n as u32, image::ExtendedColorType::L8)
-        .map_err(|e| Error::InvalidArgument(format!("PNG encoding: {e}")))?;
-    Ok(out)
+    crate::raster::encode(n as u32, n as u32, crate::raster::Channels::Gray, &gray)
 }
 
 /// The square frame `(origin, pixel)` over `[min, max]` for `n` pixels.
@@ -356,24 +350,27 @@ mod tests {
         assert_eq!(gray_level(0.3), 77);
     }
 
+    /// The PNG the former encoder (the `image` crate 0.25.10's `PngEncoder`
+    /// with its defaults) wrote for the ramp below, read back through
+    /// `mw_mask_png` of the library built before the switch to `png`.
+    const IMAGE_CRATE_RAMP: &str =
+        "89504e470d0a1a0a0000000d4948445200000005000000050800000000a8047939\
+        00000029494441547801011e00e1ff000000000d1a002633404d59006673808c9900a6b3bfccd900e6f2ffffff\
+        71ee0c771b7513830000000049454e44ae426082";
+
     #[test]
-    fn png_is_what_the_image_crate_saves_and_decodes_to_the_levels() {
+    fn png_is_what_the_image_crate_wrote_and_decodes_to_the_levels() {
         // A 5 x 5 ramp with values outside [0, 1] at both ends.
         let n = 5;
         let pixels: Vec<f32> = (0..n * n).map(|i| i as f32 / 20.0 - 0.1).collect();
         let png = encode_png(n, &pixels).unwrap();
         let levels: Vec<u8> = pixels.iter().map(|&v| gray_level(v)).collect();
-        // The file the CLI wrote before the in-memory encoder: byte for byte.
+        let hex: String = png.iter().map(|b| format!("{b:02x}")).collect();
+        assert_eq!(hex, IMAGE_CRATE_RAMP.replace(' ', ""));
+        let back = crate::raster::decode(&png, "ramp").unwrap();
+        assert_eq!((back.width, back.height), (5, 5));
+        assert_eq!(back.data, levels);
         let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("ref.png");
-        image::GrayImage::from_raw(n as u32, n as u32, levels.clone())
-            .unwrap()
-            .save_with_format(&path, image::ImageFormat::Png)
-            .unwrap();
-        assert_eq!(png, std::fs::read(&path).unwrap());
-        let back = image::load_from_memory(&png).unwrap().to_luma8();
-        assert_eq!((back.width(), back.height()), (5, 5));
-        assert_eq!(back.into_raw(), levels);
         let mask = Mask {
             n,
             pixels,

@@ -49,8 +49,8 @@ fn the_demo_report_agrees_with_the_standalone_commands() {
         .collect();
     assert_eq!(figures.len(), 4, "{figures:?}");
     for f in &figures {
-        let img = image::open(out.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
-        assert!(img.width() >= 100 && img.height() >= 20, "{f}");
+        let img = morphwatt::raster::read(&out.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
+        assert!(img.width >= 100 && img.height >= 20, "{f}");
     }
     for id in [
         "figures",
