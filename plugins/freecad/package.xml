@@ -19,6 +19,7 @@
       <description>Task panel on a selected Mesh object: Pose, Grasp space, Slice, Estimate energy.</description>
       <file>MorphWatt.FCMacro</file>
       <file>morphwatt.py</file>
+      <file>_morphwatt_lib.py</file>
       <file>_morphwatt_abi.py</file>
       <file>morphwatt_freecad.py</file>
       <file>morphwatt_headless.py</file>

@@ -516,22 +516,23 @@ def run(tmp):
         expect_raises(mw.LibraryNotFoundError, mw.load_library,
                       ["MORPHWATT_LIB=" + missing, "no such file"], "library: MORPHWATT_LIB missing")
         del os.environ["MORPHWATT_LIB"]
-        saved_name = mw.LIB_NAME
-        mw.LIB_NAME = "libmorphwatt_not_installed.so"
+        loader = sys.modules["_morphwatt_lib"]  # where the search reads the name
+        saved_name = loader.LIB_NAME
+        loader.LIB_NAME = "libmorphwatt_not_installed.so"
         try:
             expect_raises(mw.LibraryNotFoundError, mw.load_library,
                           ["MORPHWATT_LIB (not set)", PLUGIN, "find_library", "set MORPHWATT_LIB"],
                           "library: searched places listed")
         finally:
-            mw.LIB_NAME = saved_name
+            loader.LIB_NAME = saved_name
         os.environ["MORPHWATT_LIB"] = mw.library().path
-        saved_abi = mw.ABI_VERSION
-        mw.ABI_VERSION = 99
+        saved_abi = loader.ABI_VERSION
+        loader.ABI_VERSION = 99
         try:
             expect_raises(mw.AbiMismatchError, mw.load_library,
                           ["ABI version 2", "version 99"], "library: ABI mismatch")
         finally:
-            mw.ABI_VERSION = saved_abi
+            loader.ABI_VERSION = saved_abi
         check(mw.load_library().path == mw.library().path, "library: loads again when restored")
         # A shared library that is not morphwatt (libm): a clear error, not a bare
         # AttributeError about an undefined symbol.
