@@ -11,8 +11,15 @@ cmake_minimum_required(VERSION 3.16)
 project(morphwatt VERSION 0.1.0 LANGUAGES C CXX)
 
 option(MORPHWATT_BUILD_TESTS "Build the C test and the C++ peer harness (needs CGAL, OpenMesh)" OFF)
-set(MORPHWATT_CARGO_TARGET_DIR "${CMAKE_CURRENT_SOURCE_DIR}/target" CACHE PATH
-    "cargo's target directory (shared with plain cargo builds so the library is built once)")
+# cargo's own variable when set (as plain cargo builds honour it), else target/.
+if(DEFINED ENV{CARGO_TARGET_DIR} AND NOT "$ENV{CARGO_TARGET_DIR}" STREQUAL "")
+  set(MW_DEFAULT_TARGET_DIR "$ENV{CARGO_TARGET_DIR}")
+else()
+  set(MW_DEFAULT_TARGET_DIR "${CMAKE_CURRENT_SOURCE_DIR}/target")
+endif()
+set(MORPHWATT_CARGO_TARGET_DIR "${MW_DEFAULT_TARGET_DIR}" CACHE PATH
+    "cargo's target directory (default: $CARGO_TARGET_DIR, else target/; shared with plain cargo builds so the library is built once)")
+option(MORPHWATT_INSTALL_STRIPPED "Strip the debug information from the installed libraries and CLI" ON)
 
 find_program(CARGO cargo HINTS "$ENV{HOME}/.cargo/bin" REQUIRED)
 include(GNUInstallDirs)
@@ -33,18 +40,19 @@ set(MW_SHARED "${MW_LIB_DIR}/${CMAKE_SHARED_LIBRARY_PREFIX}morphwatt${CMAKE_SHAR
 set(MW_STATIC "${MW_LIB_DIR}/${CMAKE_STATIC_LIBRARY_PREFIX}morphwatt${CMAKE_STATIC_LIBRARY_SUFFIX}")
 file(GLOB_RECURSE MW_RUST_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.rs")
 
-# cargo decides itself whether anything needs rebuilding; the DEPENDS list only
-# tells CMake when to ask it.
+# One cargo build of the library (shared and static) and the CLI. cargo decides
+# itself whether anything needs rebuilding; the DEPENDS list only tells CMake
+# when to ask it.
 add_custom_command(
-  OUTPUT "${MW_SHARED}" "${MW_STATIC}"
-  COMMAND "${CARGO}" build --profile "${MORPHWATT_CARGO_PROFILE}" --lib --locked
+  OUTPUT "${MW_SHARED}" "${MW_STATIC}" "${MW_CLI}"
+  COMMAND "${CARGO}" build --profile "${MORPHWATT_CARGO_PROFILE}" --lib --bin morphwatt --locked
           --manifest-path "${CMAKE_CURRENT_SOURCE_DIR}/Cargo.toml"
           --target-dir "${MORPHWATT_CARGO_TARGET_DIR}"
   DEPENDS ${MW_RUST_SOURCES} "${CMAKE_CURRENT_SOURCE_DIR}/Cargo.toml" "${CMAKE_CURRENT_SOURCE_DIR}/Cargo.lock"
   WORKING_DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}"
-  COMMENT "cargo build --profile ${MORPHWATT_CARGO_PROFILE} --lib (morphwatt)"
+  COMMENT "cargo build --profile ${MORPHWATT_CARGO_PROFILE} --lib --bin morphwatt"
   USES_TERMINAL)
-add_custom_target(morphwatt_cargo ALL DEPENDS "${MW_SHARED}" "${MW_STATIC}")
+add_custom_target(morphwatt_cargo ALL DEPENDS "${MW_SHARED}" "${MW_STATIC}" "${MW_CLI}")
 
 find_package(Threads REQUIRED)
 # What a Rust staticlib needs from the system (cargo rustc -- --print native-static-libs).
@@ -69,6 +77,22 @@ add_library(morphwatt::morphwatt_static ALIAS morphwatt_static)
 # ---- install: header, libraries, CMake package config, pkg-config file ----
 install(FILES include/morphwatt.h DESTINATION "${CMAKE_INSTALL_INCLUDEDIR}")
 install(FILES "${MW_SHARED}" "${MW_STATIC}" DESTINATION "${CMAKE_INSTALL_LIBDIR}")
+install(PROGRAMS "${MW_CLI}" DESTINATION "${CMAKE_INSTALL_BINDIR}")
+# The release profile keeps debug information (for profiling and the
+# benchmarks); the installed files drop it unless MORPHWATT_INSTALL_STRIPPED=OFF.
+if(MORPHWATT_INSTALL_STRIPPED AND CMAKE_STRIP)
+  get_filename_component(MW_SHARED_NAME "${MW_SHARED}" NAME)
+  get_filename_component(MW_STATIC_NAME "${MW_STATIC}" NAME)
+  get_filename_component(MW_CLI_NAME "${MW_CLI}" NAME)
+  install(CODE "
+    set(_dest \"\$ENV{DESTDIR}\${CMAKE_INSTALL_PREFIX}\")
+    foreach(_f \"${CMAKE_INSTALL_LIBDIR}/${MW_SHARED_NAME}\" \"${CMAKE_INSTALL_LIBDIR}/${MW_STATIC_NAME}\" \"${CMAKE_INSTALL_BINDIR}/${MW_CLI_NAME}\")
+      execute_process(COMMAND \"${CMAKE_STRIP}\" --strip-debug \"\${_dest}/\${_f}\" RESULT_VARIABLE _rc)
+      if(NOT _rc EQUAL 0)
+        message(FATAL_ERROR \"strip --strip-debug \${_dest}/\${_f} failed (\${_rc})\")
+      endif()
+    endforeach()")
+endif()
 include(CMakePackageConfigHelpers)
 configure_package_config_file(cmake/morphwatt-config.cmake.in
   "${CMAKE_CURRENT_BINARY_DIR}/morphwatt-config.cmake"

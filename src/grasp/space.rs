@@ -18,7 +18,7 @@
 use crate::grasp::bind::{Binding, Bound};
 use crate::grasp::ellipsoid::{cover, mvee, CoverSettings, Ellipsoid, MveeSettings};
 use crate::grasp::rig::Rig;
-use crate::mesh::hull::convex_hull;
+use crate::mesh::hull::{convex_hull_of, HullPoint};
 use crate::mesh::Mesh;
 use crate::{Error, Result};
 use nalgebra::{Matrix3, Matrix4, Vector3};
@@ -296,9 +296,15 @@ impl GraspSpace {
                 "no ellipsoids to take the hull of".into(),
             ));
         }
-        let pts: Vec<[f64; 3]> = ellipsoids
+        // Straight into parry's point type: the set is large and only hulled.
+        let pts: Vec<HullPoint> = ellipsoids
             .par_iter()
-            .flat_map_iter(|e| e.ellipsoid.to_mesh(subdivisions).into_parts().0)
+            .flat_map_iter(|e| {
+                let (positions, _) = e.ellipsoid.to_mesh(subdivisions).into_parts();
+                positions
+                    .into_iter()
+                    .map(|p| HullPoint::new(p[0], p[1], p[2]))
+            })
             .collect();
         let hull = hull_mesh(&pts)?;
         let meas = hull.measures();
@@ -383,9 +389,9 @@ fn planes(m: &Mesh) -> Vec<([f64; 3], f64)> {
         .collect()
 }
 
-/// Convex hull of points as an outward closed mesh ([`convex_hull`]).
-fn hull_mesh(pts: &[[f64; 3]]) -> Result<Mesh> {
-    let h = convex_hull(pts)
+/// Convex hull of points as an outward closed mesh ([`convex_hull_of`]).
+fn hull_mesh(pts: &[HullPoint]) -> Result<Mesh> {
+    let h = convex_hull_of(pts)
         .map_err(|e| Error::InvalidArgument(format!("convex hull failed: {e:?}")))?;
     if h.faces.len() < 4 {
         return Err(Error::InvalidArgument(

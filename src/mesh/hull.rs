@@ -33,9 +33,20 @@ pub(crate) struct Hull {
 /// Convex hull of `points` by parry3d's quickhull. Flat or degenerate inputs
 /// may give fewer than 4 faces (or none); callers decide what that means.
 pub(crate) fn convex_hull(points: &[[f64; 3]]) -> std::result::Result<Hull, ConvexHullError> {
-    use parry3d_f64::math::Vector3 as P;
-    let ps: Vec<P> = points.iter().map(|p| P::new(p[0], p[1], p[2])).collect();
-    let (v, faces) = parry3d_f64::transformation::try_convex_hull(&ps)?;
+    let ps: Vec<HullPoint> = points
+        .iter()
+        .map(|p| HullPoint::new(p[0], p[1], p[2]))
+        .collect();
+    convex_hull_of(&ps)
+}
+
+/// A point as parry3d's hull takes it.
+pub(crate) type HullPoint = parry3d_f64::math::Vector3;
+
+/// [`convex_hull`] of points already in parry3d's type: for a large set
+/// built only to be hulled (the grasp space's), so it is not copied again.
+pub(crate) fn convex_hull_of(points: &[HullPoint]) -> std::result::Result<Hull, ConvexHullError> {
+    let (v, faces) = parry3d_f64::transformation::try_convex_hull(points)?;
     Ok(Hull {
         vertices: v.iter().map(|p| [p.x, p.y, p.z]).collect(),
         faces,

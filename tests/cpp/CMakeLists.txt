@@ -27,21 +27,8 @@ target_compile_features(morphwatt_peer_harness PRIVATE cxx_std_17)
 target_compile_options(morphwatt_peer_harness PRIVATE -O2)
 target_link_libraries(morphwatt_peer_harness PRIVATE CGAL::CGAL OpenMeshCore OpenMeshTools morphwatt::morphwatt)
 
-# ---- the morphwatt CLI, used to generate the analytic shapes. The top-level build
-# only asks cargo for the library; build the binary into the same target dir,
-# after the library (one cargo at a time on the shared target dir).
-file(GLOB_RECURSE MW_CPP_RUST_SOURCES CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/src/*.rs")
-add_custom_command(
-  OUTPUT "${MW_CLI}"
-  COMMAND "${CARGO}" build --profile "${MORPHWATT_CARGO_PROFILE}" --bin morphwatt --locked
-          --manifest-path "${PROJECT_SOURCE_DIR}/Cargo.toml"
-          --target-dir "${MORPHWATT_CARGO_TARGET_DIR}"
-  DEPENDS ${MW_CPP_RUST_SOURCES} "${PROJECT_SOURCE_DIR}/Cargo.toml" "${PROJECT_SOURCE_DIR}/Cargo.lock"
-  WORKING_DIRECTORY "${PROJECT_SOURCE_DIR}"
-  COMMENT "cargo build --profile ${MORPHWATT_CARGO_PROFILE} --bin morphwatt (CLI for the peer meshes)"
-  USES_TERMINAL)
-add_custom_target(morphwatt_cli ALL DEPENDS "${MW_CLI}")
-add_dependencies(morphwatt_cli morphwatt_cargo)
+# ---- the morphwatt CLI (built with the library by the top-level morphwatt_cargo
+# target) generates the analytic shapes.
 
 # ---- fixture: generate the analytic shapes at test time
 set(PEER_GEN_DIR "${CMAKE_CURRENT_BINARY_DIR}/generated")
@@ -117,7 +104,7 @@ target_compile_definitions(morphwatt_arap_cgal PRIVATE BOOST_BIND_GLOBAL_PLACEHO
 target_link_libraries(morphwatt_arap_cgal PRIVATE CGAL::CGAL CGAL::Eigen3_support)
 # Everything the peer_arap_ tests run (both are also in ALL).
 add_custom_target(morphwatt_arap_check_deps)
-add_dependencies(morphwatt_arap_check_deps morphwatt_arap_cgal morphwatt_cli)
+add_dependencies(morphwatt_arap_check_deps morphwatt_arap_cgal morphwatt_cargo)
 
 set(ARAP_ITERATIONS 10)
 # The issue asks for rms / diagonal below 1e-3. Measured: 2.9e-15 (armadillo) and
@@ -154,7 +141,7 @@ target_compile_features(morphwatt_mvee_cgal PRIVATE cxx_std_17)
 target_compile_options(morphwatt_mvee_cgal PRIVATE -O2)
 target_link_libraries(morphwatt_mvee_cgal PRIVATE CGAL::CGAL)
 add_custom_target(morphwatt_mvee_check_deps)
-add_dependencies(morphwatt_mvee_check_deps morphwatt_mvee_cgal morphwatt_cli)
+add_dependencies(morphwatt_mvee_check_deps morphwatt_mvee_cgal morphwatt_cargo)
 
 set(MVEE_CGAL_EPS 1e-3)
 set(MVEE_MW_TOL 1e-7)

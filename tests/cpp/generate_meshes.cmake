@@ -7,7 +7,7 @@ if(NOT MW_CLI OR NOT OUT_DIR)
   message(FATAL_ERROR "usage: cmake -DMW_CLI=... -DOUT_DIR=... -P generate_meshes.cmake")
 endif()
 if(NOT EXISTS "${MW_CLI}")
-  message(FATAL_ERROR "morphwatt CLI not found at ${MW_CLI} (build the morphwatt_cli target)")
+  message(FATAL_ERROR "morphwatt CLI not found at ${MW_CLI} (build the morphwatt_cargo target)")
 endif()
 file(MAKE_DIRECTORY "${OUT_DIR}")
 
