@@ -50,9 +50,14 @@ int main(int argc, char **argv) {
         mw_mesh_free(mesh);
         return fail("validate");
     }
-    if (!v.watertight) {
-        fprintf(stderr, "print_energy: %s is not closed (%zu boundary edges): no inside to print\n",
-                argv[1], v.boundary_edges);
+    if (!v.watertight || !v.manifold || !v.consistently_oriented) {
+        fprintf(stderr,
+                "print_energy: %s is not a closed, consistently oriented manifold (%zu boundary "
+                "edges, %zu non-manifold edges, %zu non-manifold vertices, %zu inconsistent edges, "
+                "%zu degenerate faces): no inside to print. `morphwatt inspect %s` lists the "
+                "defects; weld or repair the mesh.\n",
+                argv[1], v.boundary_edges, v.non_manifold_edges, v.non_manifold_vertices,
+                v.inconsistent_edges, v.degenerate_faces, argv[1]);
         mw_mesh_free(mesh);
         return 1;
     }

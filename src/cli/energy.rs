@@ -54,7 +54,15 @@ pub fn run_energy(a: &EnergyArgs) -> Result<()> {
         let (p, f) = m.into_parts();
         m = Mesh::new(p.iter().map(|v| v.map(|c| c * a.scale)).collect(), f)?;
     }
-    let e = print_flagged(model::estimate(&m, &mat, &prn, &s))?;
+    let e = print_flagged(model::estimate(&m, &mat, &prn, &s)).map_err(|e| match e {
+        // The file, and where to see the defects one by one.
+        Error::InvalidMesh(msg) => Error::InvalidMesh(format!(
+            "{}: {msg}. `morphwatt inspect {}` lists the mesh's defects",
+            a.mesh.display(),
+            a.mesh.display()
+        )),
+        other => other,
+    })?;
     let r = EnergyReport {
         mesh: a.mesh.display().to_string(),
         estimate: &e,

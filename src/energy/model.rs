@@ -267,8 +267,17 @@ pub fn estimate(
         return Err(Error::InvalidMesh("the mesh has no layers to print".into()));
     }
     if slices.open_chains() > 0 {
+        // Say what is wrong with the mesh itself (as an inspection lists it),
+        // not only what the slicer met.
+        let problems = mesh.validation().problems();
+        let what = if problems.is_empty() {
+            "it is not closed where the layers cut it".to_string()
+        } else {
+            format!("it is not a closed manifold: {}", problems.join(", "))
+        };
         return Err(Error::InvalidMesh(format!(
-            "the mesh's sections have {} open chains: it is not closed, so it has no inside to print",
+            "{what}; its layer sections have {} open chains, so it has no inside to print \
+             (weld the duplicate vertices or repair the mesh, e.g. with admesh or MeshLab)",
             slices.open_chains()
         )));
     }

@@ -155,3 +155,27 @@ fn cli_integrate_sets_measured_beside_predicted_per_layer() {
         .args(["--layers", csv.to_str().unwrap()])
         .fails();
 }
+
+#[test]
+fn a_mesh_that_is_not_closed_is_refused_with_its_file_and_every_defect_inspect_finds() {
+    // The Pisa palm has non-manifold edges and vertices and degenerate faces
+    // (no boundary edge): the error names the file and each problem exactly
+    // as `inspect` counts it, and says where to see them.
+    let palm = crate::common::data::mesh("softhand_pisa_palm_right.stl");
+    let path = palm.to_str().unwrap();
+    let inspected = bin().args(["inspect", "--json", path]).json();
+    let problems: Vec<&str> = inspected["problems"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p.as_str().unwrap())
+        .collect();
+    assert!(problems.len() >= 2, "{problems:?}");
+    let err = bin().args(["energy", path]).fails();
+    assert!(err.contains(&format!("{path}: ")), "{err}");
+    assert!(err.contains("not a closed manifold"), "{err}");
+    for p in &problems {
+        assert!(err.contains(p), "{p:?} missing from: {err}");
+    }
+    assert!(err.contains(&format!("morphwatt inspect {path}")), "{err}");
+}
