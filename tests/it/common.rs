@@ -1,10 +1,12 @@
 //! Helpers every test module shares: the binary under test and the prologue of
-//! a CLI test (run, check the status, parse the JSON), a relative comparison
-//! with its tolerance as an argument, an absolute one, a seeded random number
+//! a CLI test (run, check the status, parse the JSON; a generated box, sliced),
+//! a relative comparison with its tolerance as an argument, an absolute one,
+//! the line of a parse error, a triangle's normal, a seeded random number
 //! generator, and (in [`data`]) where the test inputs are.
 
 pub mod data;
 
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 /// The `morphwatt` binary cargo built for these tests.
@@ -69,6 +71,57 @@ impl Run for Command {
         );
         err
     }
+}
+
+/// Writes the box `morphwatt generate box` makes, `size` ("x,y,z" in mm,
+/// centred on the origin), to `dir/name`; its path.
+#[track_caller]
+pub fn generated_box(dir: &Path, name: &str, size: &str) -> PathBuf {
+    let path = dir.join(name);
+    bin()
+        .args(["generate", "box"])
+        .arg(&path)
+        .args(["--size", size])
+        .ok();
+    path
+}
+
+/// The prologue of the CLI's slicing tests: a box of `size` ("x,y,z", mm)
+/// generated as `box.stl` in a fresh temporary directory, and the JSON of
+/// `morphwatt slice box.stl ARGS` (`args` must ask for `--json`). The
+/// directory (keep it alive while the path is used), the box's path, the JSON.
+#[track_caller]
+pub fn slice_box(size: &str, args: &[&str]) -> (tempfile::TempDir, PathBuf, serde_json::Value) {
+    let dir = tempfile::tempdir().unwrap();
+    let path = generated_box(dir.path(), "box.stl", size);
+    let v = bin().arg("slice").arg(&path).args(args).json();
+    (dir, path, v)
+}
+
+/// The line and the message of a parse error located at a line; panics
+/// naming anything else `r` is.
+#[track_caller]
+pub fn parse_error_line<T: std::fmt::Debug>(r: morphwatt::Result<T>) -> (usize, String) {
+    match r {
+        Err(morphwatt::Error::Parse {
+            location: morphwatt::error::Location::Line(n),
+            message,
+            ..
+        }) => (n, message),
+        other => panic!("expected a parse error with a line, got {other:?}"),
+    }
+}
+
+/// The normal (b - a) x (c - a) of the triangle a, b, c, not normalised: its
+/// length is twice the triangle's area.
+pub fn tri_normal(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> [f64; 3] {
+    let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+    let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
+    [
+        u[1] * v[2] - u[2] * v[1],
+        u[2] * v[0] - u[0] * v[2],
+        u[0] * v[1] - u[1] * v[0],
+    ]
 }
 
 /// Whether `a` equals `b` to the relative tolerance `tol`: |a - b| <= tol |b|

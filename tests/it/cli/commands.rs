@@ -2,7 +2,7 @@
 //! errors on stderr with a non-zero status, `generate` and `convert`.
 
 use crate::common::data;
-use crate::common::{bin, Run};
+use crate::common::{bin, generated_box, slice_box, Run};
 
 #[test]
 fn inspect_json_has_the_documented_keys_and_values() {
@@ -399,18 +399,7 @@ fn grasp_space_prints_the_documented_json_and_writes_the_hull() {
 
 #[test]
 fn slice_json_has_the_layers_of_a_box() {
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("box.stl");
-    bin()
-        .args(["generate", "box"])
-        .arg(&path)
-        .args(["--size", "20,30,50"])
-        .ok();
-    let v = bin()
-        .arg("slice")
-        .arg(&path)
-        .args(["--layer-height", "5", "--json"])
-        .json();
+    let (_dir, path, v) = slice_box("20,30,50", &["--layer-height", "5", "--json"]);
     let layers = v["layers"].as_array().unwrap();
     assert_eq!(layers.len(), 10);
     for l in layers {
@@ -432,15 +421,8 @@ fn slice_json_has_the_layers_of_a_box() {
 #[test]
 fn slice_adaptive_and_layer_error_print_the_documented_json() {
     let dir = tempfile::tempdir().unwrap();
-    let a = dir.path().join("a.stl");
-    let b = dir.path().join("b.stl");
-    for (p, size) in [(&a, "20,30,50"), (&b, "20,30,40")] {
-        bin()
-            .args(["generate", "box"])
-            .arg(p)
-            .args(["--size", size])
-            .ok();
-    }
+    let a = generated_box(dir.path(), "a.stl", "20,30,50");
+    let b = generated_box(dir.path(), "b.stl", "20,30,40");
     // Adaptive layers of a box: vertical walls allow d_max, the top and
     // bottom faces (n_z = 1) limit their layers to the cusp tolerance.
     let v = bin()
@@ -485,17 +467,9 @@ fn slice_adaptive_and_layer_error_print_the_documented_json() {
 
 #[test]
 fn slice_features_give_a_fixed_length_vector_per_layer() {
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("box.stl");
-    bin()
-        .args(["generate", "box"])
-        .arg(&path)
-        .args(["--size", "20,20,10"])
-        .ok();
-    let v = bin()
-        .arg("slice")
-        .arg(&path)
-        .args([
+    let (_dir, path, v) = slice_box(
+        "20,20,10",
+        &[
             "--layer-height",
             "2",
             "--features",
@@ -503,8 +477,8 @@ fn slice_features_give_a_fixed_length_vector_per_layer() {
             "--resolution",
             "16",
             "--json",
-        ])
-        .json();
+        ],
+    );
     let layers = v["layers"].as_array().unwrap();
     assert_eq!(layers.len(), 5);
     for l in layers {

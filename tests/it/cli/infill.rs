@@ -2,21 +2,13 @@
 //! each layer has one perimeter of the offset rectangle, and the density is in
 //! percent (0 and over 100 refused).
 
-use crate::common::{assert_close, bin, Run};
+use crate::common::{assert_close, bin, slice_box, Run};
 
 #[test]
 fn cli_reports_toolpaths_per_layer_and_totals() {
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("box.stl");
-    bin()
-        .args(["generate", "box"])
-        .arg(&path)
-        .args(["--size", "20,30,10"])
-        .ok();
-    let v = bin()
-        .arg("slice")
-        .arg(&path)
-        .args([
+    let (_dir, path, v) = slice_box(
+        "20,30,10",
+        &[
             "--layer-height",
             "2",
             "--infill",
@@ -28,8 +20,8 @@ fn cli_reports_toolpaths_per_layer_and_totals() {
             "--perimeters",
             "1",
             "--json",
-        ])
-        .json();
+        ],
+    );
     let layers = v["layers"].as_array().unwrap();
     assert_eq!(layers.len(), 5);
     let keys = [

@@ -201,6 +201,43 @@ fn finish(mut child: Child, limit: Duration) -> (ExitStatus, String) {
     (status, stderr)
 }
 
+/// [`finish`] for a run that must succeed: waits for the meter `child` (up to
+/// `limit`), then stops the simulator (`stop`, joined through `sim`) and
+/// asserts the meter exited 0; the rows of its log `out` and its stderr.
+fn finish_ok<T>(
+    child: Child,
+    limit: Duration,
+    stop: &AtomicBool,
+    sim: JoinHandle<T>,
+    out: &Path,
+) -> (Vec<Row>, String) {
+    let (status, stderr) = finish(child, limit);
+    stop.store(true, Ordering::SeqCst);
+    let _ = sim.join();
+    assert!(status.success(), "exit {status:?}: {stderr}");
+    (read_log(out), stderr)
+}
+
+/// A polled meter's run: `morphwatt meter --protocol PROTOCOL` (with the
+/// protocol's `extra` flags) on the meter's end of `pair`, 4 samples 50 ms
+/// apart with a 3 s timeout, logging to `out`, against the simulator `sim`
+/// (stopped through `stop` when the meter is done). The log's rows and the
+/// meter's stderr.
+fn poll_4_samples(
+    protocol: &str,
+    extra: &[&str],
+    pair: &Pair,
+    out: &Path,
+    stop: &AtomicBool,
+    sim: JoinHandle<()>,
+) -> (Vec<Row>, String) {
+    let mut args = vec!["--protocol", protocol];
+    args.extend_from_slice(extra);
+    args.extend_from_slice(&["--samples", "4", "--interval", "0.05", "--timeout", "3"]);
+    let child = spawn_meter(&args, &pair.a, out);
+    finish_ok(child, Duration::from_secs(30), stop, sim, out)
+}
+
 /// The counters line `morphwatt meter: samples 5, crc_errors 1, ...`.
 fn counter(stderr: &str, name: &str) -> u64 {
     let line = stderr
@@ -353,25 +390,7 @@ fn pzem_samples_crc_and_error_replies() {
         .duration_since(std::time::UNIX_EPOCH)
         .unwrap()
         .as_secs_f64();
-    let child = spawn_meter(
-        &[
-            "--protocol",
-            "pzem",
-            "--samples",
-            "4",
-            "--interval",
-            "0.05",
-            "--timeout",
-            "3",
-        ],
-        &pair.a,
-        &out,
-    );
-    let (status, stderr) = finish(child, Duration::from_secs(30));
-    stop.store(true, Ordering::SeqCst);
-    let _ = sim.join();
-    assert!(status.success(), "{stderr}");
-    let rows = read_log(&out);
+    let (rows, stderr) = poll_4_samples("pzem", &[], &pair, &out, &stop, sim);
     assert_eq!(powers(&rows), vec![187.5, 0.4, 7000.0, 2300.1], "{rows:?}");
     assert_eq!(&sent.lock().unwrap()[..4], &[187.5, 0.4, 7000.0, 2300.1]);
     assert_eq!(events(&rows), vec!["stop"]);
@@ -409,27 +428,14 @@ fn scpi_query_and_garbage() {
         Some(format!("{r}\r\n").into_bytes())
     });
     let out = dir.path().join("scpi.csv");
-    let child = spawn_meter(
-        &[
-            "--protocol",
-            "scpi",
-            "--query",
-            "MEAS:POW:AC?",
-            "--samples",
-            "4",
-            "--interval",
-            "0.05",
-            "--timeout",
-            "3",
-        ],
-        &pair.a,
+    let (rows, stderr) = poll_4_samples(
+        "scpi",
+        &["--query", "MEAS:POW:AC?"],
+        &pair,
         &out,
+        &stop,
+        sim,
     );
-    let (status, stderr) = finish(child, Duration::from_secs(30));
-    stop.store(true, Ordering::SeqCst);
-    let _ = sim.join();
-    assert!(status.success(), "{stderr}");
-    let rows = read_log(&out);
     assert_eq!(powers(&rows), vec![187.5, 42.0, 2500.0, 0.999]);
     assert_eq!(events(&rows), vec!["stop"]);
     let q = queries.lock().unwrap();
@@ -441,37 +447,44 @@ fn scpi_query_and_garbage() {
     assert_eq!(counter(&stderr, "samples"), 4);
 }
 
-/// Push `timestamp,watts` lines on `port` every `period` until `stop`,
-/// starting at `first`; `sent` collects what was written. A garbage line
-/// goes out after the second sample.
-fn pusher(
-    port: PathBuf,
+/// A pushing meter's simulator, running: set `stop` to end it, `sent` holds
+/// what it wrote, joining `thread` gives back its end of the port.
+struct Pusher {
     stop: Arc<AtomicBool>,
     sent: Arc<Mutex<Vec<(f64, f64)>>>,
-    first: f64,
-    limit: Option<usize>,
-    period: Duration,
-) -> JoinHandle<Box<dyn serialport::SerialPort>> {
-    std::thread::spawn(move || {
-        let mut p = open_end(&port);
-        let mut i = 0usize;
-        while !stop.load(Ordering::SeqCst) {
-            if limit.is_none_or(|n| i < n) {
-                let s = (first + i as f64 * 0.5, 20.0 + 1.25 * i as f64);
-                let mut line = format!("{},{}\n", s.0, s.1);
-                if i == 2 {
-                    line = format!("not a sample\n{line}");
+    thread: JoinHandle<Box<dyn serialport::SerialPort>>,
+}
+
+/// Push `timestamp,watts` lines on `port` every `period` until stopped,
+/// starting at `first`, at most `limit` of them. A garbage line goes out
+/// after the second sample.
+fn pusher(port: PathBuf, first: f64, limit: Option<usize>, period: Duration) -> Pusher {
+    let stop = Arc::new(AtomicBool::new(false));
+    let sent = Arc::new(Mutex::new(Vec::new()));
+    let thread = {
+        let (stop, sent) = (Arc::clone(&stop), Arc::clone(&sent));
+        std::thread::spawn(move || {
+            let mut p = open_end(&port);
+            let mut i = 0usize;
+            while !stop.load(Ordering::SeqCst) {
+                if limit.is_none_or(|n| i < n) {
+                    let s = (first + i as f64 * 0.5, 20.0 + 1.25 * i as f64);
+                    let mut line = format!("{},{}\n", s.0, s.1);
+                    if i == 2 {
+                        line = format!("not a sample\n{line}");
+                    }
+                    if p.write_all(line.as_bytes()).is_err() {
+                        break;
+                    }
+                    sent.lock().unwrap().push(s);
+                    i += 1;
                 }
-                if p.write_all(line.as_bytes()).is_err() {
-                    break;
-                }
-                sent.lock().unwrap().push(s);
-                i += 1;
+                std::thread::sleep(period);
             }
-            std::thread::sleep(period);
-        }
-        p
-    })
+            p
+        })
+    };
+    Pusher { stop, sent, thread }
 }
 
 #[test]
@@ -498,16 +511,7 @@ fn csv_stream_survives_a_disconnect() {
         &out,
     );
     // Phase 1: K samples, then the pty pair disappears.
-    let stop1 = Arc::new(AtomicBool::new(false));
-    let sent1 = Arc::new(Mutex::new(Vec::new()));
-    let sim1 = pusher(
-        pair.b.clone(),
-        Arc::clone(&stop1),
-        Arc::clone(&sent1),
-        1000.0,
-        Some(k),
-        Duration::from_millis(30),
-    );
+    let sim1 = pusher(pair.b.clone(), 1000.0, Some(k), Duration::from_millis(30));
     assert!(
         wait_for(Duration::from_secs(15), || samples(&read_log(&out)).len()
             >= k),
@@ -515,8 +519,8 @@ fn csv_stream_survives_a_disconnect() {
         read_log(&out)
     );
     pair.stop();
-    stop1.store(true, Ordering::SeqCst);
-    let held = sim1.join().expect("pusher 1");
+    sim1.stop.store(true, Ordering::SeqCst);
+    let held = sim1.thread.join().expect("pusher 1");
     drop(held);
     assert!(
         wait_for(Duration::from_secs(15), || events(&read_log(&out))
@@ -526,24 +530,16 @@ fn csv_stream_survives_a_disconnect() {
     );
     // Phase 2: the same link names come back; the meter reconnects.
     let pair2 = Pair::start(dir.path());
-    let stop2 = Arc::new(AtomicBool::new(false));
-    let sent2 = Arc::new(Mutex::new(Vec::new()));
-    let sim2 = pusher(
-        pair2.b.clone(),
-        Arc::clone(&stop2),
-        Arc::clone(&sent2),
-        2000.0,
-        None,
-        Duration::from_millis(100),
+    let sim2 = pusher(pair2.b.clone(), 2000.0, None, Duration::from_millis(100));
+    let (rows, stderr) = finish_ok(
+        child,
+        Duration::from_secs(40),
+        &sim2.stop,
+        sim2.thread,
+        &out,
     );
-    let (status, stderr) = finish(child, Duration::from_secs(40));
-    stop2.store(true, Ordering::SeqCst);
-    let _ = sim2.join();
-    assert!(status.success(), "{stderr}");
-
-    let rows = read_log(&out);
-    let sent1 = sent1.lock().unwrap().clone();
-    let sent2 = sent2.lock().unwrap().clone();
+    let sent1 = sim1.sent.lock().unwrap().clone();
+    let sent2 = sim2.sent.lock().unwrap().clone();
     assert_eq!(sent1.len(), k);
     // Everything before the disconnect, in order, then gap and reconnected,
     // then a contiguous run of the second phase's samples, then stop.
@@ -587,16 +583,7 @@ fn ctrl_c_writes_stop_and_exits_zero() {
     let pair = Pair::start(dir.path());
     let out = dir.path().join("ctrlc.csv");
     let child = spawn_meter(&["--protocol", "csv", "--timeout", "1"], &pair.a, &out);
-    let stop = Arc::new(AtomicBool::new(false));
-    let sent = Arc::new(Mutex::new(Vec::new()));
-    let sim = pusher(
-        pair.b.clone(),
-        Arc::clone(&stop),
-        Arc::clone(&sent),
-        5000.0,
-        None,
-        Duration::from_millis(40),
-    );
+    let sim = pusher(pair.b.clone(), 5000.0, None, Duration::from_millis(40));
     assert!(
         wait_for(Duration::from_secs(15), || samples(&read_log(&out)).len()
             >= 3),
@@ -609,14 +596,10 @@ fn ctrl_c_writes_stop_and_exits_zero() {
         .status()
         .unwrap();
     assert!(kill.success());
-    let (status, stderr) = finish(child, Duration::from_secs(15));
-    stop.store(true, Ordering::SeqCst);
-    let _ = sim.join();
-    assert!(status.success(), "exit {status:?}: {stderr}");
-    let rows = read_log(&out);
+    let (rows, stderr) = finish_ok(child, Duration::from_secs(15), &sim.stop, sim.thread, &out);
     assert_eq!(rows.last(), Some(&Row::Event("stop".into())), "{rows:?}");
     let got = samples(&rows);
-    let sent = sent.lock().unwrap();
+    let sent = sim.sent.lock().unwrap();
     assert!(got.len() >= 3);
     assert_eq!(&sent[..got.len()], &got[..]);
     assert_eq!(counter(&stderr, "samples"), got.len() as u64);
@@ -711,11 +694,7 @@ fn silent_meter_is_a_gap_then_reconnects() {
         read_log(&out)
     );
     resume.store(true, Ordering::SeqCst);
-    let (status, stderr) = finish(child, Duration::from_secs(30));
-    stop.store(true, Ordering::SeqCst);
-    let _ = sim.join();
-    assert!(status.success(), "{stderr}");
-    let rows = read_log(&out);
+    let (rows, stderr) = finish_ok(child, Duration::from_secs(30), &stop, sim, &out);
     let sent = sent.lock().unwrap().clone();
     let head: Vec<Row> = sent[..3].iter().map(|&(t, w)| Row::Sample(t, w)).collect();
     assert_eq!(&rows[..3], &head[..], "{rows:?}");

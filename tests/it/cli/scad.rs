@@ -4,13 +4,24 @@
 //! the exported STL is measured with morphwatt's own loader. The tests fail,
 //! not skip, without `openscad`: `tests/run` installs it.
 
-use crate::common::{bin, data, rel, Run};
+use crate::common::{bin, data, generated_box, rel, Run};
 use morphwatt::mesh::{LoadOptions, Mesh};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn webxr_rig() -> PathBuf {
     data::rig("hand_webxr_right.rig.json")
+}
+
+/// `morphwatt COMMAND` of the WebXR right hand with its rig, for the test's
+/// own flags.
+fn on_hand(command: &str) -> Command {
+    let mut c = bin();
+    c.arg(command)
+        .arg(data::mesh("hand_webxr_right.obj"))
+        .arg("--rig")
+        .arg(webxr_rig());
+    c
 }
 
 fn library() -> PathBuf {
@@ -60,26 +71,30 @@ fn scad_file(dir: &Path, name: &str, text: &str) -> PathBuf {
     p
 }
 
+/// `morphwatt scad` of a box of `size` ("x,y,z", mm) generated as `box.stl`
+/// in `d`, with `args`, writing to `d/out`: the command, to run.
+fn scad_of_box(d: &Path, size: &str, args: &[&str], out: &str) -> Command {
+    let mut c = bin();
+    c.arg("scad")
+        .arg(generated_box(d, "box.stl", size))
+        .args(args)
+        .arg("--out")
+        .arg(d.join(out));
+    c
+}
+
 #[test]
 fn posed_hand_renders_with_the_posed_volume_in_mm() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     // The reference: `morphwatt pose`, in the rig's units (m).
-    let posed = bin()
-        .arg("pose")
-        .arg(data::mesh("hand_webxr_right.obj"))
-        .arg("--rig")
-        .arg(webxr_rig())
+    let posed = on_hand("pose")
         .args(["--preset", "power", "--json", "--out"])
         .arg(d.join("posed.obj"))
         .ok();
     let reference = json(&posed)["poses"][0]["volume_after"].as_f64().unwrap();
     assert!(reference > 0.0);
-    let v = bin()
-        .arg("scad")
-        .arg(data::mesh("hand_webxr_right.obj"))
-        .arg("--rig")
-        .arg(webxr_rig())
+    let v = on_hand("scad")
         .args(["--preset", "power", "--scale", "1000", "--name", "hand"])
         .arg("--out")
         .arg(d.join("build"))
@@ -116,18 +131,7 @@ fn posed_hand_renders_with_the_posed_volume_in_mm() {
 fn a_generated_box_scaled_by_2_has_8_times_the_volume() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let boxf = d.join("box.stl");
-    bin()
-        .args(["generate", "box"])
-        .arg(&boxf)
-        .args(["--size", "10,20,30"])
-        .ok();
-    let v = bin()
-        .arg("scad")
-        .arg(&boxf)
-        .args(["--scale", "2", "--json", "--out"])
-        .arg(d.join("b"))
-        .json();
+    let v = scad_of_box(d, "10,20,30", &["--scale", "2", "--json"], "b").json();
     assert_eq!(v["name"], "box");
     assert!((v["mesh"]["volume"].as_f64().unwrap() - 48000.0).abs() < 1e-9);
     let m = render(d, &d.join("b/box.scad"));
@@ -163,11 +167,7 @@ fn a_real_torus_scaled_by_2_has_8_times_trimeshs_volume() {
 fn the_hull_module_renders_and_holds_at_least_the_part() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let v = bin()
-        .arg("scad")
-        .arg(data::mesh("hand_webxr_right.obj"))
-        .arg("--rig")
-        .arg(webxr_rig())
+    let v = on_hand("scad")
         .args([
             "--preset", "power", "--t", "0.5", "--scale", "1000", "--hull", "--steps", "2",
             "--name", "hand", "--json", "--out",
@@ -217,18 +217,7 @@ fn the_hull_module_renders_and_holds_at_least_the_part() {
 fn the_library_and_its_example_render() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let boxf = d.join("b.stl");
-    bin()
-        .args(["generate", "box"])
-        .arg(&boxf)
-        .args(["--size", "10,20,30"])
-        .ok();
-    bin()
-        .arg("scad")
-        .arg(&boxf)
-        .args(["--scale", "2", "--name", "part", "--out"])
-        .arg(d.join("p"))
-        .ok();
+    scad_of_box(d, "10,20,30", &["--scale", "2", "--name", "part"], "p").ok();
     // The checked part on the bed (20 x 40 x 60, z from 0 to 60), a ghost
     // that is not exported, and the library's own import of part.stl at half
     // scale (10 x 20 x 30), lifted clear to z 85..115.
@@ -283,11 +272,7 @@ fn the_library_and_its_example_render() {
         &ex,
     )
     .unwrap();
-    let out = bin()
-        .arg("scad")
-        .arg(data::mesh("hand_webxr_right.obj"))
-        .arg("--rig")
-        .arg(webxr_rig())
+    let out = on_hand("scad")
         .args([
             "--preset", "power", "--scale", "1000", "--hull", "--name", "hand", "--json", "--out",
         ])
@@ -311,18 +296,7 @@ fn the_library_and_its_example_render() {
 fn a_deleted_stl_makes_openscad_warn_and_fail() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let boxf = d.join("box.stl");
-    bin()
-        .args(["generate", "box"])
-        .arg(&boxf)
-        .args(["--size", "10,10,10"])
-        .ok();
-    bin()
-        .arg("scad")
-        .arg(&boxf)
-        .args(["--name", "gone", "--out"])
-        .arg(d.join("g"))
-        .ok();
+    scad_of_box(d, "10,10,10", &["--name", "gone"], "g").ok();
     let stl = d.join("g/gone.stl");
     std::fs::remove_file(&stl).unwrap();
     let scad = d.join("g/gone.scad");
@@ -436,12 +410,7 @@ fn bad_input_is_an_error_naming_the_file() {
     let file = d.join("a_file");
     std::fs::write(&file, "x").unwrap();
     let under = file.join("sub");
-    let boxf = d.join("box.stl");
-    bin()
-        .args(["generate", "box"])
-        .arg(&boxf)
-        .args(["--size", "10,10,10"])
-        .ok();
+    let boxf = generated_box(d, "box.stl", "10,10,10");
     let e = run(&[boxf.as_os_str(), "--out".as_ref(), under.as_os_str()]);
     assert!(e.contains(&under.display().to_string()), "{e}");
     let e = run(&[boxf.as_os_str(), "--out".as_ref(), file.as_os_str()]);
@@ -551,11 +520,7 @@ fn angles_in_degrees_match_the_preset_and_clamping_is_recorded() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let scad = |extra: &[&str], out: &str| {
-        bin()
-            .arg("scad")
-            .arg(data::mesh("hand_webxr_right.obj"))
-            .arg("--rig")
-            .arg(webxr_rig())
+        on_hand("scad")
             .args(["--scale", "1000", "--name", "hand", "--json"])
             .args(extra)
             .arg("--out")
@@ -600,11 +565,7 @@ fn angles_in_degrees_match_the_preset_and_clamping_is_recorded() {
         "{text}"
     );
     // --strict refuses it instead.
-    let o = bin()
-        .arg("scad")
-        .arg(data::mesh("hand_webxr_right.obj"))
-        .arg("--rig")
-        .arg(webxr_rig())
+    let o = on_hand("scad")
         .args(["--angles", &bent, "--degrees", "--strict", "--out"])
         .arg(d.join("s"))
         .output()

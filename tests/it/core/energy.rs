@@ -196,6 +196,18 @@ fn machine_breakdown_matches_the_closed_forms() {
     ));
 }
 
+/// `printer` from AMBIENT heated to `bed_c` and `hot_end_c` (deg C), both
+/// waited for, with the part fan at full speed: the start of a print.
+fn heated_with_fan(printer: &Printer, bed_c: f64, hot_end_c: f64) -> Machine<'_> {
+    let mut m = Machine::new(printer, AMBIENT);
+    m.set_bed(Some(celsius(bed_c)));
+    m.set_hot_end(Some(celsius(hot_end_c)));
+    m.wait_bed(false).unwrap();
+    m.wait_hot_end(false).unwrap();
+    m.set_fan(1.0);
+    m
+}
+
 /// 3dprintscape.com, "Do 3D printers use a lot of power?": a 300 x 300 mm
 /// bed printer with a stock 360 W supply, PLA at 225 C / 65 C bed, one hour
 /// sampled every 5 s with a Kill A Watt: mean 189.52 W, lowest 10.9 W,
@@ -205,12 +217,7 @@ fn machine_breakdown_matches_the_closed_forms() {
 fn cr10_profile_matches_a_published_one_hour_measurement() {
     let p = printer::lookup("cr10").unwrap();
     let pla = material::lookup("pla").unwrap();
-    let mut m = Machine::new(&p, AMBIENT);
-    m.set_bed(Some(celsius(65.0)));
-    m.set_hot_end(Some(celsius(225.0)));
-    m.wait_bed(false).unwrap();
-    m.wait_hot_end(false).unwrap();
-    m.set_fan(1.0);
+    let mut m = heated_with_fan(&p, 65.0, 225.0);
     let left = 3600.0 - m.time_s;
     m.run(left, true);
     // About 12 g of PLA in the hour (a 0.4 mm nozzle at ~2.7 mm^3/s).
@@ -251,12 +258,7 @@ fn cr10_profile_matches_a_published_one_hour_measurement() {
 #[test]
 fn corexy_profile_matches_a_published_printing_phase_measurement() {
     let p = printer::lookup("corexy").unwrap();
-    let mut m = Machine::new(&p, AMBIENT);
-    m.set_bed(Some(celsius(50.0)));
-    m.set_hot_end(Some(celsius(220.0)));
-    m.wait_bed(false).unwrap();
-    m.wait_hot_end(false).unwrap();
-    m.set_fan(1.0);
+    let mut m = heated_with_fan(&p, 50.0, 220.0);
     let before = (m.energy.total_j(), m.time_s);
     m.run(3600.0, true);
     let mean = (m.energy.total_j() - before.0) / (m.time_s - before.1);

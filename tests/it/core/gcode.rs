@@ -9,7 +9,7 @@
 //! `cura` package; tests/run unpacks them and sets MORPHWATT_CURA_DEFS).
 //! MORPHWATT_SKIP_SLICERS=1 skips it.
 
-use crate::common::{data, rel};
+use crate::common::{data, parse_error_line, rel};
 use morphwatt::energy::gcode::{estimate_file, estimate_reader, GcodeOptions, Junction, Slicer};
 use morphwatt::energy::material::celsius;
 use morphwatt::energy::printer::DEFAULT_AMBIENT_K;
@@ -375,19 +375,6 @@ fn a_truncated_file_gives_what_was_read_and_a_flag() {
     let cut = est("G1 X10 F600\nG1 X20\nG1 X3").unwrap();
     assert!(cut.truncated);
     assert_eq!(cut.moves, 3);
-}
-
-fn parse_error_line(
-    r: morphwatt::Result<morphwatt::energy::gcode::GcodeEstimate>,
-) -> (usize, String) {
-    match r {
-        Err(Error::Parse {
-            location: morphwatt::error::Location::Line(n),
-            message,
-            ..
-        }) => (n, message),
-        other => panic!("expected a parse error with a line, got {other:?}"),
-    }
 }
 
 #[test]

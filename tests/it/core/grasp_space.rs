@@ -2,7 +2,7 @@
 //! rigorous sampling bound, the rigid-sweep shortcut against direct MVEEs of
 //! the posed vertices, hull monotonicity, and the fit query.
 
-use crate::common::data;
+use crate::common::{data, tri_normal};
 use morphwatt::grasp::bind::{bind, Binding};
 use morphwatt::grasp::ellipsoid::{mvee, Ellipsoid, MveeSettings};
 use morphwatt::grasp::pose::{PoseSettings, Poser};
@@ -44,14 +44,8 @@ fn inradius_about(m: &Mesh, c: [f64; 3]) -> f64 {
     m.faces()
         .iter()
         .map(|f| {
-            let (a, b, d) = (p[f[0] as usize], p[f[1] as usize], p[f[2] as usize]);
-            let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-            let v = [d[0] - a[0], d[1] - a[1], d[2] - a[2]];
-            let n = [
-                u[1] * v[2] - u[2] * v[1],
-                u[2] * v[0] - u[0] * v[2],
-                u[0] * v[1] - u[1] * v[0],
-            ];
+            let a = p[f[0] as usize];
+            let n = tri_normal(a, p[f[1] as usize], p[f[2] as usize]);
             let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
             ((a[0] - c[0]) * n[0] + (a[1] - c[1]) * n[1] + (a[2] - c[2]) * n[2]) / l
         })

@@ -105,38 +105,24 @@ fn marked_gap_and_long_interval_are_excluded() {
     );
 
     // A larger threshold keeps the hole; bridging integrates both.
-    let r = log
-        .integrate(
+    let with = |max_gap_s, bridge_gaps| {
+        log.integrate(
             &Options {
-                max_gap_s: Some(60.0),
-                bridge_gaps: false,
+                max_gap_s,
+                bridge_gaps,
             },
             "log.csv",
         )
-        .unwrap();
+        .unwrap()
+    };
+    let r = with(Some(60.0), false);
     assert_eq!(r.gaps.len(), 1);
     assert!((r.energy_j - 3900.0).abs() < 1e-9);
     // No threshold at all: only the marked gap.
-    let r = log
-        .integrate(
-            &Options {
-                max_gap_s: Some(f64::INFINITY),
-                bridge_gaps: false,
-            },
-            "log.csv",
-        )
-        .unwrap();
+    let r = with(Some(f64::INFINITY), false);
     assert_eq!(r.gaps.len(), 1);
     assert!((r.energy_j - 3900.0).abs() < 1e-9);
-    let r = log
-        .integrate(
-            &Options {
-                max_gap_s: None,
-                bridge_gaps: true,
-            },
-            "log.csv",
-        )
-        .unwrap();
+    let r = with(None, true);
     assert_eq!(r.gaps.len(), 2);
     assert!((r.energy_j - 4200.0).abs() < 1e-9);
     assert_eq!(r.covered_s, 42.0);

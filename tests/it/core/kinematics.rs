@@ -23,7 +23,7 @@
 //!   time when `$MORPHWATT_PYTHON` (default `python3`) imports it; otherwise
 //!   that test says so on stderr and returns.
 
-use crate::common::{assert_close, Rng};
+use crate::common::{assert_close, parse_error_line, Rng};
 use morphwatt::error::Error;
 use morphwatt::grasp::kinematics::{
     contact_frame, grasp_matrix, hand_jacobian, Chain, Contact, Convention, DhJoint, JointType,
@@ -550,6 +550,26 @@ fn local_force(normal: [f64; 3], f: Vector3<f64>, m: f64) -> [f64; 4] {
     [l[0], l[1], l[2], m]
 }
 
+/// A point uniform in the cube [-1, 1)^3 (also a random, unnormalised normal).
+fn in_cube(rng: &mut Rng) -> [f64; 3] {
+    [
+        rng.range(-1.0, 1.0),
+        rng.range(-1.0, 1.0),
+        rng.range(-1.0, 1.0),
+    ]
+}
+
+/// `n` contacts, each at a point of [-1, 1)^3 with a normal drawn from the
+/// same cube (position first, then normal, from `rng`).
+fn random_contacts(rng: &mut Rng, n: usize) -> Vec<Contact> {
+    (0..n)
+        .map(|_| Contact {
+            position: in_cube(rng),
+            normal: in_cube(rng),
+        })
+        .collect()
+}
+
 #[test]
 fn contact_frames_are_right_handed_with_z_the_unit_normal() {
     let mut rng = Rng(9);
@@ -559,13 +579,7 @@ fn contact_frames_are_right_handed_with_z_the_unit_normal() {
         [1.0, 0.0, 0.0],
         [0.0, -3.0, 0.0],
     ];
-    normals.extend((0..50).map(|_| {
-        [
-            rng.range(-1.0, 1.0),
-            rng.range(-1.0, 1.0),
-            rng.range(-1.0, 1.0),
-        ]
-    }));
+    normals.extend((0..50).map(|_| in_cube(&mut rng)));
     for n in normals {
         let r = contact_frame(n).unwrap();
         assert!((r.transpose() * r - Matrix3::identity()).amax() < 1e-14);
@@ -582,20 +596,7 @@ fn grasp_matrix_maps_contact_forces_to_the_object_wrench() {
     // F_o = sum_i [f_i; (p_i - o) x f_i + m_i n_i], forces and moments in world.
     let mut rng = Rng(10);
     let o = [0.1, -0.2, 0.05];
-    let contacts: Vec<Contact> = (0..3)
-        .map(|_| Contact {
-            position: [
-                rng.range(-1.0, 1.0),
-                rng.range(-1.0, 1.0),
-                rng.range(-1.0, 1.0),
-            ],
-            normal: [
-                rng.range(-1.0, 1.0),
-                rng.range(-1.0, 1.0),
-                rng.range(-1.0, 1.0),
-            ],
-        })
-        .collect();
+    let contacts = random_contacts(&mut rng, 3);
     let g = grasp_matrix(&contacts, o).unwrap();
     assert_eq!(g.shape(), (6, 12));
     let mut fc = Vec::new();
@@ -675,20 +676,7 @@ fn grasp_matrix_transpose_gives_contact_point_velocities() {
     // Eq 25: G^T u = [R_i^T (v_o + w x (p_i - o)); n_i . w] per contact.
     let mut rng = Rng(11);
     let o = [0.3, 0.1, -0.2];
-    let contacts: Vec<Contact> = (0..4)
-        .map(|_| Contact {
-            position: [
-                rng.range(-1.0, 1.0),
-                rng.range(-1.0, 1.0),
-                rng.range(-1.0, 1.0),
-            ],
-            normal: [
-                rng.range(-1.0, 1.0),
-                rng.range(-1.0, 1.0),
-                rng.range(-1.0, 1.0),
-            ],
-        })
-        .collect();
+    let contacts = random_contacts(&mut rng, 4);
     let g = grasp_matrix(&contacts, o).unwrap();
     let u = rng.vec(6, -1.0, 1.0);
     let xdot = g.transpose() * nalgebra::DVector::from_vec(u.clone());
@@ -729,11 +717,7 @@ fn hand_jacobian_is_block_diagonal_and_matches_finite_differences() {
         .zip(&offsets)
         .map(|((c, q), off)| Contact {
             position: (pos(&c.tip(q).unwrap()) + off).into(),
-            normal: [
-                rng.range(-1.0, 1.0),
-                rng.range(-1.0, 1.0),
-                rng.range(-1.0, 1.0),
-            ],
+            normal: in_cube(&mut rng),
         })
         .collect();
     let h = hand_jacobian(&fingers, &contacts).unwrap();
@@ -915,14 +899,7 @@ fn bad_chains_are_refused() {
 }
 
 fn parse_err(text: &str) -> (usize, String) {
-    match Chain::from_json(text) {
-        Err(Error::Parse {
-            location: morphwatt::error::Location::Line(l),
-            message,
-            ..
-        }) => (l, message),
-        other => panic!("expected a parse error, got {other:?}"),
-    }
+    parse_error_line(Chain::from_json(text))
 }
 
 #[test]

@@ -3,7 +3,7 @@
 //! nesting, open meshes, the midpoint rule against the mesh volume, and bad
 //! input.
 
-use crate::common::data;
+use crate::common::{data, tri_normal};
 use morphwatt::mesh::{generate, LoadOptions, Mesh};
 use morphwatt::slice::section::section_chains;
 use morphwatt::slice::{signed_area, slice, SliceSettings};
@@ -389,13 +389,7 @@ fn adaptive_layers_bound_the_cusp_of_every_facet_they_cross() {
             if zh < lo || zl > hi {
                 continue;
             }
-            let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-            let v = [cc[0] - a[0], cc[1] - a[1], cc[2] - a[2]];
-            let n = [
-                u[1] * v[2] - u[2] * v[1],
-                u[2] * v[0] - u[0] * v[2],
-                u[0] * v[1] - u[1] * v[0],
-            ];
+            let n = tri_normal(a, b, cc);
             let nz = n[2].abs() / (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
             assert!(l.thickness * nz <= c * (1.0 + 1e-9), "layer at {}", l.z);
         }

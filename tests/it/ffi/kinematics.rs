@@ -41,6 +41,26 @@ fn last_error() -> String {
         .into_owned()
 }
 
+/// `mw_chain_fk` for the tip alone: no frames buffer (NULL, capacity 0) and
+/// no `needed`.
+///
+/// # Safety
+/// As `mw_chain_fk`: each pointer is NULL or valid for what it names (`q` for
+/// `n_q` values, `tip` for 16).
+unsafe fn fk_tip(h: *const ffi::MwChain, q: *const f64, n_q: usize, tip: *mut f64) -> MwStatus {
+    unsafe {
+        ffi::mw_chain_fk(
+            h,
+            q,
+            n_q,
+            tip,
+            std::ptr::null_mut(),
+            0,
+            std::ptr::null_mut(),
+        )
+    }
+}
+
 #[test]
 fn ffi_chain_fk_and_jacobian() {
     let mut rng = Rng(13);
@@ -100,17 +120,7 @@ fn ffi_chain_fk_and_jacobian() {
         }
         // Frames are optional.
         assert_eq!(
-            unsafe {
-                ffi::mw_chain_fk(
-                    h,
-                    q.as_ptr(),
-                    5,
-                    tip.as_mut_ptr(),
-                    std::ptr::null_mut(),
-                    0,
-                    std::ptr::null_mut(),
-                )
-            },
+            unsafe { fk_tip(h, q.as_ptr(), 5, tip.as_mut_ptr()) },
             MwStatus::MW_OK
         );
         unsafe { ffi::mw_chain_free(h) };
@@ -139,51 +149,19 @@ fn ffi_chain_refuses_bad_arguments_and_writes_nothing() {
     let mut jac = [7.0; 36];
     unsafe {
         assert_eq!(
-            ffi::mw_chain_fk(
-                std::ptr::null(),
-                q.as_ptr(),
-                6,
-                tip.as_mut_ptr(),
-                std::ptr::null_mut(),
-                0,
-                std::ptr::null_mut()
-            ),
+            fk_tip(std::ptr::null(), q.as_ptr(), 6, tip.as_mut_ptr()),
             MwStatus::MW_ERR_NULL_POINTER
         );
         assert_eq!(
-            ffi::mw_chain_fk(
-                h,
-                std::ptr::null(),
-                6,
-                tip.as_mut_ptr(),
-                std::ptr::null_mut(),
-                0,
-                std::ptr::null_mut()
-            ),
+            fk_tip(h, std::ptr::null(), 6, tip.as_mut_ptr()),
             MwStatus::MW_ERR_NULL_POINTER
         );
         assert_eq!(
-            ffi::mw_chain_fk(
-                h,
-                q.as_ptr(),
-                6,
-                std::ptr::null_mut(),
-                std::ptr::null_mut(),
-                0,
-                std::ptr::null_mut()
-            ),
+            fk_tip(h, q.as_ptr(), 6, std::ptr::null_mut()),
             MwStatus::MW_ERR_NULL_POINTER
         );
         assert_eq!(
-            ffi::mw_chain_fk(
-                h,
-                q.as_ptr(),
-                5,
-                tip.as_mut_ptr(),
-                std::ptr::null_mut(),
-                0,
-                std::ptr::null_mut()
-            ),
+            fk_tip(h, q.as_ptr(), 5, tip.as_mut_ptr()),
             MwStatus::MW_ERR_INVALID_ARGUMENT
         );
         assert!(last_error().contains("5 values"), "{}", last_error());
@@ -337,17 +315,7 @@ fn ffi_chain_from_json() {
     let q = [0.25, 0.5];
     let mut tip = [0.0; 16];
     assert_eq!(
-        unsafe {
-            ffi::mw_chain_fk(
-                h,
-                q.as_ptr(),
-                2,
-                tip.as_mut_ptr(),
-                std::ptr::null_mut(),
-                0,
-                std::ptr::null_mut(),
-            )
-        },
+        unsafe { fk_tip(h, q.as_ptr(), 2, tip.as_mut_ptr()) },
         MwStatus::MW_OK
     );
     assert_close(
