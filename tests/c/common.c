@@ -192,17 +192,26 @@ size_t face_count(const MwMesh *m)
     return n;
 }
 
-/* The vertices (3 * vertex_count doubles) by the size-query idiom; free() it. */
-double *copy_vertices(const MwMesh *m, size_t *len)
+/* A mesh array copied by the size-query idiom: `copy` with no buffer gives
+   the element count (MW_ERR_BUFFER_TOO_SMALL, or MW_OK for an empty mesh),
+   then fills a malloc'd buffer of that many `elem`-byte elements. Checked: the
+   size query (unless it says too small), the allocation and the copy. `name`
+   names the call in a failure. The buffer (free() it) and its count in *len,
+   or NULL and 0. */
+typedef MwStatus (*mesh_copy_fn)(const MwMesh *m, void *buf, size_t cap, size_t *needed);
+
+static void *copy_array(const MwMesh *m, mesh_copy_fn copy, size_t elem, const char *name, size_t *len)
 {
     size_t needed = SENTINEL_SIZE;
-    double *buf;
-    MwStatus st = mw_mesh_copy_vertices(m, NULL, 0, &needed);
+    void *buf;
+    MwStatus st = copy(m, NULL, 0, &needed);
     *len = 0;
-    if (st != MW_ERR_BUFFER_TOO_SMALL && !EXPECT_OK(st)) /* OK: an empty mesh */
+    if (st != MW_ERR_BUFFER_TOO_SMALL /* OK: an empty mesh */
+        && !expect_status_at(st, MW_OK, MW_OK, NULL, __FILE__, __LINE__, name))
         return NULL;
-    buf = malloc((needed ? needed : 1) * sizeof *buf);
-    if (!CHECK(buf != NULL) || !EXPECT_OK(mw_mesh_copy_vertices(m, buf, needed, NULL))) {
+    buf = malloc((needed ? needed : 1) * elem);
+    if (!CHECK(buf != NULL)
+        || !expect_status_at(copy(m, buf, needed, NULL), MW_OK, MW_OK, NULL, __FILE__, __LINE__, name)) {
         free(buf);
         return NULL;
     }
@@ -210,21 +219,26 @@ double *copy_vertices(const MwMesh *m, size_t *len)
     return buf;
 }
 
+static MwStatus vertices_into(const MwMesh *m, void *buf, size_t cap, size_t *needed)
+{
+    return mw_mesh_copy_vertices(m, buf, cap, needed);
+}
+
+static MwStatus faces_into(const MwMesh *m, void *buf, size_t cap, size_t *needed)
+{
+    return mw_mesh_copy_faces(m, buf, cap, needed);
+}
+
+/* The vertices (3 * vertex_count doubles) by the size-query idiom; free() it. */
+double *copy_vertices(const MwMesh *m, size_t *len)
+{
+    return copy_array(m, vertices_into, sizeof(double), "mw_mesh_copy_vertices", len);
+}
+
+/* The faces (3 * face_count indices) by the size-query idiom; free() it. */
 uint32_t *copy_faces(const MwMesh *m, size_t *len)
 {
-    size_t needed = SENTINEL_SIZE;
-    uint32_t *buf;
-    MwStatus st = mw_mesh_copy_faces(m, NULL, 0, &needed);
-    *len = 0;
-    if (st != MW_ERR_BUFFER_TOO_SMALL && !EXPECT_OK(st)) /* OK: an empty mesh */
-        return NULL;
-    buf = malloc((needed ? needed : 1) * sizeof *buf);
-    if (!CHECK(buf != NULL) || !EXPECT_OK(mw_mesh_copy_faces(m, buf, needed, NULL))) {
-        free(buf);
-        return NULL;
-    }
-    *len = needed;
-    return buf;
+    return copy_array(m, faces_into, sizeof(uint32_t), "mw_mesh_copy_faces", len);
 }
 
 int file_exists(const char *path)

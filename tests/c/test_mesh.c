@@ -378,18 +378,13 @@ static void test_buffer_too_small(void)
         return;
 
     /* One element short: the error, *needed, and the buffer unchanged. */
-    for (i = 0; i < 36; ++i)
-        d[i] = SENTINEL_DOUBLE;
+    fill(d, 36, SENTINEL_DOUBLE);
     needed = SENTINEL_SIZE;
     CHECK(EXPECT_ERR(mw_mesh_copy_vertices(cube, d, 23, &needed), MW_ERR_BUFFER_TOO_SMALL, "24"));
     CHECK_SIZE(needed, 24);
-    for (i = 0, untouched = 1; i < 36; ++i)
-        untouched &= d[i] == SENTINEL_DOUBLE;
-    CHECK(untouched);
+    CHECK(all_equal(d, 36, SENTINEL_DOUBLE));
     CHECK(EXPECT_ERR(mw_mesh_copy_vertices(cube, d, 1, NULL), MW_ERR_BUFFER_TOO_SMALL, NULL));
-    for (i = 0, untouched = 1; i < 36; ++i)
-        untouched &= d[i] == SENTINEL_DOUBLE;
-    CHECK(untouched);
+    CHECK(all_equal(d, 36, SENTINEL_DOUBLE));
 
     for (i = 0; i < 36; ++i)
         u[i] = SENTINEL_U32;
@@ -403,9 +398,7 @@ static void test_buffer_too_small(void)
     needed = SENTINEL_SIZE;
     CHECK(EXPECT_ERR(mw_mesh_copy_face_normals(cube, d, 35, &needed), MW_ERR_BUFFER_TOO_SMALL, "36"));
     CHECK_SIZE(needed, 36);
-    for (i = 0, untouched = 1; i < 36; ++i)
-        untouched &= d[i] == SENTINEL_DOUBLE;
-    CHECK(untouched);
+    CHECK(all_equal(d, 36, SENTINEL_DOUBLE));
     /* A non-NULL buffer of capacity 0. */
     CHECK(EXPECT_ERR(mw_mesh_copy_face_normals(cube, d, 0, NULL), MW_ERR_BUFFER_TOO_SMALL, NULL));
     CHECK(d[0] == SENTINEL_DOUBLE);
