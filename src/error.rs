@@ -80,6 +80,20 @@ pub enum Error {
     /// A caller passed an argument that cannot be used.
     #[error("invalid argument: {0}")]
     InvalidArgument(String),
+    /// One setting of a settings struct is out of range: `setting` is the
+    /// field's Rust name as written in its struct (`"travel_speed_mm_s"` of
+    /// [`PrintSettings`](crate::energy::model::PrintSettings), `"line_width"`
+    /// of [`InfillSettings`](crate::slice::infill::InfillSettings); a field
+    /// of an enum variant is `field.variant_field`, as `"heights.cusp"`), so a
+    /// front end can name its own option for it without reading the message.
+    /// Shown, and mapped to a C status, as [`Error::InvalidArgument`].
+    #[error("invalid argument: {message}")]
+    InvalidSetting {
+        /// The settings field that is wrong.
+        setting: &'static str,
+        /// What is wrong with it (the setting's value and unit).
+        message: String,
+    },
     /// A mesh does not meet an algorithm's precondition.
     #[error("invalid mesh: {0}")]
     InvalidMesh(String),
@@ -124,6 +138,56 @@ fn at(l: &Location) -> String {
 pub type Result<T> = std::result::Result<T, Error>;
 
 impl Error {
+    /// An [`Error::InvalidSetting`] about the field `setting`.
+    pub fn setting(setting: &'static str, message: impl Into<String>) -> Self {
+        Error::InvalidSetting {
+            setting,
+            message: message.into(),
+        }
+    }
+
+    /// The settings field this error is about, for an
+    /// [`Error::InvalidSetting`]; `None` for every other error.
+    pub fn setting_name(&self) -> Option<&'static str> {
+        match self {
+            Error::InvalidSetting { setting, .. } => Some(*setting),
+            _ => None,
+        }
+    }
+
+    /// This error with `prefix` put before its message, keeping its variant
+    /// (and its setting): for an [`Error::InvalidArgument`],
+    /// [`Error::InvalidSetting`] or [`Error::Singular`] that a caller places
+    /// ("layer 3: ...", "ellipsoid of bone 2: ..."); other errors are returned
+    /// as they are.
+    pub fn prefixed(self, prefix: &str) -> Self {
+        match self {
+            Error::InvalidArgument(m) => Error::InvalidArgument(format!("{prefix}{m}")),
+            Error::InvalidSetting { setting, message } => Error::InvalidSetting {
+                setting,
+                message: format!("{prefix}{message}"),
+            },
+            Error::Singular(m) => Error::Singular(format!("{prefix}{m}")),
+            other => other,
+        }
+    }
+
+    /// This error with its setting renamed from `from` to `to` (for a
+    /// function that passes its settings' values on to another settings
+    /// struct, so the error names the caller's field); other errors as they
+    /// are.
+    pub fn renamed(self, from: &str, to: &'static str) -> Self {
+        match self {
+            Error::InvalidSetting { setting, message } if setting == from => {
+                Error::InvalidSetting {
+                    setting: to,
+                    message,
+                }
+            }
+            other => other,
+        }
+    }
+
     /// A parse error at `location` of `source_name`.
     pub fn parse(source_name: &str, location: Location, message: impl Into<String>) -> Self {
         Error::Parse {

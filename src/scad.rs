@@ -274,12 +274,13 @@ pub fn string_literal(s: &str) -> String {
 /// keyword, at most 64 characters (it is also the stem of the file names).
 ///
 /// # Errors
-/// [`Error::InvalidArgument`] saying which rule `name` breaks.
+/// [`Error::InvalidSetting`] naming `name`, saying which rule it breaks.
 pub fn check_name(name: &str) -> Result<()> {
     let bad = |why: &str| {
-        Err(Error::InvalidArgument(format!(
-            "name {name:?} cannot name an OpenSCAD module: {why}"
-        )))
+        Err(Error::setting(
+            "name",
+            format!("name {name:?} cannot name an OpenSCAD module: {why}"),
+        ))
     };
     if name.is_empty() {
         return bad("it is empty");
@@ -326,13 +327,15 @@ pub fn name_from_stem(stem: &str) -> String {
 /// `mesh` with every coordinate multiplied by `scale`.
 ///
 /// # Errors
-/// [`Error::InvalidArgument`] unless `scale` is positive and finite;
+/// [`Error::InvalidSetting`] naming `scale` unless it is positive and
+/// finite, or if it takes a coordinate beyond the float32 range of STL;
 /// [`Error::NonFinite`] if a scaled coordinate overflows.
 pub fn scaled(mesh: &Mesh, scale: f64) -> Result<Mesh> {
     if !(scale.is_finite() && scale > 0.0) {
-        return Err(Error::InvalidArgument(format!(
-            "scale {scale} must be a positive finite factor"
-        )));
+        return Err(Error::setting(
+            "scale",
+            format!("scale {scale} must be a positive finite factor"),
+        ));
     }
     let largest = mesh
         .positions()
@@ -341,10 +344,13 @@ pub fn scaled(mesh: &Mesh, scale: f64) -> Result<Mesh> {
         .fold(0.0f64, |m, c| m.max(c.abs()))
         * scale;
     if largest > f32::MAX as f64 {
-        return Err(Error::InvalidArgument(format!(
-            "scale {scale} makes the largest coordinate {largest:.3e}, beyond the float32 \
-             range of the binary STL files OpenSCAD imports"
-        )));
+        return Err(Error::setting(
+            "scale",
+            format!(
+                "scale {scale} makes the largest coordinate {largest:.3e}, beyond the float32 \
+                 range of the binary STL files OpenSCAD imports"
+            ),
+        ));
     }
     if scale == 1.0 {
         return Ok(mesh.clone());
@@ -451,8 +457,9 @@ const GENERATED: [&str; 18] = [
 /// by `scale`, with the parameters `params` and the regenerating `command`.
 ///
 /// # Errors
-/// [`Error::InvalidArgument`] for a bad name ([`check_name`]), a bad or
-/// repeated parameter key, or a non-finite number.
+/// [`Error::InvalidSetting`] for a bad name ([`check_name`]);
+/// [`Error::InvalidArgument`] for a bad or repeated parameter key, or a
+/// non-finite number.
 pub fn module_text(
     name: &str,
     mesh: &MeshFile,

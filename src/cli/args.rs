@@ -2,10 +2,12 @@
 //! parsers of their values, and the mapping from a library error about a
 //! setting to the flag that sets it.
 //!
-//! The library names its own settings in its errors ("layer height must be a
-//! positive finite number, got 0 mm"); [`flagged`] appends the flag a user
-//! types for it ("... (--layer-height)"), so the library never has to know
-//! about the command line.
+//! A library error about one setting is an [`Error::InvalidSetting`] that
+//! carries the settings field's Rust name (`layer_height_mm`) beside its
+//! message ("layer height must be a positive finite number, got 0 mm");
+//! [`flagged`] looks that field up in the command's table and appends the
+//! flag a user types for it ("... (--layer-height)"), so the library never
+//! has to know about the command line and no message text is read.
 
 use clap::ValueEnum;
 use morphwatt::energy::material::{self, Material};
@@ -86,21 +88,27 @@ pub struct PrintArgs {
     pub min_layer_time: f64,
 }
 
-/// How the library's print-settings errors name each setting, and its flag.
-pub const PRINT_FLAGS: &[(&str, &str)] = &[
-    ("layer height", "--layer-height"),
-    ("speed", "--speed"),
-    ("travel speed", "--travel-speed"),
-    ("nozzle temperature", "--nozzle-temp"),
-    ("bed temperature", "--bed-temp"),
-    ("temperature gradient", "--temp-gradient"),
-    ("ambient temperature", "--ambient"),
-    ("filament diameter", "--filament-diameter"),
+/// A command's settings fields (as [`Error::InvalidSetting`] names them)
+/// and the flag that sets each.
+pub type Flags = &'static [(&'static str, &'static str)];
+
+/// The fields of the print settings ([`PrintSettings`], its
+/// [`InfillSettings`] and [`SupportSettings`]) and their flags.
+pub const PRINT_FLAGS: Flags = &[
+    ("layer_height_mm", "--layer-height"),
+    ("speed_mm_s", "--speed"),
+    ("travel_speed_mm_s", "--travel-speed"),
+    ("nozzle_temp_k", "--nozzle-temp"),
+    ("bed_temp_k", "--bed-temp"),
+    ("temp_gradient_k_mm", "--temp-gradient"),
+    ("ambient_k", "--ambient"),
+    ("filament_diameter_mm", "--filament-diameter"),
+    ("density", "--density"),
     ("line_width", "--line-width"),
     ("perimeters", "--perimeters"),
-    ("support threshold_deg", "--support-angle"),
-    ("price per kWh", "--price"),
-    ("shortest layer time", "--min-layer-time"),
+    ("threshold_deg", "--support-angle"),
+    ("price_per_kwh", "--price"),
+    ("min_layer_time_s", "--min-layer-time"),
 ];
 
 impl PrintArgs {
@@ -283,6 +291,10 @@ impl PoseTarget {
     }
 }
 
+/// Longest side file (handles JSON, layer start times) a command reads:
+/// 64 MiB, as the library's JSON inputs.
+pub const MAX_SIDE_FILE_BYTES: u64 = 64 << 20;
+
 /// A temperature: kelvin (`488.15`, `488.15K`) or Celsius with a suffix
 /// (`215C`).
 pub fn parse_temperature(s: &str) -> std::result::Result<f64, String> {
@@ -317,71 +329,268 @@ pub fn out_format(path: &Path, ascii: bool) -> Option<Format> {
     }
 }
 
-/// `e` with the flag of the setting it is about appended: of the settings in
-/// `table` (the library's name for a setting, and its flag), the one the
-/// message names first (as whole words), e.g. "layer height must be a
-/// positive finite number, got 0 mm (--layer-height)". Other errors, and
-/// messages that name none of them, are returned as they are.
+/// `e` with the flag of the setting it is about appended, e.g. "layer
+/// height must be a positive finite number, got 0 mm (--layer-height)": for
+/// an [`Error::InvalidSetting`] whose field `table` lists (the first entry
+/// for it). Other errors, and settings `table` does not list, are returned
+/// as they are.
 pub fn flagged(e: Error, table: &[(&str, &str)]) -> Error {
-    let add = |m: String| match first_named(&m, table) {
-        Some(flag) => format!("{m} ({flag})"),
-        None => m,
-    };
     match e {
-        Error::InvalidArgument(m) => Error::InvalidArgument(add(m)),
-        Error::Singular(m) => Error::Singular(add(m)),
+        Error::InvalidSetting { setting, message } => {
+            let message = match flag_of(setting, table) {
+                Some(flag) => format!("{message} ({flag})"),
+                None => message,
+            };
+            Error::InvalidSetting { setting, message }
+        }
         other => other,
     }
 }
 
-/// The flag of the setting of `table` that `message` names first (the
-/// longest name at the same place).
-fn first_named<'a>(message: &str, table: &[(&str, &'a str)]) -> Option<&'a str> {
-    let word = |c: Option<char>| c.is_some_and(|c| c.is_alphanumeric() || c == '_');
+/// The flag `table` gives the settings field `setting`.
+fn flag_of<'a>(setting: &str, table: &[(&str, &'a str)]) -> Option<&'a str> {
     table
         .iter()
-        .filter_map(|&(name, flag)| {
-            message.match_indices(name).find_map(|(i, _)| {
-                let before = message[..i].chars().next_back();
-                let after = message[i + name.len()..].chars().next();
-                (!word(before) && !word(after)).then_some((i, std::cmp::Reverse(name.len()), flag))
-            })
-        })
-        .min()
-        .map(|(_, _, flag)| flag)
+        .find(|&&(field, _)| field == setting)
+        .map(|&(_, flag)| flag)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    #[test]
-    fn the_setting_named_first_gets_its_flag() {
-        let t = PRINT_FLAGS;
-        let f = |m: &str| first_named(m, t);
-        assert_eq!(f("travel speed must be positive"), Some("--travel-speed"));
-        assert_eq!(f("speed must be positive"), Some("--speed"));
-        assert_eq!(
-            f("bed temperature 300 K is not above ambient temperature 301 K"),
-            Some("--bed-temp")
-        );
-        // Whole words only: "speeds" and "line_widths" name no setting.
-        assert_eq!(f("speeds vary; line_widths too"), None);
-        assert_eq!(f("the mesh is open"), None);
+    use clap::CommandFactory;
+
+    /// The flags (`--name`) the subcommand `sub` of the real command line
+    /// accepts, from clap's own description of it.
+    pub fn longs(sub: &str) -> Vec<String> {
+        let cli = crate::Cli::command();
+        let c = cli
+            .find_subcommand(sub)
+            .unwrap_or_else(|| panic!("no subcommand {sub}"));
+        c.get_arguments()
+            .filter_map(|a| a.get_long())
+            .map(|l| format!("--{l}"))
+            .collect()
+    }
+
+    /// Each field of `named` (the settings fields a library check named)
+    /// has a flag in `table`, and every flag of `table` is one `sub` accepts.
+    pub fn check_table(sub: &str, table: Flags, named: &[&str]) {
+        let accepted = longs(sub);
+        for &(field, flag) in table {
+            assert!(
+                accepted.iter().any(|a| a == flag),
+                "{sub}: {field} maps to {flag}, which {sub} does not accept ({accepted:?})"
+            );
+        }
+        for &field in named {
+            assert!(
+                flag_of(field, table).is_some(),
+                "{sub}: the library names {field:?}, which has no flag"
+            );
+        }
+    }
+
+    /// The field `r`'s error names (it must be an `InvalidSetting`).
+    pub fn named<T: std::fmt::Debug>(r: Result<T>) -> &'static str {
+        match r {
+            Err(e) => e
+                .setting_name()
+                .unwrap_or_else(|| panic!("not about a setting: {e:?}")),
+            Ok(v) => panic!("accepted: {v:?}"),
+        }
+    }
+
+    /// The fields the print settings' checks name, each provoked by a bad
+    /// value of its own.
+    fn print_fields_named() -> Vec<&'static str> {
+        let tpu = material::lookup("tpu").unwrap();
+        let base = PrintSettings::for_material(&tpu);
+        type Edit = fn(&mut PrintSettings);
+        let edits: [Edit; 11] = [
+            |s| s.layer_height_mm = 0.0,
+            |s| s.speed_mm_s = f64::NAN,
+            |s| s.travel_speed_mm_s = -1.0,
+            |s| s.filament_diameter_mm = f64::INFINITY,
+            |s| s.ambient_k = 0.0,
+            |s| s.temp_gradient_k_mm = f64::NAN,
+            |s| s.min_layer_time_s = -1.0,
+            |s| s.price_per_kwh = f64::NAN,
+            |s| s.nozzle_temp_k = 300.0,
+            |s| s.bed_temp_k = Some(f64::NAN),
+            |s| s.nozzle_temp_k = f64::NAN,
+        ];
+        let mut out: Vec<&str> = edits
+            .iter()
+            .map(|edit| {
+                let mut s = base;
+                edit(&mut s);
+                named(s.validate(&tpu))
+            })
+            .collect();
+        let infill: [fn(&mut InfillSettings); 4] = [
+            |i| i.density = 0.0,
+            |i| i.angle_deg = f64::NAN,
+            |i| i.line_width = -0.4,
+            |i| i.perimeters = usize::MAX,
+        ];
+        for edit in infill {
+            let mut i = InfillSettings::default();
+            edit(&mut i);
+            out.push(named(i.validate()));
+        }
+        let sup = SupportSettings {
+            threshold_deg: 90.0,
+            bed_z: None,
+        };
+        out.push(named(sup.validate()));
+        out
     }
 
     #[test]
-    fn flagged_keeps_the_message_and_the_variant() {
+    fn every_print_setting_the_library_names_has_a_flag_the_commands_accept() {
+        let named = print_fields_named();
+        // Each bad value is named by its own field (not one catch-all).
+        assert!(named.contains(&"travel_speed_mm_s"), "{named:?}");
+        assert!(named.contains(&"nozzle_temp_k"), "{named:?}");
+        // The infill's angle has no flag in energy (it is fixed at 0).
+        let named: Vec<&str> = named.into_iter().filter(|&f| f != "angle_deg").collect();
+        for sub in ["energy", "demo", "scad"] {
+            check_table(sub, PRINT_FLAGS, &named);
+        }
+    }
+
+    #[test]
+    fn flagged_appends_the_flag_of_the_field_and_keeps_the_message() {
         let e = flagged(
-            Error::InvalidArgument("perimeters 300 is more than the limit 100".into()),
+            Error::setting("perimeters", "perimeters 300 is more than the limit 100"),
             PRINT_FLAGS,
         );
         assert_eq!(
             e.to_string(),
             "invalid argument: perimeters 300 is more than the limit 100 (--perimeters)"
         );
+        assert_eq!(e.setting_name(), Some("perimeters"));
+        // The field decides, not the words of the message.
+        let e = flagged(
+            Error::setting("travel_speed_mm_s", "speed must be positive"),
+            PRINT_FLAGS,
+        );
+        assert_eq!(
+            e.to_string(),
+            "invalid argument: speed must be positive (--travel-speed)"
+        );
+        // A field the table does not list, and errors about no setting
+        // (whatever their text says), stay as they are.
+        let e = flagged(Error::setting("bed_z", "support bed_z NaN"), PRINT_FLAGS);
+        assert_eq!(e.to_string(), "invalid argument: support bed_z NaN");
+        let e = flagged(Error::InvalidArgument("layer height".into()), PRINT_FLAGS);
+        assert!(matches!(e, Error::InvalidArgument(m) if m == "layer height"));
         let e = flagged(Error::InvalidMesh("speed".into()), PRINT_FLAGS);
         assert!(matches!(e, Error::InvalidMesh(m) if m == "speed"));
+    }
+
+    #[test]
+    fn print_settings_errors_get_their_flag_through_the_cli() {
+        let tpu = material::lookup("tpu").unwrap();
+        let mut s = PrintSettings::for_material(&tpu);
+        s.layer_height_mm = 0.0;
+        let e = print_flagged(s.validate(&tpu)).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "invalid argument: layer height must be a positive finite number, got 0 mm (--layer-height)"
+        );
+    }
+
+    #[test]
+    fn every_command_table_maps_the_fields_the_library_names_to_accepted_flags() {
+        use morphwatt::demo::DemoSettings;
+        use morphwatt::morph::{Constraint, MorphSettings};
+        use morphwatt::slice::SliceSettings;
+
+        let morph = |edit: fn(&mut MorphSettings)| {
+            let mut m = MorphSettings::arap(10);
+            edit(&mut m);
+            named(m.validate())
+        };
+        let morph_named = [
+            morph(|m| m.constraint = Constraint::Soft(0.0)),
+            morph(|m| m.iterations = 0),
+            morph(|m| m.tolerance = f64::NAN),
+        ];
+        check_table("morph", crate::morph::MORPH_FLAGS, &morph_named);
+
+        let infill_edits: [fn(&mut InfillSettings); 3] = [
+            |i| i.density = 2.0,
+            |i| i.angle_deg = f64::INFINITY,
+            |i| i.line_width = 0.0,
+        ];
+        let infill: Vec<&str> = infill_edits
+            .into_iter()
+            .map(|edit| {
+                let mut i = InfillSettings::default();
+                edit(&mut i);
+                named(i.validate())
+            })
+            .collect();
+        let support = named(
+            SupportSettings {
+                threshold_deg: f64::NAN,
+                bed_z: None,
+            }
+            .validate(),
+        );
+        let mut uniform = vec![named(SliceSettings::uniform(-1.0).validate()), support];
+        uniform.extend(&infill);
+        check_table("slice", crate::slice::SLICE_FLAGS, &uniform);
+        let mut adaptive = vec![
+            named(SliceSettings::adaptive(0.0, 1.0, 0.1).validate()),
+            named(SliceSettings::adaptive(0.1, f64::NAN, 0.1).validate()),
+            named(SliceSettings::adaptive(0.2, 0.1, 0.1).validate()),
+            named(SliceSettings::adaptive(0.1, 0.2, 0.0).validate()),
+            support,
+        ];
+        adaptive.extend(&infill);
+        check_table("slice", crate::slice::ADAPTIVE_FLAGS, &adaptive);
+
+        let (p, f) = morphwatt::mesh::generate::tetrahedron();
+        let tet = morphwatt::Mesh::new(p, f).unwrap();
+        let step = named(morphwatt::slice::deviation::layer_deviation(
+            &tet,
+            &tet,
+            &SliceSettings::uniform(0.1),
+            Some(f64::NAN),
+        ));
+        let heights = named(SliceSettings::uniform(f64::NAN).validate());
+        check_table(
+            "layer-error",
+            crate::slice::LAYER_ERROR_FLAGS,
+            &[heights, step],
+        );
+
+        let demo = |edit: fn(&mut DemoSettings)| {
+            let mut d = DemoSettings::new(
+                material::lookup("tpu").unwrap(),
+                printer::lookup("mk3s").unwrap(),
+            );
+            edit(&mut d);
+            named(d.validate())
+        };
+        let demo_named = [
+            demo(|d| d.steps = 0),
+            demo(|d| d.scale = f64::NAN),
+            demo(|d| d.mask_resolution = 1),
+        ];
+        check_table("demo", crate::demo::DEMO_FLAGS, &demo_named);
+        // The demo's print settings are named by their own fields.
+        assert_eq!(demo(|d| d.print.speed_mm_s = 0.0), "speed_mm_s");
+
+        let scad_named = [
+            named(morphwatt::scad::check_name("1st")),
+            named(morphwatt::scad::scaled(&tet, 0.0)),
+        ];
+        check_table("scad", crate::scad::SCAD_FLAGS, &scad_named);
     }
 
     #[test]

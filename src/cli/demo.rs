@@ -2,7 +2,7 @@
 //! every pose sliced, masked and estimated, written as an HTML report
 //! ([`morphwatt::demo`] does the work).
 
-use crate::args::{flagged, PrintArgs, PRINT_FLAGS};
+use crate::args::{flagged, Flags, PrintArgs, PRINT_FLAGS};
 use crate::output::{emit, ln};
 use indicatif::{ProgressBar, ProgressStyle};
 use morphwatt::demo::{self, DemoSettings};
@@ -48,12 +48,12 @@ pub struct DemoArgs {
     json: bool,
 }
 
-/// How the library's demo-settings errors name each setting, and its flag
-/// (the print settings' are [`PRINT_FLAGS`]).
-const DEMO_FLAGS: &[(&str, &str)] = &[
+/// The fields of [`DemoSettings`] with a flag (the print settings' are
+/// [`PRINT_FLAGS`]; `mask_layers` and `iterations` have none).
+pub const DEMO_FLAGS: Flags = &[
     ("steps", "--steps"),
     ("scale", "--scale"),
-    ("mask resolution", "--mask-resolution"),
+    ("mask_resolution", "--mask-resolution"),
     ("include_palm", "--no-palm"),
 ];
 

@@ -2,7 +2,7 @@
 //! vertices), `pose` (a hand by its rig) and `fk` (forward kinematics and the
 //! Jacobian of a DH chain).
 
-use crate::args::{flagged, out_format, PoseTarget};
+use crate::args::{flagged, out_format, Flags, PoseTarget, MAX_SIDE_FILE_BYTES};
 use crate::output::{emit, ln, print};
 use clap::ValueEnum;
 use morphwatt::grasp::kinematics::{Chain, Convention, LimitPolicy};
@@ -65,10 +65,10 @@ pub struct MorphArgs {
     json: bool,
 }
 
-/// How the library's morph-settings errors name each setting, and its flag.
-const MORPH_FLAGS: &[(&str, &str)] = &[
-    ("soft handle weight", "--soft"),
-    ("iteration", "--iterations"),
+/// The fields of [`MorphSettings`] and their flags.
+pub const MORPH_FLAGS: Flags = &[
+    ("constraint", "--soft"),
+    ("iterations", "--iterations"),
     ("tolerance", "--tolerance"),
 ];
 
@@ -130,10 +130,7 @@ pub fn run_morph(a: &MorphArgs) -> Result<()> {
     };
     settings.validate().map_err(|e| flagged(e, MORPH_FLAGS))?;
     let mesh = Mesh::load(&a.mesh, LoadOptions { weld: a.weld })?;
-    let text = std::fs::read_to_string(&a.handles).map_err(|e| Error::Io {
-        path: a.handles.clone(),
-        source: e,
-    })?;
+    let text = morphwatt::file::read_text(&a.handles, MAX_SIDE_FILE_BYTES, "handles file")?;
     let (handles, targets) = Handles::from_json(&text, &a.handles.display().to_string())?;
     let mut morpher = Morpher::new(&mesh, &handles, &settings)?;
     let outcome = morpher.solve(&targets)?;

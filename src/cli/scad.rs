@@ -2,7 +2,7 @@
 //! hull written as STL files beside a `NAME.scad` that imports them
 //! ([`morphwatt::scad`] writes the files).
 
-use crate::args::{flagged, print_flagged, PoseTarget, PrintArgs};
+use crate::args::{flagged, print_flagged, Flags, PoseTarget, PrintArgs};
 use crate::output::{emit, ln};
 use morphwatt::energy::model::{self, Estimate};
 use morphwatt::grasp::pose::{PoseSettings, Poser};
@@ -78,8 +78,9 @@ pub struct ScadArgs {
     print: PrintArgs,
 }
 
-/// How the library's OpenSCAD errors name each setting, and its flag.
-const SCAD_FLAGS: &[(&str, &str)] = &[("name", "--name"), ("scale", "--scale")];
+/// The settings the OpenSCAD adapter's checks name ([`scad::check_name`],
+/// [`scad::scaled`]) and their flags.
+pub const SCAD_FLAGS: Flags = &[("name", "--name"), ("scale", "--scale")];
 
 /// `a` quoted for a POSIX shell (as it is when it needs no quotes).
 fn shell_quote(a: &str) -> String {

@@ -2,7 +2,7 @@
 //! layer, Eq 30-31) and `layer-error` (the per-layer contour error between
 //! two meshes, Eq 4).
 
-use crate::args::{flagged, InfillArg};
+use crate::args::{flagged, Flags, InfillArg};
 use crate::output::{emit, ln, warn};
 use clap::ValueEnum;
 use morphwatt::slice::deviation::layer_deviation;
@@ -93,25 +93,29 @@ enum MaskFrameArg {
     Layer,
 }
 
-/// How the library's slice, support and infill errors name each setting,
-/// and its flag, for uniform layers; [`ADAPTIVE_FLAGS`] for adaptive ones.
-const SLICE_FLAGS: &[(&str, &str)] = &[
-    ("layer height", "--layer-height"),
-    ("support threshold_deg", "--support-angle"),
-    ("infill angle_deg", "--infill-angle"),
+/// The fields of the slice, support and infill settings and their flags,
+/// for uniform layers; [`ADAPTIVE_FLAGS`] for adaptive ones.
+pub const SLICE_FLAGS: Flags = &[
+    ("heights", "--layer-height"),
+    ("threshold_deg", "--support-angle"),
+    ("density", "--density"),
+    ("angle_deg", "--infill-angle"),
     ("line_width", "--line-width"),
     ("perimeters", "--perimeters"),
 ];
-const ADAPTIVE_FLAGS: &[(&str, &str)] = &[
-    ("layer height", "--adaptive"),
-    ("minimum layer height", "--adaptive"),
-    ("maximum layer height", "--adaptive"),
-    ("cusp tolerance", "--cusp"),
-    ("support threshold_deg", "--support-angle"),
-    ("infill angle_deg", "--infill-angle"),
+/// [`SLICE_FLAGS`] for adaptive layers.
+pub const ADAPTIVE_FLAGS: Flags = &[
+    ("heights.min", "--adaptive"),
+    ("heights.max", "--adaptive"),
+    ("heights.cusp", "--cusp"),
+    ("threshold_deg", "--support-angle"),
+    ("density", "--density"),
+    ("angle_deg", "--infill-angle"),
     ("line_width", "--line-width"),
     ("perimeters", "--perimeters"),
 ];
+/// The settings of `layer-error` and their flags.
+pub const LAYER_ERROR_FLAGS: Flags = &[("heights", "--layer-height"), ("step", "--step")];
 
 /// One loop's points in the `slice --json --points` output.
 #[derive(Serialize)]
@@ -491,15 +495,7 @@ struct LayerErrorReport {
 
 pub fn run_layer_error(a: &LayerErrorArgs) -> Result<()> {
     let settings = SliceSettings::uniform(a.layer_height);
-    let flag = |e| {
-        flagged(
-            e,
-            &[
-                ("layer height", "--layer-height"),
-                ("sampling step", "--step"),
-            ],
-        )
-    };
+    let flag = |e| flagged(e, LAYER_ERROR_FLAGS);
     settings.validate().map_err(flag)?;
     let ra = Mesh::load(&a.reference, LoadOptions { weld: true })?;
     let rb = Mesh::load(&a.other, LoadOptions { weld: true })?;

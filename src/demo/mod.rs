@@ -98,38 +98,48 @@ impl DemoSettings {
 
     /// Check every setting (steps, scale, mask resolution and layers,
     /// iterations, and the material's, printer's and print settings' own
-    /// checks); the error names the setting. [`run`] calls it first.
+    /// checks). A setting out of range is an [`Error::InvalidSetting`]
+    /// naming its field (`steps`, `scale`, `mask_resolution`, `mask_layers`,
+    /// `iterations`, or the print settings' own field, see
+    /// [`PrintSettings::validate`]). [`run`] calls it first.
     pub fn validate(&self) -> Result<()> {
         if self.steps == 0 || self.steps > MAX_STEPS {
-            return Err(Error::InvalidArgument(format!(
-                "steps = {}: a sequence needs 1 to {MAX_STEPS} steps",
-                self.steps
-            )));
+            return Err(Error::setting(
+                "steps",
+                format!(
+                    "steps = {}: a sequence needs 1 to {MAX_STEPS} steps",
+                    self.steps
+                ),
+            ));
         }
         if !(self.scale.is_finite() && self.scale > 0.0) {
-            return Err(Error::InvalidArgument(format!(
-                "scale {} must be a positive finite factor",
-                self.scale
-            )));
+            return Err(Error::setting(
+                "scale",
+                format!("scale {} must be a positive finite factor", self.scale),
+            ));
         }
         if !(2..=MAX_MASK_RESOLUTION).contains(&self.mask_resolution) {
-            return Err(Error::InvalidArgument(format!(
-                "mask resolution {} must be 2 to {MAX_MASK_RESOLUTION} pixels",
-                self.mask_resolution
-            )));
+            return Err(Error::setting(
+                "mask_resolution",
+                format!(
+                    "mask resolution {} must be 2 to {MAX_MASK_RESOLUTION} pixels",
+                    self.mask_resolution
+                ),
+            ));
         }
         if self.mask_layers == 0 || self.mask_layers > 64 {
-            return Err(Error::InvalidArgument(format!(
-                "mask layers {} must be 1 to 64",
-                self.mask_layers
-            )));
+            return Err(Error::setting(
+                "mask_layers",
+                format!("mask layers {} must be 1 to 64", self.mask_layers),
+            ));
         }
         self.material.validate()?;
         self.printer.validate()?;
         self.print.validate(&self.material)?;
         if self.iterations == 0 {
-            return Err(Error::InvalidArgument(
-                "ARAP iterations must be at least 1".into(),
+            return Err(Error::setting(
+                "iterations",
+                "ARAP iterations must be at least 1",
             ));
         }
         Ok(())
@@ -305,13 +315,14 @@ pub fn run(
         &joint_vectors,
         &space_settings,
     )
-    .map_err(|e| match e {
+    .map_err(|e| match e.renamed("poses", "steps") {
         Error::InvalidArgument(m) | Error::Singular(m)
             if m.contains("palm") && settings.include_palm =>
         {
-            Error::InvalidArgument(format!(
-                "{m}; with include_palm = false the grasp space leaves the palm out"
-            ))
+            Error::setting(
+                "include_palm",
+                format!("{m}; with include_palm = false the grasp space leaves the palm out"),
+            )
         }
         other => other,
     })?;
@@ -347,7 +358,8 @@ pub fn run(
             m.faces().to_vec(),
         )?;
         let t3 = Instant::now();
-        let slices = slice::slice(&m, &SliceSettings::uniform(settings.print.layer_height_mm))?;
+        let slices = slice::slice(&m, &SliceSettings::uniform(settings.print.layer_height_mm))
+            .map_err(|e| e.renamed("heights", "layer_height_mm"))?;
         let masks = keep_masks(&slices, settings)?;
         let slice_s = t3.elapsed().as_secs_f64();
         let t4 = Instant::now();

@@ -99,72 +99,112 @@ impl PrintSettings {
         }
     }
 
-    /// Check every setting (positive lengths and speeds, temperatures above
-    /// ambient and the nozzle at or above `material`'s melting point); the
-    /// error names the setting. [`estimate`] calls it first.
+    /// Check every setting (positive finite lengths in mm and speeds in
+    /// mm/s, temperatures in K above ambient and the nozzle at or above
+    /// `material`'s melting point, a finite gradient in K/mm, a shortest
+    /// layer time in s and a price >= 0). The error is an
+    /// [`Error::InvalidSetting`] naming the field (`layer_height_mm`,
+    /// `speed_mm_s`, `nozzle_temp_k`, ...); the message names the setting in
+    /// words, with its value and unit. [`estimate`] calls it first.
     pub fn validate(&self, material: &Material) -> Result<()> {
         let pos = [
-            ("layer height", self.layer_height_mm, "mm"),
-            ("speed", self.speed_mm_s, "mm/s"),
-            ("travel speed", self.travel_speed_mm_s, "mm/s"),
-            ("filament diameter", self.filament_diameter_mm, "mm"),
-            ("ambient temperature", self.ambient_k, "K"),
+            (
+                "layer_height_mm",
+                "layer height",
+                self.layer_height_mm,
+                "mm",
+            ),
+            ("speed_mm_s", "speed", self.speed_mm_s, "mm/s"),
+            (
+                "travel_speed_mm_s",
+                "travel speed",
+                self.travel_speed_mm_s,
+                "mm/s",
+            ),
+            (
+                "filament_diameter_mm",
+                "filament diameter",
+                self.filament_diameter_mm,
+                "mm",
+            ),
+            ("ambient_k", "ambient temperature", self.ambient_k, "K"),
         ];
-        for (what, v, unit) in pos {
+        for (field, what, v, unit) in pos {
             if !(v.is_finite() && v > 0.0) {
-                return Err(Error::InvalidArgument(format!(
-                    "{what} must be a positive finite number, got {v} {unit}"
-                )));
+                return Err(Error::setting(
+                    field,
+                    format!("{what} must be a positive finite number, got {v} {unit}"),
+                ));
             }
         }
         if !self.temp_gradient_k_mm.is_finite() {
-            return Err(Error::InvalidArgument(format!(
-                "temperature gradient must be finite, got {} K/mm",
-                self.temp_gradient_k_mm
-            )));
+            return Err(Error::setting(
+                "temp_gradient_k_mm",
+                format!(
+                    "temperature gradient must be finite, got {} K/mm",
+                    self.temp_gradient_k_mm
+                ),
+            ));
         }
         if !(self.min_layer_time_s.is_finite() && self.min_layer_time_s >= 0.0) {
-            return Err(Error::InvalidArgument(format!(
-                "shortest layer time must be >= 0, got {} s",
-                self.min_layer_time_s
-            )));
+            return Err(Error::setting(
+                "min_layer_time_s",
+                format!(
+                    "shortest layer time must be >= 0, got {} s",
+                    self.min_layer_time_s
+                ),
+            ));
         }
         if !(self.price_per_kwh.is_finite() && self.price_per_kwh >= 0.0) {
-            return Err(Error::InvalidArgument(format!(
-                "price per kWh must be >= 0, got {}",
-                self.price_per_kwh
-            )));
+            return Err(Error::setting(
+                "price_per_kwh",
+                format!("price per kWh must be >= 0, got {}", self.price_per_kwh),
+            ));
         }
-        check_temp("nozzle", self.nozzle_temp_k, self.ambient_k)?;
+        check_temp(
+            "nozzle_temp_k",
+            "nozzle",
+            self.nozzle_temp_k,
+            self.ambient_k,
+        )?;
         if self.nozzle_temp_k < material.melt_temp_k {
-            return Err(Error::InvalidArgument(format!(
-                "nozzle temperature {:.1} K is below {}'s melting point {:.1} K",
-                self.nozzle_temp_k, material.name, material.melt_temp_k
-            )));
+            return Err(Error::setting(
+                "nozzle_temp_k",
+                format!(
+                    "nozzle temperature {:.1} K is below {}'s melting point {:.1} K",
+                    self.nozzle_temp_k, material.name, material.melt_temp_k
+                ),
+            ));
         }
         if let Some(b) = self.bed_temp_k {
             if !(b.is_finite() && b > 0.0) {
-                return Err(Error::InvalidArgument(format!(
-                    "bed temperature must be a positive number of kelvin, got {b}"
-                )));
+                return Err(Error::setting(
+                    "bed_temp_k",
+                    format!("bed temperature must be a positive number of kelvin, got {b}"),
+                ));
             }
         }
         Ok(())
     }
 }
 
-/// A set-point must be a finite absolute temperature above ambient.
-fn check_temp(what: &str, t_k: f64, ambient_k: f64) -> Result<()> {
+/// A set-point (the settings field `field`) must be a finite absolute
+/// temperature above ambient.
+fn check_temp(field: &'static str, what: &str, t_k: f64, ambient_k: f64) -> Result<()> {
     if !(t_k.is_finite() && t_k > 0.0) {
-        return Err(Error::InvalidArgument(format!(
-            "{what} temperature must be a positive number of kelvin, got {t_k}"
-        )));
+        return Err(Error::setting(
+            field,
+            format!("{what} temperature must be a positive number of kelvin, got {t_k}"),
+        ));
     }
     if t_k <= ambient_k {
-        return Err(Error::InvalidArgument(format!(
-            "{what} temperature {t_k:.2} K is not above ambient {ambient_k:.2} K \
-             (temperatures are kelvin: 215 C is 488.15 K)"
-        )));
+        return Err(Error::setting(
+            field,
+            format!(
+                "{what} temperature {t_k:.2} K is not above ambient {ambient_k:.2} K \
+                 (temperatures are kelvin: 215 C is 488.15 K)"
+            ),
+        ));
     }
     Ok(())
 }
@@ -250,8 +290,11 @@ fn kj<S: serde::Serializer>(j: &f64, s: S) -> std::result::Result<S::Ok, S::Erro
 /// Estimate a print of `mesh` (mm) in `material` on `printer` with `settings`.
 ///
 /// Errors: a mesh that is not closed (the slicer reports open chains), no
-/// layers, settings out of range (each error names the setting and its
-/// unit), a set-point a heater cannot reach.
+/// layers ([`Error::InvalidMesh`]); settings out of range, a layer height
+/// the mesh cannot be sliced at, a bed or gradient set-point out of range
+/// ([`Error::InvalidSetting`] naming the field of `settings`, or of its
+/// infill and supports, its message naming the setting and its unit); a
+/// set-point a heater cannot reach ([`Error::InvalidArgument`]).
 pub fn estimate(
     mesh: &Mesh,
     material: &Material,
@@ -262,7 +305,8 @@ pub fn estimate(
     printer.validate()?;
     settings.validate(material)?;
     let d = settings.layer_height_mm;
-    let slices = slice::slice(mesh, &SliceSettings::uniform(d))?;
+    let slices = slice::slice(mesh, &SliceSettings::uniform(d))
+        .map_err(|e| e.renamed("heights", "layer_height_mm"))?;
     if slices.layers.is_empty() {
         return Err(Error::InvalidMesh("the mesh has no layers to print".into()));
     }
@@ -282,7 +326,7 @@ pub fn estimate(
     };
 
     let bed_k = settings.bed_temp_k.unwrap_or(material.bed_temp_k);
-    check_temp("bed", bed_k, settings.ambient_k)?;
+    check_temp("bed_temp_k", "bed", bed_k, settings.ambient_k)?;
     let top_k =
         settings.nozzle_temp_k + settings.temp_gradient_k_mm.max(0.0) * (slices.zmax - slices.zmin);
     for (what, h, t) in [
@@ -335,11 +379,14 @@ pub fn estimate(
             .max(settings.min_layer_time_s);
         let t_n = settings.nozzle_temp_k + settings.temp_gradient_k_mm * (layer.z - slices.zmin);
         if t_n < material.melt_temp_k {
-            return Err(Error::InvalidArgument(format!(
-                "the temperature gradient {} K/mm takes the nozzle to {t_n:.1} K at z = {:.3} mm, \
-                 below {}'s melting point {:.1} K",
-                settings.temp_gradient_k_mm, layer.z, material.name, material.melt_temp_k
-            )));
+            return Err(Error::setting(
+                "temp_gradient_k_mm",
+                format!(
+                    "the temperature gradient {} K/mm takes the nozzle to {t_n:.1} K at z = {:.3} mm, \
+                     below {}'s melting point {:.1} K",
+                    settings.temp_gradient_k_mm, layer.z, material.name, material.melt_temp_k
+                ),
+            ));
         }
         m.set_hot_end(Some(t_n));
         // A raised set-point is reached while the layer starts; the firmware

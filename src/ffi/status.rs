@@ -50,7 +50,9 @@ impl From<&Error> for MwStatus {
             Error::UnsupportedFormat { .. } => MwStatus::MW_ERR_UNSUPPORTED_FORMAT,
             Error::NonFinite { .. } => MwStatus::MW_ERR_NON_FINITE,
             Error::IndexOutOfRange { .. } => MwStatus::MW_ERR_INDEX_OUT_OF_RANGE,
-            Error::InvalidArgument(_) => MwStatus::MW_ERR_INVALID_ARGUMENT,
+            Error::InvalidArgument(_) | Error::InvalidSetting { .. } => {
+                MwStatus::MW_ERR_INVALID_ARGUMENT
+            }
             Error::InvalidMesh(_) => MwStatus::MW_ERR_INVALID_MESH,
             Error::BufferTooSmall { .. } => MwStatus::MW_ERR_BUFFER_TOO_SMALL,
             Error::NullPointer(_) => MwStatus::MW_ERR_NULL_POINTER,

@@ -36,6 +36,18 @@ impl Default for PoseSettings {
     }
 }
 
+impl PoseSettings {
+    /// Check the settings: the morph's ([`MorphSettings::validate`]: a soft
+    /// weight finite and > 0, at least one ARAP iteration, a relative
+    /// tolerance finite and >= 0); every limit policy is valid. The error is
+    /// an [`crate::Error::InvalidSetting`] naming the morph's field
+    /// (`constraint`, `iterations`, `tolerance`). [`Poser::new`] calls it
+    /// first, before binding.
+    pub fn validate(&self) -> Result<()> {
+        self.morph.validate()
+    }
+}
+
 /// A posed mesh and how it was made.
 #[derive(Clone, Debug)]
 pub struct Posed {
@@ -67,6 +79,7 @@ impl Poser {
     /// Bind `mesh` to `rig` and factorise the morph (the mesh must be in the rig's
     /// rest pose, frame and units).
     pub fn new(mesh: &Mesh, rig: Rig, settings: &PoseSettings) -> Result<Poser> {
+        settings.validate()?;
         let bound = bind(mesh, &rig)?;
         let handles = Handles {
             fixed: bound.fixed.clone(),

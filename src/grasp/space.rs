@@ -52,6 +52,28 @@ impl Default for SpaceSettings {
     }
 }
 
+impl SpaceSettings {
+    /// Check the settings: the MVEE's ([`MveeSettings::validate`]) and an
+    /// envelope error (a relative volume excess, no unit), when given,
+    /// positive and finite. `subdivisions` is always usable (above 7 it is
+    /// taken as 7, see [`Ellipsoid::to_mesh`]). The error is an
+    /// [`Error::InvalidSetting`] naming the field (`envelope`, or the MVEE's
+    /// `tolerance` / `max_iterations`). [`GraspSpace::sweep`] calls it
+    /// first.
+    pub fn validate(&self) -> Result<()> {
+        self.mvee.validate()?;
+        if let Some(e) = self.envelope {
+            if !(e.is_finite() && e > 0.0) {
+                return Err(Error::setting(
+                    "envelope",
+                    format!("envelope = {e} must be positive and finite"),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// One ellipsoid of the sweep.
 #[derive(Clone, Debug)]
 pub struct SweptEllipsoid {
@@ -170,13 +192,7 @@ pub fn rest_ellipsoids(
                     },
                 ),
             };
-            r.map_err(|e| match e {
-                Error::InvalidArgument(m) => {
-                    Error::InvalidArgument(format!("ellipsoid of {}: {m}", what()))
-                }
-                Error::Singular(m) => Error::Singular(format!("ellipsoid of {}: {m}", what())),
-                other => other,
-            })
+            r.map_err(|e| e.prefixed(&format!("ellipsoid of {}: ", what())))
         })
         .collect()
 }
@@ -193,9 +209,10 @@ pub const MAX_ELLIPSOIDS: usize = 8192;
 /// every preset of the rig.
 pub fn sequence(rig: &Rig, preset: Option<&str>, steps: usize) -> Result<Vec<Vec<f64>>> {
     if steps == 0 || steps > MAX_STEPS {
-        return Err(Error::InvalidArgument(format!(
-            "steps = {steps}: a sequence needs 1 to {MAX_STEPS} steps"
-        )));
+        return Err(Error::setting(
+            "steps",
+            format!("steps = {steps}: a sequence needs 1 to {MAX_STEPS} steps"),
+        ));
     }
     let names: Vec<String> = match preset {
         Some(p) => vec![p.to_string()],
@@ -226,6 +243,7 @@ impl GraspSpace {
         steps: usize,
         settings: &SpaceSettings,
     ) -> Result<GraspSpace> {
+        settings.validate()?;
         let bound = crate::grasp::bind::bind(mesh, rig)?;
         let poses = sequence(rig, preset, steps)?;
         GraspSpace::sweep(mesh, rig, &bound, &poses, settings)
@@ -240,16 +258,22 @@ impl GraspSpace {
         poses: &[Vec<f64>],
         settings: &SpaceSettings,
     ) -> Result<GraspSpace> {
+        settings.validate()?;
         if poses.is_empty() {
             return Err(Error::InvalidArgument("the pose sequence is empty".into()));
         }
         let count = poses.len().saturating_mul(rig.bone_count());
         if count > MAX_ELLIPSOIDS {
-            return Err(Error::InvalidArgument(format!(
-                "{} poses x {} bones = {count} ellipsoids, more than the {MAX_ELLIPSOIDS} one grasp space takes: use fewer steps",
-                poses.len(),
-                rig.bone_count()
-            )));
+            // Named by the argument: a caller that makes the poses from a
+            // step count renames it to its own setting.
+            return Err(Error::setting(
+                "poses",
+                format!(
+                    "{} poses x {} bones = {count} ellipsoids, more than the {MAX_ELLIPSOIDS} one grasp space takes: use fewer steps",
+                    poses.len(),
+                    rig.bone_count()
+                ),
+            ));
         }
         let rest = rest_ellipsoids(
             mesh,

@@ -136,26 +136,29 @@ impl MorphSettings {
     }
 
     /// Check the settings: a soft weight finite and > 0, at least one ARAP
-    /// iteration, a tolerance finite and >= 0; the error names the setting.
-    /// [`Morpher::new`] calls it first.
+    /// iteration, a tolerance finite and >= 0. The error is an
+    /// [`Error::InvalidSetting`] naming the field (`constraint`,
+    /// `iterations`, `tolerance`). [`Morpher::new`] calls it first.
     pub fn validate(&self) -> Result<()> {
         if let Constraint::Soft(w) = self.constraint {
             if !(w.is_finite() && w > 0.0) {
-                return Err(Error::InvalidArgument(format!(
-                    "soft handle weight must be finite and > 0, not {w}"
-                )));
+                return Err(Error::setting(
+                    "constraint",
+                    format!("soft handle weight must be finite and > 0, not {w}"),
+                ));
             }
         }
         if self.method == Method::Arap && self.iterations == 0 {
-            return Err(Error::InvalidArgument(
-                "ARAP needs at least 1 iteration".into(),
+            return Err(Error::setting(
+                "iterations",
+                "ARAP needs at least 1 iteration",
             ));
         }
         if !(self.tolerance.is_finite() && self.tolerance >= 0.0) {
-            return Err(Error::InvalidArgument(format!(
-                "tolerance must be finite and >= 0, not {}",
-                self.tolerance
-            )));
+            return Err(Error::setting(
+                "tolerance",
+                format!("tolerance must be finite and >= 0, not {}", self.tolerance),
+            ));
         }
         Ok(())
     }

@@ -45,6 +45,22 @@ pub struct Options {
     pub bridge_gaps: bool,
 }
 
+impl Options {
+    /// Check the options: `max_gap_s`, when given, positive (s; infinite:
+    /// no threshold) and not NaN. The error is an [`Error::InvalidSetting`]
+    /// naming `max_gap_s`. [`integrate`], [`windows`] and the [`PowerLog`]
+    /// methods call it first.
+    pub fn validate(&self) -> Result<()> {
+        match self.max_gap_s {
+            Some(g) if g.is_nan() || g <= 0.0 => Err(Error::setting(
+                "max_gap_s",
+                format!("max_gap_s must be positive (infinite: no threshold), got {g}"),
+            )),
+            _ => Ok(()),
+        }
+    }
+}
+
 /// The default gap rule: intervals longer than this many median sampling
 /// intervals are gaps.
 pub const DEFAULT_GAP_FACTOR: f64 = 10.0;
@@ -185,12 +201,8 @@ fn plan(samples: &[(f64, f64)], marked: &[usize], opts: &Options) -> Result<Plan
             is_marked[m] = true;
         }
     }
+    opts.validate()?;
     let threshold = match opts.max_gap_s {
-        Some(g) if g.is_nan() || g <= 0.0 => {
-            return Err(Error::InvalidArgument(format!(
-                "max_gap_s must be positive (infinite: no threshold), got {g}"
-            )))
-        }
         Some(g) => g,
         None => {
             let mut dts: Vec<f64> = (0..n)
@@ -264,10 +276,12 @@ fn integrate_checked(samples: &[(f64, f64)], marked: &[usize], opts: &Options) -
 /// Energy of `samples` (`(t_s, p_w)`, time non-decreasing) by the trapezoidal
 /// rule (Eq 29), excluding intervals longer than the gap threshold.
 ///
-/// Errors (`InvalidArgument`, naming the 0-based sample): a non-finite value,
-/// a decreasing time stamp, fewer than 2 samples, a time span that overflows,
-/// a non-positive `max_gap_s`, an energy that overflows.
+/// Errors: `InvalidSetting` naming `max_gap_s` for a non-positive or NaN
+/// one ([`Options::validate`]); `InvalidArgument`, naming the 0-based
+/// sample, for a non-finite value, a decreasing time stamp, fewer than 2
+/// samples, a time span that overflows, an energy that overflows.
 pub fn integrate(samples: &[(f64, f64)], opts: &Options) -> Result<Integral> {
+    opts.validate()?;
     validate(samples, &[], "<memory>")?;
     integrate_checked(samples, &[], opts)
 }
@@ -280,6 +294,7 @@ pub fn integrate(samples: &[(f64, f64)], opts: &Options) -> Result<Integral> {
 /// Errors: those of [`integrate`]; boundaries that are not finite or decrease,
 /// or fewer than 2 of them.
 pub fn windows(samples: &[(f64, f64)], boundaries: &[f64], opts: &Options) -> Result<Vec<f64>> {
+    opts.validate()?;
     validate(samples, &[], "<memory>")?;
     windows_checked(samples, &[], boundaries, opts)
 }
@@ -345,12 +360,14 @@ impl PowerLog {
     /// [`integrate`] with the log's marked gaps. `source` names the log in
     /// errors (which give the line of the offending sample).
     pub fn integrate(&self, opts: &Options, source: &str) -> Result<Integral> {
+        opts.validate()?;
         validate(&self.samples, &self.lines, source)?;
         integrate_checked(&self.samples, &self.marked, opts)
     }
 
     /// [`windows`] with the log's marked gaps.
     pub fn windows(&self, boundaries: &[f64], opts: &Options, source: &str) -> Result<Vec<f64>> {
+        opts.validate()?;
         validate(&self.samples, &self.lines, source)?;
         windows_checked(&self.samples, &self.marked, boundaries, opts)
     }
@@ -380,6 +397,7 @@ impl PowerLog {
         opts: &Options,
         source: &str,
     ) -> Result<Vec<LayerEnergy>> {
+        opts.validate()?;
         validate(&self.samples, &self.lines, source)?;
         let Some(&(_, last_start)) = starts.last() else {
             return Ok(Vec::new());

@@ -80,6 +80,46 @@ pub struct MeterOptions {
 }
 
 impl MeterOptions {
+    /// Check the options: a PZEM address of 0xF8 (the general address) or in
+    /// 0x01-0xF7, a baud rate above 0, a positive read timeout, a positive
+    /// first reconnect delay (0 would retry a lost port without pause) and a
+    /// longest delay not below it (durations in s). The error is an
+    /// [`Error::InvalidSetting`] naming the field (`protocol`, `baud`,
+    /// `timeout`, `backoff_min`, `backoff_max`). [`Logger::open`] calls it
+    /// first, before opening the port.
+    pub fn validate(&self) -> Result<()> {
+        if let Protocol::Pzem { address } = self.protocol {
+            if !(address == PZEM_GENERAL_ADDRESS || (0x01..=0xF7).contains(&address)) {
+                return Err(Error::setting(
+                    "protocol",
+                    format!("PZEM address {address:#04x} is neither 0xF8 nor in 0x01-0xF7"),
+                ));
+            }
+        }
+        if self.baud == 0 {
+            return Err(Error::setting("baud", "the baud rate must be positive"));
+        }
+        if self.timeout.is_zero() {
+            return Err(Error::setting("timeout", "the timeout must be positive"));
+        }
+        if self.backoff_min.is_zero() {
+            return Err(Error::setting(
+                "backoff_min",
+                "the first reconnect delay must be positive",
+            ));
+        }
+        if self.backoff_max < self.backoff_min {
+            return Err(Error::setting(
+                "backoff_max",
+                format!(
+                    "the longest reconnect delay {:?} is below the first {:?}",
+                    self.backoff_max, self.backoff_min
+                ),
+            ));
+        }
+        Ok(())
+    }
+
     /// Defaults for `port` and `protocol`: 9600 baud, 1 s timeout and
     /// interval, silent after 3 timeouts, back-off 0.25 s to 8 s, no limit.
     pub fn new(port: &str, protocol: Protocol) -> Self {
@@ -160,18 +200,7 @@ impl Logger {
     /// port is an `Error::Device` (later failures are gaps). `stop` ends
     /// [`Logger::run`] when set (e.g. from a Ctrl-C handler).
     pub fn open(opts: MeterOptions, log_path: &Path, stop: Arc<AtomicBool>) -> Result<Logger> {
-        if let Protocol::Pzem { address } = opts.protocol {
-            if !(address == PZEM_GENERAL_ADDRESS || (0x01..=0xF7).contains(&address)) {
-                return Err(Error::InvalidArgument(format!(
-                    "PZEM address {address:#04x} is neither 0xF8 nor in 0x01-0xF7"
-                )));
-            }
-        }
-        if opts.timeout.is_zero() {
-            return Err(Error::InvalidArgument(
-                "the timeout must be positive".into(),
-            ));
-        }
+        opts.validate()?;
         let port = open_port(&opts.port, opts.baud, opts.timeout)?;
         let log = CsvLog::open(log_path)?;
         Ok(Logger {

@@ -88,16 +88,20 @@ fn directed(from: &Chains, to: &RTree<Line<[f64; 2]>>, step: f64) -> Result<(f64
             let len = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
             let k = (len / step).ceil().max(1.0);
             if k > MAX_SAMPLES_PER_LAYER as f64 {
-                return Err(Error::InvalidArgument(format!(
-                    "sampling step {step} is too fine for a {len} long contour edge"
-                )));
+                return Err(Error::setting(
+                    "step",
+                    format!("sampling step {step} is too fine for a {len} long contour edge"),
+                ));
             }
             let k = k as usize;
             samples += k;
             if samples > MAX_SAMPLES_PER_LAYER {
-                return Err(Error::InvalidArgument(format!(
-                    "sampling step {step} needs more than {MAX_SAMPLES_PER_LAYER} samples in one layer"
-                )));
+                return Err(Error::setting(
+                    "step",
+                    format!(
+                        "sampling step {step} needs more than {MAX_SAMPLES_PER_LAYER} samples in one layer"
+                    ),
+                ));
             }
             for i in 1..=k {
                 let t = i as f64 / k as f64;
@@ -113,9 +117,10 @@ fn directed(from: &Chains, to: &RTree<Line<[f64; 2]>>, step: f64) -> Result<(f64
 /// takes a thousandth of `a`'s bounding-box diagonal).
 ///
 /// # Errors
-/// Those of [`slice()`] for `a`; [`Error::InvalidArgument`] for a step that is
-/// not positive and finite or so fine that a layer needs more than
-/// [`MAX_SAMPLES_PER_LAYER`] samples; an empty `b`.
+/// Those of [`slice()`] for `a`; [`Error::InvalidSetting`] naming `step` for
+/// a step that is not positive and finite or so fine that a layer needs more
+/// than [`MAX_SAMPLES_PER_LAYER`] samples; [`Error::InvalidArgument`] for an
+/// empty `b`.
 pub fn layer_deviation(
     a: &Mesh,
     b: &Mesh,
@@ -131,9 +136,10 @@ pub fn layer_deviation(
     let step = match step {
         Some(s) if s.is_finite() && s > 0.0 => s,
         Some(s) => {
-            return Err(Error::InvalidArgument(format!(
-                "sampling step {s} must be positive and finite"
-            )))
+            return Err(Error::setting(
+                "step",
+                format!("sampling step {s} must be positive and finite"),
+            ))
         }
         None => {
             let d = crate::mesh::measure::Aabb::of(a.positions()).map_or(0.0, |b| b.diagonal());

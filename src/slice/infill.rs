@@ -202,30 +202,38 @@ impl InfillSettings {
     }
 
     /// Check the settings: a density in (0, 1], a finite angle, a positive
-    /// finite line width, at most [`MAX_PERIMETERS`] perimeters; the error
-    /// names the setting. [`toolpaths`] and [`layer_paths`] call it first.
+    /// finite line width, at most [`MAX_PERIMETERS`] perimeters. The error
+    /// is an [`Error::InvalidSetting`] naming the field (`density`,
+    /// `angle_deg`, `line_width`, `perimeters`). [`toolpaths`] and
+    /// [`layer_paths`] call it first.
     pub fn validate(&self) -> Result<()> {
-        let bad = |m: String| Err(Error::InvalidArgument(m));
+        let bad = |field: &'static str, m: String| Err(Error::setting(field, m));
         if !(self.density.is_finite() && self.density > 0.0 && self.density <= 1.0) {
-            return bad(format!("infill density {} must be in (0, 1]", self.density));
+            return bad(
+                "density",
+                format!("infill density {} must be in (0, 1]", self.density),
+            );
         }
         if !self.angle_deg.is_finite() {
-            return bad(format!(
-                "infill angle_deg {} must be finite",
-                self.angle_deg
-            ));
+            return bad(
+                "angle_deg",
+                format!("infill angle_deg {} must be finite", self.angle_deg),
+            );
         }
         if !(self.line_width.is_finite() && self.line_width > 0.0) {
-            return bad(format!(
-                "line_width {} must be positive and finite",
-                self.line_width
-            ));
+            return bad(
+                "line_width",
+                format!("line_width {} must be positive and finite", self.line_width),
+            );
         }
         if self.perimeters > MAX_PERIMETERS {
-            return bad(format!(
-                "perimeters {} is more than the limit {MAX_PERIMETERS}",
-                self.perimeters
-            ));
+            return bad(
+                "perimeters",
+                format!(
+                    "perimeters {} is more than the limit {MAX_PERIMETERS}",
+                    self.perimeters
+                ),
+            );
         }
         Ok(())
     }
@@ -260,9 +268,10 @@ impl LayerPaths {
 /// Toolpaths of one layer from its oriented loops.
 ///
 /// # Errors
-/// [`Error::InvalidArgument`] for settings out of range (naming the field), a
-/// loop with a non-finite point, and a layer whose pattern needs more than
-/// [`MAX_PATTERN_LINES`] lines.
+/// [`Error::InvalidSetting`] for settings out of range (naming the field) and
+/// a layer whose pattern needs more than [`MAX_PATTERN_LINES`] lines (naming
+/// `line_width`); [`Error::InvalidArgument`] for a loop with a non-finite
+/// point.
 pub fn layer_paths(loops: &[Loop], settings: &InfillSettings) -> Result<LayerPaths> {
     settings.validate()?;
     paths_of(loops, settings)
@@ -280,12 +289,8 @@ pub fn toolpaths(slices: &Slices, settings: &InfillSettings) -> Result<Vec<Layer
         .par_iter()
         .enumerate()
         .map(|(k, l)| {
-            paths_of(&l.loops, settings).map_err(|e| match e {
-                Error::InvalidArgument(m) => {
-                    Error::InvalidArgument(format!("layer {k} (z {}): {m}", l.z))
-                }
-                other => other,
-            })
+            paths_of(&l.loops, settings)
+                .map_err(|e| e.prefixed(&format!("layer {k} (z {}): ", l.z)))
         })
         .collect()
 }
@@ -411,10 +416,15 @@ fn clip_pattern(region: &[Vec<[f64; 2]>], s: &InfillSettings) -> Result<Vec<[[f6
         plan.push((d, n, c, i0, i1, range(d)));
     }
     if total > MAX_PATTERN_LINES as f64 {
-        return Err(Error::InvalidArgument(format!(
-            "the {} infill needs {total} lines on this layer (line_width {}, density {}: spacing {spacing}); the limit is {MAX_PATTERN_LINES}",
-            s.pattern, s.line_width, s.density
-        )));
+        // Named by the line width (the density, at most 1, cannot make
+        // the spacing finer than the pattern's families times the width).
+        return Err(Error::setting(
+            "line_width",
+            format!(
+                "the {} infill needs {total} lines on this layer (line_width {}, density {}: spacing {spacing}); the limit is {MAX_PATTERN_LINES}",
+                s.pattern, s.line_width, s.density
+            ),
+        ));
     }
     let extent = plan.iter().map(|p| p.5 .1 - p.5 .0).fold(1.0f64, f64::max);
     let eps = 1e-9 * extent;

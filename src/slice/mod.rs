@@ -82,28 +82,32 @@ impl SliceSettings {
 
     /// Check the settings on their own (the model's height is checked by
     /// [`slice()`]): every height and the cusp tolerance positive and finite,
-    /// the maximum not below the minimum; the error names the setting.
-    /// [`slice()`] calls it first.
+    /// the maximum not below the minimum (all mm). The error is an
+    /// [`Error::InvalidSetting`] naming the field: `heights` for a uniform
+    /// height, `heights.min`, `heights.max` or `heights.cusp` for adaptive
+    /// ones. [`slice()`] calls it first.
     pub fn validate(&self) -> Result<()> {
-        let positive = |name: &str, v: f64| {
+        let positive = |field: &'static str, name: &str, v: f64| {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(Error::InvalidArgument(format!(
-                    "{name} {v} must be positive and finite"
-                )))
+                Err(Error::setting(
+                    field,
+                    format!("{name} {v} must be positive and finite"),
+                ))
             }
         };
         match self.heights {
-            Heights::Uniform(d) => positive("layer height", d),
+            Heights::Uniform(d) => positive("heights", "layer height", d),
             Heights::Adaptive { min, max, cusp } => {
-                positive("minimum layer height", min)?;
-                positive("maximum layer height", max)?;
-                positive("cusp tolerance", cusp)?;
+                positive("heights.min", "minimum layer height", min)?;
+                positive("heights.max", "maximum layer height", max)?;
+                positive("heights.cusp", "cusp tolerance", cusp)?;
                 if max < min {
-                    return Err(Error::InvalidArgument(format!(
-                        "maximum layer height {max} is below the minimum {min}"
-                    )));
+                    return Err(Error::setting(
+                        "heights.max",
+                        format!("maximum layer height {max} is below the minimum {min}"),
+                    ));
                 }
                 Ok(())
             }
@@ -241,15 +245,17 @@ fn orient(chains: Vec<Vec<[f64; 2]>>) -> Vec<Loop> {
 /// Slice `mesh` into layers (see the module documentation).
 ///
 /// # Errors
-/// [`Error::InvalidArgument`] for a layer height (or d_min, d_max, cusp) that is
-/// not positive and finite, d_max < d_min, a layer height (or d_min) larger than
-/// the model, a flat model (zero height) or an empty mesh, and for more than
-/// [`MAX_LAYERS`] layers.
+/// [`Error::InvalidSetting`] (naming the field, see
+/// [`SliceSettings::validate`]) for a layer height (or d_min, d_max, cusp)
+/// that is not positive and finite, d_max < d_min, a layer height (or d_min)
+/// larger than the model, and for more than [`MAX_LAYERS`] layers;
+/// [`Error::InvalidArgument`] for a flat model (zero height) or an empty mesh.
 pub fn slice(mesh: &Mesh, settings: &SliceSettings) -> Result<Slices> {
     settings.validate()?;
-    let (d, dmin) = match settings.heights {
-        Heights::Uniform(d) => (d, d),
-        Heights::Adaptive { min, max, .. } => (max, min),
+    // The thinnest layer and the field that sets it, for the errors below.
+    let (d, dmin, dmin_field) = match settings.heights {
+        Heights::Uniform(d) => (d, d, "heights"),
+        Heights::Adaptive { min, max, .. } => (max, min, "heights.min"),
     };
     let p = mesh.positions();
     if mesh.face_count() == 0 {
@@ -269,15 +275,19 @@ pub fn slice(mesh: &Mesh, settings: &SliceSettings) -> Result<Slices> {
         )));
     }
     if dmin > height {
-        return Err(Error::InvalidArgument(format!(
-            "layer height {dmin} is larger than the model's height {height}"
-        )));
+        return Err(Error::setting(
+            dmin_field,
+            format!("layer height {dmin} is larger than the model's height {height}"),
+        ));
     }
     let n = (height / dmin).ceil();
     if n > MAX_LAYERS as f64 {
-        return Err(Error::InvalidArgument(format!(
-            "layer height {dmin} gives {n} layers for a model {height} high; the limit is {MAX_LAYERS}"
-        )));
+        return Err(Error::setting(
+            dmin_field,
+            format!(
+                "layer height {dmin} gives {n} layers for a model {height} high; the limit is {MAX_LAYERS}"
+            ),
+        ));
     }
     // (bottom, thickness) of every layer.
     let slabs: Vec<(f64, f64)> = match settings.heights {

@@ -86,20 +86,23 @@ impl Default for SupportSettings {
 
 impl SupportSettings {
     /// Check the settings: a threshold strictly between 0 and 90 degrees, a
-    /// finite bed height; the error names the setting. [`supports`] calls it
+    /// finite bed height (mm); the error is an [`Error::InvalidSetting`]
+    /// naming the field (`threshold_deg`, `bed_z`). [`supports`] calls it
     /// first.
     pub fn validate(&self) -> Result<()> {
         let alpha = self.threshold_deg;
         if !(alpha > 0.0 && alpha < 90.0) {
-            return Err(Error::InvalidArgument(format!(
-                "support threshold_deg {alpha} must be strictly between 0 and 90 degrees"
-            )));
+            return Err(Error::setting(
+                "threshold_deg",
+                format!("support threshold_deg {alpha} must be strictly between 0 and 90 degrees"),
+            ));
         }
         if let Some(b) = self.bed_z {
             if !b.is_finite() {
-                return Err(Error::InvalidArgument(format!(
-                    "support bed_z {b} must be finite"
-                )));
+                return Err(Error::setting(
+                    "bed_z",
+                    format!("support bed_z {b} must be finite"),
+                ));
             }
         }
         Ok(())

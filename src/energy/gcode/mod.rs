@@ -154,6 +154,26 @@ pub struct GcodeOptions {
 }
 
 impl GcodeOptions {
+    /// Check the options: the printer's and the material's own checks
+    /// ([`Printer::validate`], [`Material::validate`]) and a room
+    /// temperature positive and finite (K). A bad room temperature is an
+    /// [`Error::InvalidSetting`] naming `ambient_k`. [`estimate_file`] and
+    /// [`estimate_reader`] call it first, before reading.
+    pub fn validate(&self) -> Result<()> {
+        self.printer.validate()?;
+        self.material.validate()?;
+        if !(self.ambient_k.is_finite() && self.ambient_k > 0.0) {
+            return Err(Error::setting(
+                "ambient_k",
+                format!(
+                    "ambient temperature {} K must be positive and finite",
+                    self.ambient_k
+                ),
+            ));
+        }
+        Ok(())
+    }
+
     /// Options for a built-in or JSON printer and material (see
     /// [`printer::resolve`], [`material::resolve`]), at 22 C ambient.
     pub fn named(printer_name: &str, material_name: &str) -> Result<Self> {
@@ -232,6 +252,7 @@ pub struct GcodeEstimate {
 /// `opts.slicer_config`), then streams it. A missing or unreadable file is
 /// [`Error::Io`].
 pub fn estimate_file(path: &Path, opts: &GcodeOptions) -> Result<GcodeEstimate> {
+    opts.validate()?;
     let io = |source| Error::Io {
         path: path.to_path_buf(),
         source,
@@ -286,14 +307,7 @@ fn run(
     source_name: &str,
     path: Option<&Path>,
 ) -> Result<GcodeEstimate> {
-    opts.printer.validate()?;
-    opts.material.validate()?;
-    if !(opts.ambient_k.is_finite() && opts.ambient_k > 0.0) {
-        return Err(Error::InvalidArgument(format!(
-            "ambient temperature {} K must be positive and finite",
-            opts.ambient_k
-        )));
-    }
+    opts.validate()?;
     let limits = start_limits(&opts.printer, &tail);
     let diameter = tail.filament_diameter_mm();
     let mut mat = opts.material.clone();

@@ -36,6 +36,29 @@ impl Default for CoverSettings {
     }
 }
 
+impl CoverSettings {
+    /// Check the settings: an envelope (a relative volume excess, no unit)
+    /// positive and finite, at least 1 ellipsoid, and the MVEE's own
+    /// ([`MveeSettings::validate`]). The error is an
+    /// [`Error::InvalidSetting`] naming the field (`envelope`,
+    /// `max_ellipsoids`, or the MVEE's). [`cover_parts`] calls it first.
+    pub fn validate(&self) -> Result<()> {
+        if !(self.envelope.is_finite() && self.envelope > 0.0) {
+            return Err(Error::setting(
+                "envelope",
+                format!("envelope = {} must be positive and finite", self.envelope),
+            ));
+        }
+        if self.max_ellipsoids == 0 {
+            return Err(Error::setting(
+                "max_ellipsoids",
+                "max_ellipsoids must be at least 1",
+            ));
+        }
+        self.mvee.validate()
+    }
+}
+
 /// One ellipsoid of [`cover_parts`] and what it covers.
 #[derive(Clone, Debug, Serialize)]
 pub struct CoverPart {
@@ -105,25 +128,16 @@ pub fn cover(
 /// ellipsoid encloses its part's points, so the union covers every point.
 ///
 /// # Errors
-/// [`Error::InvalidArgument`] for a non-positive envelope, `max_ellipsoids`
-/// 0, or a point set [`mvee`] refuses; [`Error::IndexOutOfRange`] for a
+/// [`Error::InvalidSetting`] for settings out of range
+/// ([`CoverSettings::validate`]); [`Error::InvalidArgument`] for a point set
+/// [`mvee`] refuses; [`Error::IndexOutOfRange`] for a
 /// triangle index `>= points.len()`; [`Error::NonFinite`] as [`mvee`].
 pub fn cover_parts(
     points: &[[f64; 3]],
     triangles: Option<&[[u32; 3]]>,
     settings: &CoverSettings,
 ) -> Result<Vec<CoverPart>> {
-    if !(settings.envelope.is_finite() && settings.envelope > 0.0) {
-        return Err(Error::InvalidArgument(format!(
-            "envelope = {} must be positive and finite",
-            settings.envelope
-        )));
-    }
-    if settings.max_ellipsoids == 0 {
-        return Err(Error::InvalidArgument(
-            "max_ellipsoids must be at least 1".into(),
-        ));
-    }
+    settings.validate()?;
     let n = points.len();
     let tris = triangles.unwrap_or(&[]);
     for (f, t) in tris.iter().enumerate() {

@@ -43,6 +43,29 @@ impl Default for MveeSettings {
     }
 }
 
+impl MveeSettings {
+    /// Check the settings: a tolerance (a relative volume excess, no unit)
+    /// positive and finite, at least 1 iteration. The error is an
+    /// [`Error::InvalidSetting`] naming the field (`tolerance`,
+    /// `max_iterations`). [`mvee`] calls it first.
+    pub fn validate(&self) -> Result<()> {
+        let t = self.tolerance;
+        if !(t.is_finite() && t > 0.0) {
+            return Err(Error::setting(
+                "tolerance",
+                format!("tolerance = {t} must be positive and finite"),
+            ));
+        }
+        if self.max_iterations == 0 {
+            return Err(Error::setting(
+                "max_iterations",
+                "max_iterations must be at least 1",
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// The result of [`mvee`].
 #[derive(Clone, Debug, Serialize)]
 pub struct MveeReport {
@@ -84,17 +107,7 @@ impl Frame {
 }
 
 fn check_input(points: &[[f64; 3]], settings: &MveeSettings) -> Result<()> {
-    let t = settings.tolerance;
-    if !(t.is_finite() && t > 0.0) {
-        return Err(Error::InvalidArgument(format!(
-            "tolerance = {t} must be positive and finite"
-        )));
-    }
-    if settings.max_iterations == 0 {
-        return Err(Error::InvalidArgument(
-            "max_iterations must be at least 1".into(),
-        ));
-    }
+    settings.validate()?;
     if points.len() < 4 {
         return Err(Error::InvalidArgument(format!(
             "an enclosing ellipsoid in 3D needs at least 4 points, got {}",
@@ -224,8 +237,9 @@ fn prefilter(ys: &[[f64; 3]]) -> Vec<[f64; 3]> {
 /// `level <= 1` (to rounding, about 1e-15).
 ///
 /// # Errors
-/// [`Error::InvalidArgument`] for fewer than 4 points, coplanar / collinear /
-/// coincident points, or a tolerance that is not positive and finite;
+/// [`Error::InvalidSetting`] for settings out of range
+/// ([`MveeSettings::validate`]); [`Error::InvalidArgument`] for fewer than 4
+/// points or coplanar / collinear / coincident points;
 /// [`Error::NonFinite`] naming the first point with a NaN or infinite
 /// coordinate; [`Error::Singular`] if the solver's 4 x 4 scatter matrix
 /// becomes singular (not expected for valid input).

@@ -517,3 +517,59 @@ fn the_iteration_limit_still_gives_an_enclosing_ellipsoid() {
     assert!(rep.ellipsoid.volume() <= best * (1.0 + rep.achieved_tolerance) * (1.0 + 1e-9));
     assert!(rep.ellipsoid.volume() >= best * (1.0 - 1e-9));
 }
+
+/// The setting `r` is refused for (an `InvalidSetting`).
+fn refused_setting<T: std::fmt::Debug>(r: morphwatt::Result<T>) -> &'static str {
+    let e = r.expect_err("accepted");
+    assert!(e.to_string().starts_with("invalid argument: "), "{e}");
+    e.setting_name()
+        .unwrap_or_else(|| panic!("not about one setting: {e:?}"))
+}
+
+#[test]
+fn mvee_and_cover_settings_refuse_bad_values_by_field() {
+    MveeSettings::default().validate().unwrap();
+    CoverSettings::default().validate().unwrap();
+    for t in [0.0, -1e-7, f64::NAN, f64::INFINITY] {
+        let s = MveeSettings {
+            tolerance: t,
+            ..MveeSettings::default()
+        };
+        assert_eq!(refused_setting(s.validate()), "tolerance", "{t}");
+        // mvee() checks the settings before the points: three points (too
+        // few for any ellipsoid) still get the settings' error.
+        let pts = [[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+        assert_eq!(refused_setting(mvee(&pts, &s)), "tolerance", "{t}");
+    }
+    let s = MveeSettings {
+        max_iterations: 0,
+        ..MveeSettings::default()
+    };
+    assert_eq!(refused_setting(s.validate()), "max_iterations");
+    for e in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        let c = CoverSettings {
+            envelope: e,
+            ..CoverSettings::default()
+        };
+        assert_eq!(refused_setting(c.validate()), "envelope", "{e}");
+        assert_eq!(
+            refused_setting(cover(&[[0.0; 3]; 4], None, &c)),
+            "envelope",
+            "{e}"
+        );
+    }
+    let c = CoverSettings {
+        max_ellipsoids: 0,
+        ..CoverSettings::default()
+    };
+    assert_eq!(refused_setting(c.validate()), "max_ellipsoids");
+    // The cover checks its MVEE's settings too.
+    let c = CoverSettings {
+        mvee: MveeSettings {
+            tolerance: f64::NAN,
+            ..MveeSettings::default()
+        },
+        ..CoverSettings::default()
+    };
+    assert_eq!(refused_setting(c.validate()), "tolerance");
+}

@@ -428,9 +428,15 @@ fn bad_settings_are_named() {
     let pla = material::lookup("pla").unwrap();
     let p = printer::lookup("mk3s").unwrap();
     let m = box_mesh();
-    let check = |s: PrintSettings, want: &str| {
+    // `field`: the settings field the error names (`None`: the printer's
+    // heater refuses the set-point, an error about no one setting).
+    let check = |s: PrintSettings, want: &str, field: Option<&str>| {
         let e = estimate(&m, &pla, &p, &s).unwrap_err();
-        assert!(matches!(e, Error::InvalidArgument(_)), "{e}");
+        match field {
+            Some(f) => assert_eq!(e.setting_name(), Some(f), "{e:?}"),
+            None => assert!(matches!(e, Error::InvalidArgument(_)), "{e:?}"),
+        }
+        assert!(e.to_string().starts_with("invalid argument: "), "{e}");
         assert!(e.to_string().contains(want), "{e} lacks {want}");
     };
     let base = PrintSettings::for_material(&pla);
@@ -440,6 +446,7 @@ fn bad_settings_are_named() {
             ..base
         },
         "speed",
+        Some("speed_mm_s"),
     );
     check(
         PrintSettings {
@@ -447,6 +454,7 @@ fn bad_settings_are_named() {
             ..base
         },
         "layer height",
+        Some("layer_height_mm"),
     );
     check(
         PrintSettings {
@@ -454,6 +462,7 @@ fn bad_settings_are_named() {
             ..base
         },
         "kelvin",
+        Some("nozzle_temp_k"),
     );
     check(
         PrintSettings {
@@ -461,6 +470,7 @@ fn bad_settings_are_named() {
             ..base
         },
         "nozzle",
+        Some("nozzle_temp_k"),
     );
     check(
         PrintSettings {
@@ -468,6 +478,7 @@ fn bad_settings_are_named() {
             ..base
         },
         "melting point",
+        Some("nozzle_temp_k"),
     );
     check(
         PrintSettings {
@@ -475,6 +486,7 @@ fn bad_settings_are_named() {
             ..base
         },
         "bed",
+        None,
     );
     check(
         PrintSettings {
@@ -482,6 +494,7 @@ fn bad_settings_are_named() {
             ..base
         },
         "hot end",
+        None,
     );
     check(
         PrintSettings {
@@ -489,6 +502,7 @@ fn bad_settings_are_named() {
             ..base
         },
         "price",
+        Some("price_per_kwh"),
     );
     // An open mesh has no inside.
     let (pos, mut faces) = m.clone().into_parts();

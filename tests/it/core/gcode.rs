@@ -606,3 +606,32 @@ fn real_slicers_time_and_filament_match() {
     }
     assert!(bad.is_empty(), "outside 2% time / 0.5% filament: {bad:?}");
 }
+
+#[test]
+fn gcode_options_refuse_a_bad_room_temperature_before_reading() {
+    let ok = GcodeOptions::named("mk3s", "pla").unwrap();
+    ok.validate().unwrap();
+    for bad in [0.0, -DEFAULT_AMBIENT_K, f64::NAN, f64::INFINITY] {
+        let o = GcodeOptions {
+            ambient_k: bad,
+            ..ok.clone()
+        };
+        for e in [
+            o.validate().unwrap_err(),
+            // A file that does not exist: the options are the error.
+            estimate_file(Path::new("/nonexistent/part.gcode"), &o).unwrap_err(),
+            estimate_reader(&b"G1 X1\n"[..], &o, "<memory>").unwrap_err(),
+        ] {
+            assert_eq!(e.setting_name(), Some("ambient_k"), "{bad}: {e:?}");
+            assert!(
+                e.to_string()
+                    .starts_with("invalid argument: ambient temperature"),
+                "{e}"
+            );
+        }
+    }
+    // The printer's and the material's own checks come with it.
+    let mut o = ok.clone();
+    o.material.density_kg_m3 = -1.0;
+    assert!(o.validate().is_err());
+}

@@ -221,3 +221,92 @@ fn bad_sweeps_are_refused() {
     assert!(e.to_string().contains("ellipsoids"), "{e}");
     assert!(GraspSpace::from_ellipsoids(Vec::new(), 3).is_err());
 }
+
+/// The setting `r` is refused for (an `InvalidSetting`).
+fn refused_setting<T>(r: morphwatt::Result<T>) -> &'static str {
+    let Err(e) = r else { panic!("accepted") };
+    assert!(e.to_string().starts_with("invalid argument: "), "{e}");
+    e.setting_name()
+        .unwrap_or_else(|| panic!("not about one setting: {e:?}"))
+}
+
+#[test]
+fn space_settings_refuse_bad_values_before_any_work() {
+    SpaceSettings::default().validate().unwrap();
+    let with = |envelope| SpaceSettings {
+        envelope,
+        ..SpaceSettings::default()
+    };
+    with(Some(0.5)).validate().unwrap();
+    // The rig and the mesh do not matter: an empty mesh (which no rig can
+    // bind) still gets the settings' error, so nothing is bound or fitted.
+    let (_, r) = webxr();
+    let empty = Mesh::new(vec![], vec![]).unwrap();
+    for e in [0.0, -0.1, f64::NAN, f64::INFINITY] {
+        assert_eq!(refused_setting(with(Some(e)).validate()), "envelope", "{e}");
+        assert_eq!(
+            refused_setting(GraspSpace::of_rig(
+                &empty,
+                &r,
+                Some("power"),
+                2,
+                &with(Some(e))
+            )),
+            "envelope",
+            "{e}"
+        );
+    }
+    let s = SpaceSettings {
+        mvee: MveeSettings {
+            tolerance: 0.0,
+            ..MveeSettings::default()
+        },
+        ..SpaceSettings::default()
+    };
+    assert_eq!(refused_setting(s.validate()), "tolerance");
+    assert_eq!(
+        refused_setting(GraspSpace::of_rig(&empty, &r, Some("power"), 2, &s)),
+        "tolerance"
+    );
+    // Too many poses names the argument (the demo renames it `steps`).
+    let (m, r) = webxr();
+    let bound = bind(&m, &r).unwrap();
+    let poses = vec![vec![0.0; r.dof()]; 1000];
+    assert_eq!(
+        refused_setting(GraspSpace::sweep(
+            &m,
+            &r,
+            &bound,
+            &poses,
+            &SpaceSettings::default()
+        )),
+        "poses"
+    );
+}
+
+#[test]
+fn pose_settings_refuse_bad_values_before_binding() {
+    PoseSettings::default().validate().unwrap();
+    let (_, r) = webxr();
+    let empty = Mesh::new(vec![], vec![]).unwrap();
+    let bad: [(fn(&mut PoseSettings), &str); 5] = [
+        (|s| s.morph.iterations = 0, "iterations"),
+        (|s| s.morph.tolerance = -1e-4, "tolerance"),
+        (|s| s.morph.tolerance = f64::NAN, "tolerance"),
+        (
+            |s| s.morph.constraint = morphwatt::morph::Constraint::Soft(0.0),
+            "constraint",
+        ),
+        (
+            |s| s.morph.constraint = morphwatt::morph::Constraint::Soft(f64::NAN),
+            "constraint",
+        ),
+    ];
+    for (edit, field) in bad {
+        let mut s = PoseSettings::default();
+        edit(&mut s);
+        assert_eq!(refused_setting(s.validate()), field);
+        // Refused before the (empty, unbindable) mesh is looked at.
+        assert_eq!(refused_setting(Poser::new(&empty, r.clone(), &s)), field);
+    }
+}

@@ -261,3 +261,114 @@ fn torn_rows_of_the_meter_log_are_skipped_and_split_the_log() {
     assert_eq!(r.energy_j, 20.0);
     assert_eq!(r.gaps.len(), 2);
 }
+
+/// The setting `r` is refused for (an `InvalidSetting`, shown as an invalid
+/// argument).
+fn refused_setting<T>(r: morphwatt::Result<T>) -> &'static str {
+    let Err(e) = r else { panic!("accepted") };
+    assert!(e.to_string().starts_with("invalid argument: "), "{e}");
+    e.setting_name()
+        .unwrap_or_else(|| panic!("not about one setting: {e:?}"))
+}
+
+#[test]
+fn integrate_options_refuse_a_bad_gap_threshold_first() {
+    Options::default().validate().unwrap();
+    for ok in [1e-9, 60.0, f64::INFINITY] {
+        Options {
+            max_gap_s: Some(ok),
+            bridge_gaps: false,
+        }
+        .validate()
+        .unwrap();
+    }
+    let log = PowerLog::parse("0,1\n1,1\n2,1\n", "p.csv").unwrap();
+    for bad in [0.0, -1.0, f64::NAN, f64::NEG_INFINITY] {
+        let o = Options {
+            max_gap_s: Some(bad),
+            bridge_gaps: true,
+        };
+        assert_eq!(refused_setting(o.validate()), "max_gap_s", "{bad}");
+        // Before the samples are looked at: one sample is too few, but the
+        // options are the error.
+        assert_eq!(refused_setting(integrate(&[(0.0, 1.0)], &o)), "max_gap_s");
+        assert_eq!(refused_setting(windows(&[], &[0.0, 1.0], &o)), "max_gap_s");
+        assert_eq!(refused_setting(log.integrate(&o, "p.csv")), "max_gap_s");
+        assert_eq!(
+            refused_setting(log.layers(&[(0, 0.0)], &o, "p.csv")),
+            "max_gap_s"
+        );
+    }
+}
+
+#[test]
+fn meter_options_refuse_bad_values_before_the_port_is_opened() {
+    use morphwatt::power::{Logger, MeterOptions, Protocol};
+    use std::sync::atomic::AtomicBool;
+    use std::sync::Arc;
+    use std::time::Duration;
+    for p in [
+        Protocol::Csv,
+        Protocol::Pzem { address: 0xF8 },
+        Protocol::Pzem { address: 0x01 },
+        Protocol::Scpi {
+            query: ":MEAS:POW?".into(),
+        },
+    ] {
+        MeterOptions::new("/dev/ttyUSB0", p).validate().unwrap();
+    }
+    let bad: [(fn(&mut MeterOptions), &str); 6] = [
+        (|o| o.protocol = Protocol::Pzem { address: 0 }, "protocol"),
+        (
+            |o| o.protocol = Protocol::Pzem { address: 0xF9 },
+            "protocol",
+        ),
+        (|o| o.baud = 0, "baud"),
+        (|o| o.timeout = Duration::ZERO, "timeout"),
+        (|o| o.backoff_min = Duration::ZERO, "backoff_min"),
+        (
+            |o| o.backoff_max = Duration::from_millis(100),
+            "backoff_max",
+        ),
+    ];
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("p.csv");
+    for (edit, field) in bad {
+        // A port that does not exist: the settings are refused first.
+        let mut o = MeterOptions::new("/nonexistent/ttyUSB9", Protocol::Csv);
+        edit(&mut o);
+        assert_eq!(refused_setting(o.validate()), field);
+        let stop = Arc::new(AtomicBool::new(false));
+        assert_eq!(refused_setting(Logger::open(o, &log, stop)), field);
+        assert!(!log.exists(), "{field}: the log was created");
+    }
+}
+
+#[test]
+fn a_power_log_that_is_no_regular_file_is_refused_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let zero = dir.path().join("zero.csv");
+    std::os::unix::fs::symlink("/dev/zero", &zero).unwrap();
+    for p in [dir.path().to_path_buf(), zero] {
+        match PowerLog::load(&p) {
+            Err(Error::Io { path, source }) => {
+                assert_eq!(path, p);
+                let msg = source.to_string();
+                assert!(msg.contains("power log"), "{msg}");
+                assert!(
+                    msg.contains("directory") || msg.contains("not a regular file"),
+                    "{msg}"
+                );
+            }
+            other => panic!("{}: {other:?}", p.display()),
+        }
+    }
+    // A regular file still loads.
+    let ok = dir.path().join("ok.csv");
+    std::fs::write(&ok, "time_s,power_w,event\n0,2,\n1,2,\n").unwrap();
+    let r = PowerLog::load(&ok)
+        .unwrap()
+        .integrate(&opts(), "ok.csv")
+        .unwrap();
+    assert_eq!(r.energy_j, 2.0);
+}

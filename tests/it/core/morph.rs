@@ -450,6 +450,19 @@ fn open_non_manifold_and_real_meshes_work_with_cotangent_weights() {
     assert!(out.max_displacement >= 0.1 - 1e-12 && out.max_displacement < 0.2);
 }
 
+/// `r` is refused as an invalid setting naming `field`, its message
+/// containing `needle`.
+fn expect_setting(r: morphwatt::Result<Morpher>, field: &str, needle: &str) {
+    match r {
+        Err(e @ Error::InvalidSetting { .. }) => {
+            assert_eq!(e.setting_name(), Some(field), "{e:?}");
+            let msg = e.to_string();
+            assert!(msg.contains(needle), "message {msg:?} lacks {needle:?}")
+        }
+        other => panic!("expected InvalidSetting({field}: {needle}), got {other:?}"),
+    }
+}
+
 fn expect_invalid(r: morphwatt::Result<Morpher>, needle: &str) {
     match r {
         Err(Error::InvalidArgument(msg)) => {
@@ -517,15 +530,16 @@ fn bad_settings_and_targets_are_clear_errors() {
     for w in [0.0, -1.0, f64::NAN, f64::INFINITY] {
         let mut s = MorphSettings::arap(3);
         s.constraint = Constraint::Soft(w);
-        expect_invalid(Morpher::new(&m, &h, &s), "soft handle weight");
+        expect_setting(Morpher::new(&m, &h, &s), "constraint", "soft handle weight");
     }
-    expect_invalid(
+    expect_setting(
         Morpher::new(&m, &h, &MorphSettings::arap(0)),
+        "iterations",
         "at least 1 iteration",
     );
     let mut s = MorphSettings::arap(3);
     s.tolerance = f64::NAN;
-    expect_invalid(Morpher::new(&m, &h, &s), "tolerance");
+    expect_setting(Morpher::new(&m, &h, &s), "tolerance", "tolerance");
     let mut mo = Morpher::new(&m, &h, &MorphSettings::arap(3)).unwrap();
     match mo.solve(&targets[1..]) {
         Err(Error::InvalidArgument(msg)) => assert!(msg.contains("targets given for"), "{msg}"),

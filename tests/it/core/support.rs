@@ -393,7 +393,10 @@ fn bad_settings_and_empty_meshes_are_errors_naming_the_field() {
     let m = generate::cuboid([1.0, 1.0, 1.0], [0.0; 3]);
     for a in [0.0, 90.0, -5.0, 120.0, f64::NAN, f64::INFINITY] {
         match supports(&m, &angle(a)) {
-            Err(Error::InvalidArgument(msg)) => assert!(msg.contains("threshold_deg"), "{msg}"),
+            Err(Error::InvalidSetting { setting, message }) => {
+                assert_eq!(setting, "threshold_deg");
+                assert!(message.contains("threshold_deg"), "{message}")
+            }
             other => panic!("threshold {a}: {other:?}"),
         }
     }
@@ -403,7 +406,10 @@ fn bad_settings_and_empty_meshes_are_errors_naming_the_field() {
             bed_z: Some(b),
         };
         match supports(&m, &st) {
-            Err(Error::InvalidArgument(msg)) => assert!(msg.contains("bed_z"), "{msg}"),
+            Err(Error::InvalidSetting { setting, message }) => {
+                assert_eq!(setting, "bed_z");
+                assert!(message.contains("bed_z"), "{message}")
+            }
             other => panic!("bed {b}: {other:?}"),
         }
     }
