@@ -1,7 +1,8 @@
 //! Reading input files: regular files only (after following symlinks), and
 //! never more than a stated number of bytes, so a path to `/dev/zero`, a
 //! FIFO or a huge file fails at once instead of growing the process. Every
-//! loader of the library opens its input here.
+//! loader of the library opens its input here, and so do front ends for
+//! their own side files ([`read_text`]).
 
 use crate::error::{Error, Location, Result};
 use std::fs::File;
@@ -88,12 +89,13 @@ pub(crate) fn read_bytes(path: &Path, limit: u64, what: &str) -> Result<Vec<u8>>
     Ok(bytes)
 }
 
-/// The regular file `path` as UTF-8 text, at most `limit` bytes.
+/// The regular file `path` (symlinks followed) as UTF-8 text, at most
+/// `limit` bytes; `what` names the file in errors ("power log").
 ///
 /// # Errors
 /// As [`read_bytes`]; invalid UTF-8 is [`Error::Parse`] at its line, the
 /// message giving the byte offset.
-pub(crate) fn read_text(path: &Path, limit: u64, what: &str) -> Result<String> {
+pub fn read_text(path: &Path, limit: u64, what: &str) -> Result<String> {
     let bytes = read_bytes(path, limit, what)?;
     String::from_utf8(bytes).map_err(|e| {
         let at = e.utf8_error().valid_up_to();

@@ -26,7 +26,7 @@ pub mod energy;
 pub mod error;
 #[allow(unsafe_code)]
 pub mod ffi;
-mod file;
+pub mod file;
 pub mod grasp;
 pub mod mesh;
 pub mod morph;

@@ -8,6 +8,7 @@ use morphwatt::grasp::ellipsoid::{mvee, MveeSettings};
 use morphwatt::grasp::points::read_points_named;
 use morphwatt::grasp::rig::Rig;
 use morphwatt::grasp::space::{GraspSpace, SpaceSettings};
+use morphwatt::mesh::MAX_TEXT_BYTES;
 use morphwatt::{Error, LoadOptions, Mesh, Result};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -16,12 +17,7 @@ use std::time::Instant;
 /// The points of `path`: a point file by extension, else a mesh's vertices,
 /// else (content no mesh format) a point file.
 fn load_points(path: &Path) -> Result<Vec<[f64; 3]>> {
-    let read_text = || {
-        std::fs::read_to_string(path).map_err(|e| Error::Io {
-            path: path.to_path_buf(),
-            source: e,
-        })
-    };
+    let read_text = || morphwatt::file::read_text(path, MAX_TEXT_BYTES, "point file");
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
@@ -80,11 +76,13 @@ struct MveeReport {
 }
 
 pub fn run_mvee(a: &MveeArgs) -> Result<()> {
-    let points = load_points(&a.input)?;
     let settings = MveeSettings {
         tolerance: a.tol,
         ..MveeSettings::default()
     };
+    // Before reading the points: a bad tolerance fails at once.
+    settings.validate()?;
+    let points = load_points(&a.input)?;
     let t0 = Instant::now();
     let rep = mvee(&points, &settings)?;
     let time_s = t0.elapsed().as_secs_f64();
@@ -232,8 +230,6 @@ struct SpaceReport {
 
 pub fn run_grasp_space(a: &GraspSpaceArgs) -> Result<()> {
     let t0 = Instant::now();
-    let rig = Rig::load(&a.rig)?;
-    let m = Mesh::load(&a.mesh, LoadOptions { weld: true })?;
     let settings = SpaceSettings {
         mvee: MveeSettings {
             tolerance: a.tol,
@@ -243,6 +239,10 @@ pub fn run_grasp_space(a: &GraspSpaceArgs) -> Result<()> {
         envelope: a.envelope,
         ..SpaceSettings::default()
     };
+    // Before loading the rig and the mesh: bad settings fail at once.
+    settings.validate()?;
+    let rig = Rig::load(&a.rig)?;
+    let m = Mesh::load(&a.mesh, LoadOptions { weld: true })?;
     let space = GraspSpace::of_rig(&m, &rig, a.preset.as_deref(), a.steps, &settings)?;
     let elapsed = t0.elapsed().as_secs_f64();
     if let Some(p) = &a.hull {

@@ -47,8 +47,10 @@ pub fn run_inspect(a: &InspectArgs) -> Result<()> {
             weld: !a.keep_vertices,
         },
     )?;
-    let v = m.validation();
-    let s = m.measures();
+    // Refused as the C ABI refuses it (mw_mesh_validate, mw_mesh_measure):
+    // a mesh too large to measure in f64 has no figures to print.
+    let v = m.validation().checked()?;
+    let s = m.measures().checked()?;
     let doc = Inspection {
         file: a.mesh.display().to_string(),
         vertices: v.vertices,

@@ -2,6 +2,7 @@
 //! `integrate` (the energy of a power log, Eq 29, in total, per layer, and
 //! against a G-code estimate).
 
+use crate::args::MAX_SIDE_FILE_BYTES;
 use crate::output::{emit, ln, note};
 use clap::ValueEnum;
 use morphwatt::energy::gcode::{estimate_file, GcodeOptions};
@@ -106,6 +107,7 @@ pub fn run_meter(a: &MeterArgs) -> Result<()> {
     opts.samples = a.samples;
     opts.duration = a.duration.map(|d| seconds(d, "--duration")).transpose()?;
     opts.silent_after = a.silent_after.max(1);
+    opts.validate()?;
     let stop = Arc::new(AtomicBool::new(false));
     let flag = Arc::clone(&stop);
     ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst))
@@ -280,10 +282,7 @@ pub fn run_integrate(a: &IntegrateArgs) -> Result<()> {
     let r = log.integrate(&opts, &source)?;
     let layers = match &a.layers {
         Some(p) => {
-            let text = std::fs::read_to_string(p).map_err(|source| Error::Io {
-                path: p.clone(),
-                source,
-            })?;
+            let text = morphwatt::file::read_text(p, MAX_SIDE_FILE_BYTES, "layer times file")?;
             let starts = read_layer_times(&text, &p.display().to_string())?;
             Some(log.layers(&starts, &opts, &source)?)
         }

@@ -18,6 +18,11 @@ use std::fs::{File, OpenOptions};
 use std::io::{self, Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
+/// Longest power log [`PowerLog::load`] reads: 1 GiB (about a month of
+/// samples at 10 Hz). Not `pub`: cbindgen would put a public integer constant in
+/// the C header.
+pub(crate) const MAX_LOG_BYTES: u64 = 1 << 30;
+
 /// The append-only CSV power log.
 #[derive(Debug)]
 pub struct CsvLog {
@@ -261,12 +266,15 @@ impl PowerLog {
         Ok(log)
     }
 
-    /// [`PowerLog::parse`] of a file.
+    /// [`PowerLog::parse`] of a file: a regular file (symlinks followed) of
+    /// at most 1 GiB of UTF-8 (about a month of samples at 10 Hz).
+    ///
+    /// # Errors
+    /// [`Error::Io`] for a missing or unreadable path, a directory, a device
+    /// (`/dev/zero`), a FIFO or a longer file; [`Error::Parse`] for invalid
+    /// UTF-8 and as [`PowerLog::parse`].
     pub fn load(path: &std::path::Path) -> Result<PowerLog> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = crate::file::read_text(path, MAX_LOG_BYTES, "power log")?;
         PowerLog::parse(&text, &path.display().to_string())
     }
 }

@@ -102,6 +102,93 @@ fn errors_name_the_file_and_location_and_exit_non_zero() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("directory"));
 }
 
+/// A mesh too large to measure in f64 is refused as the C ABI refuses it
+/// (mw_mesh_measure, mw_mesh_validate), not printed with infinite figures.
+#[test]
+fn inspect_refuses_a_mesh_whose_measures_overflow() {
+    let d = tempfile::tempdir().unwrap();
+    for (s, what) in [("1e100", "area overflows"), ("1e200", "overflows")] {
+        let big = d.path().join("big.obj");
+        std::fs::write(
+            &big,
+            format!(
+                "v 0 0 0\nv {s} 0 0\nv 0 {s} 0\nv 0 0 {s}\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n"
+            ),
+        )
+        .unwrap();
+        for json in [false, true] {
+            let mut c = bin();
+            c.arg("inspect").arg(&big);
+            if json {
+                c.arg("--json");
+            }
+            let out = c.output().unwrap();
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert_eq!(out.status.code(), Some(1), "{s}: {err}");
+            assert!(out.stdout.is_empty(), "{s}: printed figures");
+            assert!(
+                err.contains("invalid mesh") && err.contains(what),
+                "{s}: {err}"
+            );
+        }
+    }
+    // At 1e50 every figure fits: inspected as usual.
+    let ok = d.path().join("ok.obj");
+    std::fs::write(
+        &ok,
+        "v 0 0 0\nv 1e50 0 0\nv 0 1e50 0\nv 0 0 1e50\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n",
+    )
+    .unwrap();
+    let v = bin().args(["inspect", "--json"]).arg(&ok).json();
+    let vol = v["volume"].as_f64().unwrap();
+    assert!((vol / (1e150 / 6.0) - 1.0).abs() < 1e-12, "{vol}");
+}
+
+/// The side files of `morph --handles` and `integrate --layers` are read as
+/// the library reads its inputs: a directory or a device is refused by name
+/// without reading it.
+#[test]
+fn side_files_that_are_no_regular_files_are_refused() {
+    let d = tempfile::tempdir().unwrap();
+    let zero = d.path().join("zero.json");
+    std::os::unix::fs::symlink("/dev/zero", &zero).unwrap();
+    for (h, says) in [
+        (zero.as_path(), "not a regular file"),
+        (d.path(), "directory"),
+    ] {
+        let err = bin()
+            .arg("morph")
+            .arg(data::mesh("torus.obj"))
+            .arg("--handles")
+            .arg(h)
+            .arg("--out")
+            .arg(d.path().join("o.off"))
+            .fails();
+        assert!(err.contains(says) && err.contains("handles file"), "{err}");
+    }
+    let log = d.path().join("p.csv");
+    std::fs::write(&log, "0,100\n1,100\n").unwrap();
+    for (l, says) in [
+        (zero.as_path(), "not a regular file"),
+        (d.path(), "directory"),
+    ] {
+        let err = bin()
+            .arg("integrate")
+            .arg(&log)
+            .arg("--layers")
+            .arg(l)
+            .fails();
+        assert!(
+            err.contains(says) && err.contains("layer times file"),
+            "{err}"
+        );
+    }
+    for p in [zero.as_path(), d.path()] {
+        let err = bin().arg("integrate").arg(p).fails();
+        assert!(err.contains("power log"), "{err}");
+    }
+}
+
 #[test]
 fn generate_and_convert_preserve_the_analytic_box() {
     let d = tempfile::tempdir().unwrap();
