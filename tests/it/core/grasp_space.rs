@@ -289,7 +289,8 @@ fn pose_settings_refuse_bad_values_before_binding() {
     PoseSettings::default().validate().unwrap();
     let (_, r) = webxr();
     let empty = Mesh::new(vec![], vec![]).unwrap();
-    let bad: [(fn(&mut PoseSettings), &str); 5] = [
+    type Edit = fn(&mut PoseSettings);
+    let bad: [(Edit, &str); 5] = [
         (|s| s.morph.iterations = 0, "iterations"),
         (|s| s.morph.tolerance = -1e-4, "tolerance"),
         (|s| s.morph.tolerance = f64::NAN, "tolerance"),

@@ -317,7 +317,8 @@ fn meter_options_refuse_bad_values_before_the_port_is_opened() {
     ] {
         MeterOptions::new("/dev/ttyUSB0", p).validate().unwrap();
     }
-    let bad: [(fn(&mut MeterOptions), &str); 6] = [
+    type Edit = fn(&mut MeterOptions);
+    let bad: [(Edit, &str); 6] = [
         (|o| o.protocol = Protocol::Pzem { address: 0 }, "protocol"),
         (
             |o| o.protocol = Protocol::Pzem { address: 0xF9 },
