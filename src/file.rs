@@ -93,8 +93,10 @@ pub(crate) fn read_bytes(path: &Path, limit: u64, what: &str) -> Result<Vec<u8>>
 /// `limit` bytes; `what` names the file in errors ("power log").
 ///
 /// # Errors
-/// As [`read_bytes`]; invalid UTF-8 is [`Error::Parse`] at its line, the
-/// message giving the byte offset.
+/// [`Error::Io`] for a missing or unreadable path, a directory, a device, a
+/// FIFO, a socket, or a file longer than `limit` bytes (the message names
+/// `what`); invalid UTF-8 is [`Error::Parse`] at its line, the message
+/// giving the byte offset.
 pub fn read_text(path: &Path, limit: u64, what: &str) -> Result<String> {
     let bytes = read_bytes(path, limit, what)?;
     String::from_utf8(bytes).map_err(|e| {
