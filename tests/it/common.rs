@@ -200,3 +200,12 @@ impl Rng {
         [v[0] / l, v[1] / l, v[2] / l]
     }
 }
+
+/// The setting `r` was refused for: `r` must be an `InvalidSetting` error
+/// (shown as an invalid argument); its field name is returned.
+pub fn refused_setting<T>(r: morphwatt::Result<T>) -> &'static str {
+    let Err(e) = r else { panic!("accepted") };
+    assert!(e.to_string().starts_with("invalid argument: "), "{e}");
+    e.setting_name()
+        .unwrap_or_else(|| panic!("not about one setting: {e:?}"))
+}

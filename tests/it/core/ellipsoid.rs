@@ -9,7 +9,7 @@
 
 #![allow(clippy::needless_range_loop)] // matrix entries by index read clearest
 
-use crate::common::{rel, Rng};
+use crate::common::{refused_setting, rel, Rng};
 use morphwatt::grasp::ellipsoid::{
     cover, cover_parts, mvee, rotation_from_angles, CoverSettings, Ellipsoid, MveeSettings,
 };
@@ -516,14 +516,6 @@ fn the_iteration_limit_still_gives_an_enclosing_ellipsoid() {
     let best = mvee(&pts, &settings(1e-9)).unwrap().ellipsoid.volume();
     assert!(rep.ellipsoid.volume() <= best * (1.0 + rep.achieved_tolerance) * (1.0 + 1e-9));
     assert!(rep.ellipsoid.volume() >= best * (1.0 - 1e-9));
-}
-
-/// The setting `r` is refused for (an `InvalidSetting`).
-fn refused_setting<T: std::fmt::Debug>(r: morphwatt::Result<T>) -> &'static str {
-    let e = r.expect_err("accepted");
-    assert!(e.to_string().starts_with("invalid argument: "), "{e}");
-    e.setting_name()
-        .unwrap_or_else(|| panic!("not about one setting: {e:?}"))
 }
 
 #[test]

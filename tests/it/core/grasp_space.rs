@@ -2,7 +2,7 @@
 //! rigorous sampling bound, the rigid-sweep shortcut against direct MVEEs of
 //! the posed vertices, hull monotonicity, and the fit query.
 
-use crate::common::{data, tri_normal};
+use crate::common::{data, refused_setting, tri_normal};
 use morphwatt::grasp::bind::{bind, Binding};
 use morphwatt::grasp::ellipsoid::{mvee, Ellipsoid, MveeSettings};
 use morphwatt::grasp::pose::{PoseSettings, Poser};
@@ -214,14 +214,6 @@ fn bad_sweeps_are_refused() {
     let e = GraspSpace::sweep(&m, &r, &bound, &poses, &s).unwrap_err();
     assert!(e.to_string().contains("ellipsoids"), "{e}");
     assert!(GraspSpace::from_ellipsoids(Vec::new(), 3).is_err());
-}
-
-/// The setting `r` is refused for (an `InvalidSetting`).
-fn refused_setting<T>(r: morphwatt::Result<T>) -> &'static str {
-    let Err(e) = r else { panic!("accepted") };
-    assert!(e.to_string().starts_with("invalid argument: "), "{e}");
-    e.setting_name()
-        .unwrap_or_else(|| panic!("not about one setting: {e:?}"))
 }
 
 #[test]

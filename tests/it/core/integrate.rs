@@ -4,6 +4,7 @@
 //! windows add up to the total; bad input names its line (the CLI is in
 //! cli::integrate).
 
+use crate::common::refused_setting;
 use morphwatt::error::{Error, Location};
 use morphwatt::power::{integrate, read_layer_times, windows, Options, PowerLog};
 use std::f64::consts::PI;
@@ -246,15 +247,6 @@ fn torn_rows_of_the_meter_log_are_skipped_and_split_the_log() {
     // Only 0-1 and 3-4 are whole intervals of 10 W.
     assert_eq!(r.energy_j, 20.0);
     assert_eq!(r.gaps.len(), 2);
-}
-
-/// The setting `r` is refused for (an `InvalidSetting`, shown as an invalid
-/// argument).
-fn refused_setting<T>(r: morphwatt::Result<T>) -> &'static str {
-    let Err(e) = r else { panic!("accepted") };
-    assert!(e.to_string().starts_with("invalid argument: "), "{e}");
-    e.setting_name()
-        .unwrap_or_else(|| panic!("not about one setting: {e:?}"))
 }
 
 #[test]
