@@ -57,8 +57,19 @@
 // declaration in the header changes incompatibly; compare it with
 // `mw_abi_version()` at load time (the FreeCAD adapter does).
 // Version 2: counts and defaults through out-pointers, `needed` on every
-// copy-out buffer (`docs/c-api-changes.md`).
-#define MW_ABI_VERSION 2
+// copy-out buffer (`docs/c-api-changes.md`). Version 3: `MwEnergySummary`
+// gained `size_mm` and `warnings` (`MW_WARNING_*`, text by
+// `mw_energy_warnings`), and `mw_slice_settings_default` was added.
+#define MW_ABI_VERSION 3
+
+// `MwEnergySummary.warnings` bit: the part's largest extent is under 5 mm,
+// most often a file in metres or inches read as mm (`mw_energy_warnings`
+// says by which factor to scale it).
+#define MW_WARNING_TOO_SMALL 1
+
+// `MwEnergySummary.warnings` bit: the part's footprint fits the printer's
+// bed in neither orientation.
+#define MW_WARNING_LARGER_THAN_BED 2
 
 // `mw_mesh_load` flag: keep the file's vertices as they are (do not weld
 // vertices at the same position). STL is always welded.
@@ -555,6 +566,11 @@ typedef struct MwEnergySummary {
   size_t support_columns;
   // Energy by line (J, wall).
   struct MwBreakdown energy;
+  // Bounding-box extent of the mesh as estimated (x, y, z), mm.
+  double size_mm[3];
+  // `MW_WARNING_*` bits: what is implausible about the part's size. The
+  // estimate stands; show `mw_energy_warnings` to the user.
+  uint32_t warnings;
 } MwEnergySummary;
 
 // One layer of an `MwEnergyEstimate`.
@@ -996,6 +1012,8 @@ typedef struct MwSupportColumn {
   bool on_bed;
 } MwSupportColumn;
 
+
+
 #ifdef __cplusplus
 extern "C" {
 #endif // __cplusplus
@@ -1080,6 +1098,16 @@ MW_MUST_USE MwStatus mw_energy_estimate(const struct MwMesh *mesh, const char *m
 // # Safety
 // `estimate` a live handle; `out` writable.
 MW_MUST_USE MwStatus mw_energy_summary(const struct MwEnergyEstimate *estimate, struct MwEnergySummary *out);
+
+// The size warnings of `estimate` as text, one per line, empty when
+// `MwEnergySummary.warnings` is 0: for example "the model is 0.09 x 0.146 x
+// 0.06 units, read as mm; at 0.146 mm across it is too small to print: if it
+// is in metres, scale it by 1000". `*out` points into the estimate: valid,
+// NUL-terminated and unchanged until `mw_energy_free(estimate)`.
+//
+// # Safety
+// `estimate` a live handle; `out` writable.
+MW_MUST_USE MwStatus mw_energy_warnings(const struct MwEnergyEstimate *estimate, const char **out);
 
 // Layer `layer` of `estimate`.
 //
@@ -1590,6 +1618,15 @@ MW_MUST_USE MwStatus mw_grasp_space_fit(const struct MwGraspSpace *space, const 
 // # Safety
 // `space` NULL or a live grasp space, freed once.
 void mw_grasp_space_free(struct MwGraspSpace *space);
+
+// Write the defaults to `*out`: uniform 0.2 mm layers (the print settings'
+// default layer height), and for `MW_HEIGHTS_ADAPTIVE` 0.1 to 0.3 mm with a
+// 0.1 mm cusp tolerance (the thinnest layer: never a worse stair step than
+// uniform 0.1 mm layers). Change `heights` to slice adaptively.
+//
+// # Safety
+// `out` NULL or writable.
+MW_MUST_USE MwStatus mw_slice_settings_default(struct MwSliceSettings *out);
 
 // Slice `mesh` into layers; `*out` receives a new handle.
 //

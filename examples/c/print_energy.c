@@ -97,6 +97,12 @@ int main(int argc, char **argv) {
         mw_energy_free(est);
         return fail("summary");
     }
+    /* A mesh in metres or inches read as mm is a few strands of filament:
+       the estimate stands, but say so (scale the mesh, then estimate again). */
+    const char *warnings = NULL;
+    if (s.warnings != 0 && mw_energy_warnings(est, &warnings) == MW_OK)
+        fprintf(stderr, "print_energy: warning: %s: %s\n", argv[1], warnings);
+    printf("size %.3f x %.3f x %.3f mm\n", s.size_mm[0], s.size_mm[1], s.size_mm[2]);
     printf("layers %zu, time %.0f s (heat-up %.0f s), filament %.1f mm, %.2f g\n", s.layers,
            s.time_s, s.heat_up_s, s.filament_mm, s.mass_g);
     printf("energy %.6f kWh, mean %.1f W, cost %.4f\n", s.energy_kwh, s.mean_power_w, s.cost);

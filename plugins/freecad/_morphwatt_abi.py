@@ -39,8 +39,17 @@ def _plain(v):
 #: declaration in the header changes incompatibly; compare it with
 #: `mw_abi_version()` at load time (the FreeCAD adapter does).
 #: Version 2: counts and defaults through out-pointers, `needed` on every
-#: copy-out buffer (`docs/c-api-changes.md`).
-MW_ABI_VERSION = 2
+#: copy-out buffer (`docs/c-api-changes.md`). Version 3: `MwEnergySummary`
+#: gained `size_mm` and `warnings` (`MW_WARNING_*`, text by
+#: `mw_energy_warnings`), and `mw_slice_settings_default` was added.
+MW_ABI_VERSION = 3
+#: `MwEnergySummary.warnings` bit: the part's largest extent is under 5 mm,
+#: most often a file in metres or inches read as mm (`mw_energy_warnings`
+#: says by which factor to scale it).
+MW_WARNING_TOO_SMALL = 1
+#: `MwEnergySummary.warnings` bit: the part's footprint fits the printer's
+#: bed in neither orientation.
+MW_WARNING_LARGER_THAN_BED = 2
 #: `mw_mesh_load` flag: keep the file's vertices as they are (do not weld
 #: vertices at the same position). STL is always welded.
 MW_LOAD_KEEP_VERTICES = 1
@@ -51,6 +60,8 @@ MW_BUFFERS_WELD = 2
 #: Every #define, by name.
 CONSTANTS = {
     "MW_ABI_VERSION": MW_ABI_VERSION,
+    "MW_WARNING_TOO_SMALL": MW_WARNING_TOO_SMALL,
+    "MW_WARNING_LARGER_THAN_BED": MW_WARNING_LARGER_THAN_BED,
     "MW_LOAD_KEEP_VERTICES": MW_LOAD_KEEP_VERTICES,
     "MW_BUFFERS_WELD": MW_BUFFERS_WELD,
 }
@@ -517,6 +528,9 @@ class MwEnergySummary(Struct):
     - ``layers`` (size_t): Layers.
     - ``support_columns`` (size_t): Support columns.
     - ``energy`` (struct MwBreakdown): Energy by line (J, wall).
+    - ``size_mm`` (double[3]): Bounding-box extent of the mesh as estimated (x, y, z), mm.
+    - ``warnings`` (uint32_t): `MW_WARNING_*` bits: what is implausible about the part's size.
+      The estimate stands; show `mw_energy_warnings` to the user.
     """
     _fields_ = [
         ("time_s", ctypes.c_double),
@@ -534,6 +548,8 @@ class MwEnergySummary(Struct):
         ("layers", ctypes.c_size_t),
         ("support_columns", ctypes.c_size_t),
         ("energy", MwBreakdown),
+        ("size_mm", (ctypes.c_double * 3)),
+        ("warnings", ctypes.c_uint32),
     ]
 
 
@@ -1282,6 +1298,21 @@ PROTOTYPES = {
         ],
         ("estimate", "out"),
     ),
+    #: The size warnings of `estimate` as text, one per line, empty when
+    #: `MwEnergySummary.warnings` is 0: for example "the model is 0.09 x 0.146 x
+    #: 0.06 units, read as mm; at 0.146 mm across it is too small to print: if it
+    #: is in metres, scale it by 1000". `*out` points into the estimate: valid,
+    #: NUL-terminated and unchanged until `mw_energy_free(estimate)`.
+    # MwStatus mw_energy_warnings(const struct MwEnergyEstimate *estimate,
+    #     const char **out)
+    "mw_energy_warnings": (
+        MwStatus,
+        [
+            ctypes.POINTER(MwEnergyEstimate),
+            ctypes.POINTER(ctypes.c_char_p),
+        ],
+        ("estimate", "out"),
+    ),
     #: Layer `layer` of `estimate`.
     # MwStatus mw_energy_layer(const struct MwEnergyEstimate *estimate,
     #     size_t layer, struct MwEnergyLayer *out)
@@ -1956,6 +1987,12 @@ PROTOTYPES = {
     #: Free a grasp space (NULL is a no-op).
     # void mw_grasp_space_free(struct MwGraspSpace *space)
     "mw_grasp_space_free": (None, [ctypes.POINTER(MwGraspSpace)], ("space",)),
+    #: Write the defaults to `*out`: uniform 0.2 mm layers (the print settings'
+    #: default layer height), and for `MW_HEIGHTS_ADAPTIVE` 0.1 to 0.3 mm with a
+    #: 0.1 mm cusp tolerance (the thinnest layer: never a worse stair step than
+    #: uniform 0.1 mm layers). Change `heights` to slice adaptively.
+    # MwStatus mw_slice_settings_default(struct MwSliceSettings *out)
+    "mw_slice_settings_default": (MwStatus, [ctypes.POINTER(MwSliceSettings)], ("out",)),
     #: Slice `mesh` into layers; `*out` receives a new handle.
     # MwStatus mw_slice(const struct MwMesh *mesh,
     #     const struct MwSliceSettings *settings, struct MwSlices **out)

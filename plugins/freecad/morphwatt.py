@@ -564,12 +564,22 @@ class EnergyEstimate(_Handle):
 
     def summary(self):
         """Totals as a dict: time_s, heat_up_s, print_time_s, filament_mm, mass_g,
-        volume_mm3, energy_kwh, cost, mean_power_w, layers, and ``energy``
+        volume_mm3, energy_kwh, cost, mean_power_w, layers, ``energy``
         (J at the wall per line: melting, heat_up, bed, hot_end, heaters, motion,
-        idle, total)."""
+        idle, total), ``size_mm`` (the part's extent, mm) and ``warnings``
+        (MW_WARNING_* bits; their text is :meth:`warnings`)."""
         s = EnergySummary()
         _call("mw_energy_summary", self.handle, ctypes.byref(s))
         return s.to_dict()
+
+    def warnings(self):
+        """What is implausible about the part's size, as text lines (empty when
+        nothing is): a mesh in metres read as mm says "... if it is in metres,
+        scale it by 1000"."""
+        p = ctypes.c_char_p()
+        _call("mw_energy_warnings", self.handle, ctypes.byref(p))
+        text = (p.value or b"").decode("utf-8")
+        return [line for line in text.split("\n") if line]
 
     def layer(self, index):
         """Layer ``index``: z, thickness (mm), nozzle_temp_k, extrusion/travel/filament

@@ -26,6 +26,7 @@ FreeCAD stores mesh points as 32-bit floats, so a mesh that went through a
 
 import math
 import os
+import re
 
 try:
     import FreeCAD
@@ -403,6 +404,7 @@ def estimate_energy(obj_or_mesh, material="tpu", printer="mk3s", scale=1.0, over
         report["energy_j"] = s["energy"]
         report["material"], report["printer"], report["scale"] = material, printer, scale
         report["settings"] = settings.to_dict()
+        report["size_warnings"] = est.warnings()
         if per_layer:
             report["layer_details"] = est.layers()
         return report
@@ -427,6 +429,11 @@ def format_energy_report(report):
         lines.append("  %-8s %10.1f kJ %6.1f %%" % (label, e[key] / 1e3, pct))
     lines.append("  total    %10.1f kJ = %.4f kWh, mean %.1f W, cost %.4f" % (
         total / 1e3, report["energy_kwh"], report["mean_power_w"], report["cost"]))
+    for w in report.get("size_warnings", []):
+        # The library says "scale it by F": name this macro's option for it.
+        factors = re.findall(r"scale it by ([0-9.]+)", w)
+        hint = " (%s)" % " or ".join("scale=%s" % f for f in factors) if factors else ""
+        lines.append("warning: %s%s" % (w, hint))
     return "\n".join(lines)
 
 

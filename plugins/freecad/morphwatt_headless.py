@@ -16,8 +16,8 @@ USAGE = """MorphWatt macro usage (headless; arguments are key=value, no dashes):
   freecadcmd MorphWatt.FCMacro energy MESH [scale=F] [material=tpu] [printer=mk3s] [SETTING=VALUE...]
   freecadcmd MorphWatt.FCMacro pose MESH rig=RIG.json (preset=NAME | angles=a,b,...) [t=1] [scale=F] out=OUT.stl
   freecadcmd MorphWatt.FCMacro grasp MESH rig=RIG.json [preset=NAME] [steps=4] [scale=F] [out=HULL.stl]
-  freecadcmd MorphWatt.FCMacro slice MESH layer_height=D [scale=F] [out=LAYERS.brep]
-  freecadcmd MorphWatt.FCMacro mask MESH layer_height=D [layer=K] [resolution=256]
+  freecadcmd MorphWatt.FCMacro slice MESH layer_height_mm=D [scale=F] [out=LAYERS.brep]
+  freecadcmd MorphWatt.FCMacro mask MESH layer_height_mm=D [layer=K] [resolution=256]
       [frame=model|layer] [mode=coverage|binary] [scale=F] [out=MASK.png]
 scale: object coordinates times scale = the library's units (the rig's for pose and grasp,
 mm for slice and energy; 1000 for a mesh in metres). SETTING: a print setting such as
@@ -64,8 +64,8 @@ OPTIONS = {
     "energy": ("scale", "material", "printer"),
     "pose": ("rig", "preset", "angles", "t", "scale", "out"),
     "grasp": ("rig", "preset", "steps", "scale", "out"),
-    "slice": ("layer_height", "scale", "out"),
-    "mask": ("layer_height", "layer", "resolution", "frame", "mode", "scale", "out"),
+    "slice": ("layer_height_mm", "scale", "out"),
+    "mask": ("layer_height_mm", "layer", "resolution", "frame", "mode", "scale", "out"),
 }
 
 
@@ -146,7 +146,7 @@ def _mask(doc, obj, opts, scale, out):
     layer = opts.get("layer")
     mask, info = mwfc.layer_mask(obj, None if layer is None else int(layer),
                                  int(opts.get("resolution", 256)),
-                                 float(opts["layer_height"]), scale=scale,
+                                 float(opts["layer_height_mm"]), scale=scale,
                                  frame=opts.get("frame", "model"),
                                  mode=opts.get("mode", "coverage"))
     _msg(mwfc.format_mask(mask, info))
@@ -156,7 +156,7 @@ def _mask(doc, obj, opts, scale, out):
 
 
 def _slice(doc, obj, opts, scale, out):
-    feat = mwfc.slice_object(doc, obj, layer_height=float(opts["layer_height"]), scale=scale)
+    feat = mwfc.slice_object(doc, obj, layer_height=float(opts["layer_height_mm"]), scale=scale)
     _msg(feat.Label2)
     if out:
         feat.Shape.exportBrep(out)

@@ -4,6 +4,7 @@
 
 use crate::args::{flagged, Flags, PrintArgs, PRINT_FLAGS};
 use crate::output::{emit, ln};
+use crate::scale::ScaleArgs;
 use indicatif::{ProgressBar, ProgressStyle};
 use morphwatt::demo::{self, DemoSettings};
 use morphwatt::grasp::rig::Rig;
@@ -37,9 +38,8 @@ pub struct DemoArgs {
     /// The rig of --mesh (JSON, format morphwatt-rig).
     #[arg(long, requires = "mesh")]
     rig: Option<PathBuf>,
-    /// Factor from the rig's units to mm (the bundled hand is in metres).
-    #[arg(long, default_value_t = 1000.0)]
-    scale: f64,
+    #[command(flatten)]
+    scale: ScaleArgs,
     /// Leave the palm's ellipsoid out of the grasp space.
     #[arg(long)]
     no_palm: bool,
@@ -66,7 +66,10 @@ pub fn run_demo(a: &DemoArgs) -> Result<()> {
     let mut s = DemoSettings::new(material, printer);
     s.preset = a.preset.clone();
     s.steps = a.steps;
-    s.scale = a.scale;
+    // The bundled rig is in metres (1000, the settings' default).
+    if let Some(f) = a.scale.scale {
+        s.scale = f;
+    }
     s.print = print;
     s.mask_resolution = a.mask_resolution;
     s.include_palm = !a.no_palm;
@@ -86,6 +89,7 @@ pub fn run_demo(a: &DemoArgs) -> Result<()> {
     let result = match (&a.mesh, &a.rig) {
         (Some(m), Some(r)) => {
             let rig = Rig::load(r)?;
+            s.scale = a.scale.factor(Some(&rig))?;
             let mesh = Mesh::load(m, LoadOptions { weld: true })?;
             demo::run(&mesh, rig, &m.display().to_string(), &s, &mut progress)
         }

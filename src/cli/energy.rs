@@ -4,10 +4,11 @@
 
 use crate::args::{parse_temperature, print_flagged, PrintArgs};
 use crate::output::{emit, ln, warn};
+use crate::scale::{with_flag, ScaleArgs};
 use morphwatt::energy::gcode::{estimate_file, GcodeOptions, Junction};
 use morphwatt::energy::model::{self, Estimate};
 use morphwatt::energy::{BreakdownKj, J_PER_KWH};
-use morphwatt::{Error, LoadOptions, Mesh, Result};
+use morphwatt::{Error, Result};
 use serde::Serialize;
 use std::path::PathBuf;
 
@@ -22,9 +23,8 @@ pub struct EnergyArgs {
     mesh: PathBuf,
     #[command(flatten)]
     print: PrintArgs,
-    /// Scale the mesh by this factor first (1000 for a mesh in metres).
-    #[arg(long, default_value_t = 1.0)]
-    scale: f64,
+    #[command(flatten)]
+    scale: ScaleArgs,
     /// Print JSON instead of a summary.
     #[arg(long)]
     json: bool,
@@ -43,17 +43,7 @@ pub fn run_energy(a: &EnergyArgs) -> Result<()> {
     let mat = a.print.material()?;
     let prn = a.print.printer()?;
     let s = a.print.settings(&mat, false)?;
-    if !(a.scale.is_finite() && a.scale > 0.0) {
-        return Err(Error::InvalidArgument(format!(
-            "--scale {} must be a positive finite factor",
-            a.scale
-        )));
-    }
-    let mut m = Mesh::load(&a.mesh, LoadOptions { weld: true })?;
-    if a.scale != 1.0 {
-        let (p, f) = m.into_parts();
-        m = Mesh::new(p.iter().map(|v| v.map(|c| c * a.scale)).collect(), f)?;
-    }
+    let m = a.scale.load(&a.mesh)?;
     let e = print_flagged(model::estimate(&m, &mat, &prn, &s)).map_err(|e| match e {
         // The file, and where to see the defects one by one.
         Error::InvalidMesh(msg) => Error::InvalidMesh(format!(
@@ -63,6 +53,9 @@ pub fn run_energy(a: &EnergyArgs) -> Result<()> {
         )),
         other => other,
     })?;
+    for w in &e.warnings {
+        warn(&format!("{}: {}", a.mesh.display(), with_flag(w)));
+    }
     let r = EnergyReport {
         mesh: a.mesh.display().to_string(),
         estimate: &e,

@@ -4,6 +4,7 @@
 
 use crate::args::out_format;
 use crate::output::{emit, ln, warn};
+use crate::scale::{warn_size, ScaleArgs};
 use morphwatt::grasp::ellipsoid::{mvee, MveeSettings};
 use morphwatt::grasp::points::read_points_named;
 use morphwatt::grasp::rig::Rig;
@@ -178,9 +179,12 @@ pub struct GraspSpaceArgs {
     #[arg(long)]
     ellipsoids: Option<PathBuf>,
     /// An object to test against the space: a mesh or an xyz point file
-    /// (in the hand's frame and units); reports the fraction inside.
+    /// (in the hand's frame and units, scaled with it); reports the fraction
+    /// inside.
     #[arg(long)]
     object: Option<PathBuf>,
+    #[command(flatten)]
+    scale: ScaleArgs,
     /// Print JSON instead of a summary.
     #[arg(long)]
     json: bool,
@@ -241,8 +245,8 @@ pub fn run_grasp_space(a: &GraspSpaceArgs) -> Result<()> {
     };
     // Before loading the rig and the mesh: bad settings fail at once.
     settings.validate()?;
-    let rig = Rig::load(&a.rig)?;
-    let m = Mesh::load(&a.mesh, LoadOptions { weld: true })?;
+    let (m, rig, scale) = a.scale.load_rigged(&a.mesh, Rig::load(&a.rig)?)?;
+    warn_size(&a.mesh, &m);
     let space = GraspSpace::of_rig(&m, &rig, a.preset.as_deref(), a.steps, &settings)?;
     let elapsed = t0.elapsed().as_secs_f64();
     if let Some(p) = &a.hull {
@@ -260,7 +264,11 @@ pub fn run_grasp_space(a: &GraspSpaceArgs) -> Result<()> {
     }
     let fit = match &a.object {
         Some(p) => {
-            let f = space.fit(&load_points(p)?)?;
+            let pts: Vec<[f64; 3]> = load_points(p)?
+                .into_iter()
+                .map(|q| q.map(|c| c * scale))
+                .collect();
+            let f = space.fit(&pts)?;
             Some(FitReport {
                 inside: f.inside,
                 total: f.total,

@@ -13,6 +13,7 @@ mod morph;
 mod output;
 mod power;
 mod scad;
+mod scale;
 mod slice;
 
 use clap::{Parser, Subcommand};

@@ -3,6 +3,7 @@
 
 use crate::args::out_format;
 use crate::output::{emit, ln};
+use crate::scale::{scaled, warn_size, ScaleArgs};
 use clap::ValueEnum;
 use morphwatt::mesh::validate::Validation;
 use morphwatt::mesh::{generate, LoadOptions, Measures, Mesh};
@@ -21,6 +22,8 @@ pub struct InspectArgs {
     /// Keep the file's vertices as they are (no welding; STL is always welded).
     #[arg(long)]
     keep_vertices: bool,
+    #[command(flatten)]
+    scale: ScaleArgs,
 }
 
 /// What `inspect --json` prints: the headline flags, every measure, the
@@ -47,6 +50,8 @@ pub fn run_inspect(a: &InspectArgs) -> Result<()> {
             weld: !a.keep_vertices,
         },
     )?;
+    let m = scaled(m, a.scale.factor(None)?)?;
+    warn_size(&a.mesh, &m);
     // Refused as the C ABI refuses it (mw_mesh_validate, mw_mesh_measure):
     // a mesh too large to measure in f64 has no figures to print.
     let v = m.validation().checked()?;
@@ -144,15 +149,18 @@ pub struct ConvertArgs {
     /// Keep the file's vertices as they are (no welding).
     #[arg(long)]
     keep_vertices: bool,
+    #[command(flatten)]
+    scale: ScaleArgs,
 }
 
 pub fn run_convert(a: &ConvertArgs) -> Result<()> {
-    let mut m = Mesh::load(
+    let m = Mesh::load(
         &a.input,
         LoadOptions {
             weld: !a.keep_vertices,
         },
     )?;
+    let mut m = scaled(m, a.scale.factor(None)?)?;
     for _ in 0..a.subdivide {
         m = generate::subdivide(&m);
     }

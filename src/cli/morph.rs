@@ -4,6 +4,7 @@
 
 use crate::args::{flagged, out_format, Flags, PoseTarget, MAX_SIDE_FILE_BYTES};
 use crate::output::{emit, ln, print};
+use crate::scale::{warn_size, ScaleArgs};
 use clap::ValueEnum;
 use morphwatt::grasp::kinematics::{Chain, Convention, LimitPolicy};
 use morphwatt::grasp::pose::{PoseSettings, Poser};
@@ -212,7 +213,9 @@ pub struct PoseArgs {
     rig: PathBuf,
     #[command(flatten)]
     target: PoseTarget,
-    /// Output mesh (.stl, .obj, .off).
+    #[command(flatten)]
+    scale: ScaleArgs,
+    /// Output mesh (.stl, .obj, .off), in mm (the input times the scale).
     #[arg(long)]
     out: PathBuf,
     /// Print JSON instead of a summary.
@@ -286,7 +289,8 @@ pub fn run_pose(a: &PoseArgs) -> Result<()> {
     let t_end = a.target.t()?;
     let steps = a.target.steps_or(None)?;
     let names = rig.joint_names();
-    let m = Mesh::load(&a.mesh, LoadOptions { weld: true })?;
+    let (m, rig, _) = a.scale.load_rigged(&a.mesh, rig)?;
+    warn_size(&a.mesh, &m);
     let t0 = Instant::now();
     let mut settings = PoseSettings {
         limits: policy,

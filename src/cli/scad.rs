@@ -3,7 +3,8 @@
 //! ([`morphwatt::scad`] writes the files).
 
 use crate::args::{flagged, print_flagged, Flags, PoseTarget, PrintArgs};
-use crate::output::{emit, ln};
+use crate::output::{emit, ln, warn};
+use crate::scale::{scaled, warn_size, with_flag, ScaleArgs};
 use morphwatt::energy::model::{self, Estimate};
 use morphwatt::grasp::pose::{PoseSettings, Poser};
 use morphwatt::grasp::rig::Rig;
@@ -48,10 +49,8 @@ pub struct ScadArgs {
     rig: Option<PathBuf>,
     #[command(flatten)]
     target: PoseTarget,
-    /// Factor from the mesh's units to the output units: OpenSCAD and
-    /// slicers work in mm, so 1000 for a rig in metres (hand_webxr_right).
-    #[arg(long, default_value_t = 1.0)]
-    scale: f64,
+    #[command(flatten)]
+    scale: ScaleArgs,
     /// Also write the grasp-space hull swept from open to the pose:
     /// NAME_hull.stl and module NAME_hull().
     #[arg(long, requires = "rig")]
@@ -163,12 +162,19 @@ struct ScadReport {
 
 /// The print of `part` (its own units, times `scale` in mm) with the
 /// print settings of `a`, and its figures as `NAME_print_*` parameters.
-fn print_estimate(a: &ScadArgs, part: &Mesh) -> Result<(Estimate, Vec<(String, Value)>)> {
+fn print_estimate(
+    a: &ScadArgs,
+    part: &Mesh,
+    scale: f64,
+) -> Result<(Estimate, Vec<(String, Value)>)> {
     let mat = a.print.material()?;
     let prn = a.print.printer()?;
     let settings = a.print.settings(&mat, false)?;
-    let mm = scad::scaled(part, a.scale).map_err(|e| flagged(e, SCAD_FLAGS))?;
+    let mm = scad::scaled(part, scale).map_err(|e| flagged(e, SCAD_FLAGS))?;
     let e = print_flagged(model::estimate(&mm, &mat, &prn, &settings))?;
+    for w in &e.warnings {
+        warn(&format!("{}: {}", a.mesh.display(), with_flag(w)));
+    }
     let params = vec![
         ("print_material".to_string(), Value::Str(e.material.clone())),
         ("print_printer".into(), Value::Str(e.printer.clone())),
@@ -203,12 +209,6 @@ pub fn run_scad(a: &ScadArgs) -> Result<()> {
                 .map_or_else(String::new, |s| s.to_string_lossy().into_owned()),
         ),
     };
-    if !(a.scale.is_finite() && a.scale > 0.0) {
-        return bad(format!(
-            "--scale {} must be a positive finite factor",
-            a.scale
-        ));
-    }
     if a.rig.is_none() && a.target.t.is_some() {
         return bad("--t needs --rig (it is the time along a pose sequence)".into());
     }
@@ -218,13 +218,14 @@ pub fn run_scad(a: &ScadArgs) -> Result<()> {
     let t = a.target.t()?;
     let steps = a.target.steps_or(Some(4))?.unwrap_or(4);
     let iterations = a.target.iterations()?;
-    let s3 = a.scale.powi(3);
+    let rig = a.rig.as_deref().map(Rig::load).transpose()?;
+    let scale = a.scale.factor(rig.as_ref())?;
+    let s3 = scale.powi(3);
     let mut params: Vec<(String, Value)> =
         vec![("source".into(), Value::Str(a.mesh.display().to_string()))];
-    let (part, hull, pose) = match &a.rig {
-        None => (Mesh::load(&a.mesh, LoadOptions { weld: true })?, None, None),
-        Some(rig_path) => {
-            let rig = Rig::load(rig_path)?;
+    let (part, hull, pose) = match (&a.rig, rig) {
+        (None, _) | (_, None) => (Mesh::load(&a.mesh, LoadOptions { weld: true })?, None, None),
+        (Some(rig_path), Some(rig)) => {
             let (target, policy) = a.target.joints(&rig)?;
             let names = rig.joint_names();
             let m = Mesh::load(&a.mesh, LoadOptions { weld: true })?;
@@ -290,8 +291,12 @@ pub fn run_scad(a: &ScadArgs) -> Result<()> {
             (posed.mesh, hull, Some(pose))
         }
     };
+    if !a.estimate {
+        // (--estimate warns with the bed too.)
+        warn_size(&a.mesh, &scaled(part.clone(), scale)?);
+    }
     let estimate = if a.estimate {
-        let (e, p) = print_estimate(a, &part)?;
+        let (e, p) = print_estimate(a, &part, scale)?;
         params.extend(p);
         Some(e)
     } else {
@@ -303,7 +308,7 @@ pub fn run_scad(a: &ScadArgs) -> Result<()> {
             name: name.clone(),
             mesh: &part,
             hull: hull.as_ref(),
-            scale: a.scale,
+            scale,
             params,
             command: Some(shell_command_line()),
         },
@@ -313,7 +318,7 @@ pub fn run_scad(a: &ScadArgs) -> Result<()> {
         pose,
         name,
         scad: w.scad.display().to_string(),
-        scale: a.scale,
+        scale,
         mesh: FileReport::of(&w.mesh, &w.mesh_path),
         hull: match (&w.hull, &w.hull_path) {
             (Some(h), Some(p)) => Some(FileReport::of(h, p)),

@@ -4,13 +4,14 @@
 
 use crate::args::{flagged, Flags, InfillArg};
 use crate::output::{emit, ln, warn};
+use crate::scale::{warn_size, ScaleArgs};
 use clap::ValueEnum;
 use morphwatt::slice::deviation::layer_deviation;
 use morphwatt::slice::infill::{toolpaths, InfillSettings, LayerPaths};
 use morphwatt::slice::mask::{masks, MaskFrame, MaskMode};
 use morphwatt::slice::support::{per_layer, supports, LengthStats, SupportSettings};
 use morphwatt::slice::{slice, Loop, SliceSettings};
-use morphwatt::{Error, LoadOptions, Mesh, Result};
+use morphwatt::{Error, Result};
 use serde::Serialize;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -23,14 +24,16 @@ use std::time::Instant;
 pub struct SliceArgs {
     /// Mesh file (welded on load).
     mesh: PathBuf,
-    /// Uniform layer height d (mesh units, > 0, at most the model's height).
+    #[command(flatten)]
+    scale: ScaleArgs,
+    /// Uniform layer height d (mm after --scale, > 0, at most the model's height).
     #[arg(
         long,
         required_unless_present = "adaptive",
         conflicts_with = "adaptive"
     )]
     layer_height: Option<f64>,
-    /// Adaptive layers from the surface slope, DMIN,DMAX thick (mesh units).
+    /// Adaptive layers from the surface slope, DMIN,DMAX thick (mm after --scale).
     #[arg(long, value_delimiter = ',', value_name = "DMIN,DMAX")]
     adaptive: Option<Vec<f64>>,
     /// With --adaptive, the cusp-height tolerance (default DMIN: never a worse
@@ -268,7 +271,8 @@ pub fn run_slice(a: &SliceArgs) -> Result<()> {
         }
         None => None,
     };
-    let m = Mesh::load(&a.mesh, LoadOptions { weld: true })?;
+    let m = a.scale.load(&a.mesh)?;
+    warn_size(&a.mesh, &m);
     let t0 = Instant::now();
     let s = slice(&m, &settings).map_err(flag)?;
     let elapsed = t0.elapsed().as_secs_f64();
@@ -460,6 +464,8 @@ pub struct LayerErrorArgs {
     reference: PathBuf,
     /// The mesh compared with it (same units and placement).
     other: PathBuf,
+    #[command(flatten)]
+    scale: ScaleArgs,
     /// Layer height d (mesh units).
     #[arg(long)]
     layer_height: f64,
@@ -497,8 +503,8 @@ pub fn run_layer_error(a: &LayerErrorArgs) -> Result<()> {
     let settings = SliceSettings::uniform(a.layer_height);
     let flag = |e| flagged(e, LAYER_ERROR_FLAGS);
     settings.validate().map_err(flag)?;
-    let ra = Mesh::load(&a.reference, LoadOptions { weld: true })?;
-    let rb = Mesh::load(&a.other, LoadOptions { weld: true })?;
+    let ra = a.scale.load(&a.reference)?;
+    let rb = a.scale.load(&a.other)?;
     let t0 = Instant::now();
     let ls = layer_deviation(&ra, &rb, &settings, a.step).map_err(flag)?;
     let elapsed = t0.elapsed().as_secs_f64();

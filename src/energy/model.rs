@@ -39,6 +39,8 @@ use super::material::Material;
 use super::printer::{Machine, Printer};
 use super::{Breakdown, J_PER_KWH};
 use crate::error::{Error, Result};
+use crate::mesh::measure::Aabb;
+use crate::mesh::units::{self, SizeWarning};
 use crate::mesh::Mesh;
 use crate::slice::infill::{self, InfillSettings};
 use crate::slice::support::{self, SupportSettings};
@@ -278,6 +280,12 @@ pub struct Estimate {
     pub mean_power_w: f64,
     /// Support columns (0 without supports).
     pub support_columns: usize,
+    /// Bounding-box extent of the mesh (x, y, z), mm.
+    pub size_mm: [f64; 3],
+    /// What is implausible about the part's size (in the wrong unit, or
+    /// larger than the bed), from [`units::check_size`]; empty when nothing
+    /// is. The estimate stands; a caller shows these to the user.
+    pub warnings: Vec<SizeWarning>,
     /// Per layer, bottom to top.
     pub layers: Vec<LayerEstimate>,
 }
@@ -439,6 +447,10 @@ pub fn estimate(
     );
     let energy = m.energy;
     let total = energy.total_j();
+    let size_mm = Aabb::of(mesh.positions()).map_or([0.0; 3], |b| b.extent());
+    let warnings = units::check_size(size_mm, Some(printer.bed_size_mm))
+        .into_iter()
+        .collect();
     Ok(Estimate {
         material: material.name.clone(),
         printer: printer.name.clone(),
@@ -461,6 +473,8 @@ pub fn estimate(
             0.0
         },
         support_columns,
+        size_mm,
+        warnings,
         layers,
     })
 }

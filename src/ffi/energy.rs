@@ -14,7 +14,7 @@ use crate::energy::printer::{self, Printer};
 use crate::energy::Breakdown;
 use crate::error::Error;
 use crate::slice::support::SupportSettings;
-use std::ffi::c_char;
+use std::ffi::{c_char, CString};
 
 /// Where a print's energy goes, J at the wall. `total` is the sum of the
 /// other lines; `heaters` is `heat_up + bed + hot_end`.
@@ -176,7 +176,17 @@ pub struct MwPrintSettings {
 /// `mw_energy_free`. Immutable: may be read from several threads at once.
 pub struct MwEnergyEstimate {
     estimate: Estimate,
+    /// The size warnings, one per line, for `mw_energy_warnings`.
+    warnings: CString,
 }
+
+/// `MwEnergySummary.warnings` bit: the part's largest extent is under 5 mm,
+/// most often a file in metres or inches read as mm (`mw_energy_warnings`
+/// says by which factor to scale it).
+pub const MW_WARNING_TOO_SMALL: u32 = 1;
+/// `MwEnergySummary.warnings` bit: the part's footprint fits the printer's
+/// bed in neither orientation.
+pub const MW_WARNING_LARGER_THAN_BED: u32 = 2;
 
 /// Totals of an `MwEnergyEstimate`.
 #[repr(C)]
@@ -212,6 +222,11 @@ pub struct MwEnergySummary {
     pub support_columns: usize,
     /// Energy by line (J, wall).
     pub energy: MwBreakdown,
+    /// Bounding-box extent of the mesh as estimated (x, y, z), mm.
+    pub size_mm: [f64; 3],
+    /// `MW_WARNING_*` bits: what is implausible about the part's size. The
+    /// estimate stands; show `mw_energy_warnings` to the user.
+    pub warnings: u32,
 }
 
 /// One layer of an `MwEnergyEstimate`.
@@ -468,7 +483,11 @@ pub unsafe extern "C" fn mw_energy_estimate(
         };
         let out = unsafe { arg_out(out, "out") }?;
         let estimate = model::estimate(&m.mesh, &mat, &prn, &s)?;
-        MwEnergyEstimate { estimate }.give(out);
+        let text: Vec<String> = estimate.warnings.iter().map(|w| w.to_string()).collect();
+        // A warning's text holds no NUL (it is made of numbers and words).
+        let warnings = CString::new(text.join("\n"))
+            .map_err(|_| Error::Internal("a warning holds a NUL byte".into()))?;
+        MwEnergyEstimate { estimate, warnings }.give(out);
         Ok(())
     })
 }
@@ -502,7 +521,31 @@ pub unsafe extern "C" fn mw_energy_summary(
             layers: e.layers.len(),
             support_columns: e.support_columns,
             energy: MwBreakdown::from(&e.energy),
+            size_mm: e.size_mm,
+            warnings: e.warnings.iter().fold(0, |b, w| b | w.bit()),
         });
+        Ok(())
+    })
+}
+
+/// The size warnings of `estimate` as text, one per line, empty when
+/// `MwEnergySummary.warnings` is 0: for example "the model is 0.09 x 0.146 x
+/// 0.06 units, read as mm; at 0.146 mm across it is too small to print: if it
+/// is in metres, scale it by 1000". `*out` points into the estimate: valid,
+/// NUL-terminated and unchanged until `mw_energy_free(estimate)`.
+///
+/// # Safety
+/// `estimate` a live handle; `out` writable.
+#[no_mangle]
+#[must_use]
+pub unsafe extern "C" fn mw_energy_warnings(
+    estimate: *const MwEnergyEstimate,
+    out: *mut *const c_char,
+) -> MwStatus {
+    call("mw_energy_warnings", || {
+        // SAFETY: checked by the helpers; contract above.
+        let e = unsafe { arg_ref(estimate, "estimate") }?;
+        unsafe { arg_out(out, "out") }?.put(e.warnings.as_ptr());
         Ok(())
     })
 }

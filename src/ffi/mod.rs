@@ -60,8 +60,10 @@ use std::ffi::{c_char, CStr};
 /// declaration in the header changes incompatibly; compare it with
 /// `mw_abi_version()` at load time (the FreeCAD adapter does).
 /// Version 2: counts and defaults through out-pointers, `needed` on every
-/// copy-out buffer (`docs/c-api-changes.md`).
-pub const MW_ABI_VERSION: u32 = 2;
+/// copy-out buffer (`docs/c-api-changes.md`). Version 3: `MwEnergySummary`
+/// gained `size_mm` and `warnings` (`MW_WARNING_*`, text by
+/// `mw_energy_warnings`), and `mw_slice_settings_default` was added.
+pub const MW_ABI_VERSION: u32 = 3;
 
 /// The library version, e.g. `"0.1.0"` (a static string; do not free).
 /// Never NULL: `""` after a caught internal error.

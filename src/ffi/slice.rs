@@ -161,6 +161,29 @@ fn settings_of(s: &MwSliceSettings) -> Result<SliceSettings, Error> {
     })
 }
 
+/// Write the defaults to `*out`: uniform 0.2 mm layers (the print settings'
+/// default layer height), and for `MW_HEIGHTS_ADAPTIVE` 0.1 to 0.3 mm with a
+/// 0.1 mm cusp tolerance (the thinnest layer: never a worse stair step than
+/// uniform 0.1 mm layers). Change `heights` to slice adaptively.
+///
+/// # Safety
+/// `out` NULL or writable.
+#[no_mangle]
+#[must_use]
+pub unsafe extern "C" fn mw_slice_settings_default(out: *mut MwSliceSettings) -> MwStatus {
+    call("mw_slice_settings_default", || {
+        // SAFETY: checked by the helper; contract above.
+        unsafe { arg_out(out, "out") }?.put(MwSliceSettings {
+            heights: MwHeights::MW_HEIGHTS_UNIFORM as u32,
+            layer_height: 0.2,
+            min_height: 0.1,
+            max_height: 0.3,
+            cusp: 0.1,
+        });
+        Ok(())
+    })
+}
+
 /// Slice `mesh` into layers; `*out` receives a new handle.
 ///
 /// Errors: `MW_ERR_NULL_POINTER`; `MW_ERR_INVALID_ARGUMENT` for an unknown

@@ -46,7 +46,8 @@
 //! are reported) or refused with [`LimitPolicy::Error`].
 
 use crate::error::Location;
-use crate::grasp::kinematics::{Chain, Convention, DhJoint, LimitPolicy};
+use crate::grasp::kinematics::{Chain, Convention, DhJoint, JointType, LimitPolicy};
+use crate::mesh::units::Unit;
 use crate::{Error, Result};
 use nalgebra::{Matrix4, Vector4};
 use serde::Deserialize;
@@ -391,6 +392,61 @@ impl Rig {
     pub fn load(path: &Path) -> Result<Rig> {
         let text = crate::file::read_text(path, crate::file::MAX_JSON_BYTES, "rig file")?;
         Rig::from_json(&text, &path.display().to_string())
+    }
+
+    /// The unit of the rig and its mesh, when `units` names one
+    /// ([`Unit::parse`]: `mm`, `cm`, `m`, `in`); `None` for free text or none.
+    pub fn unit(&self) -> Option<Unit> {
+        Unit::parse(&self.units)
+    }
+
+    /// This rig with every length multiplied by `s` (> 0, finite): the palm,
+    /// the chains' bases, tools, `a` and `d`, prismatic limits and presets,
+    /// and the bones. Angles, and the binding settings (in bone radii), stay.
+    /// A mesh scaled by `s` binds to the scaled rig as the original to the
+    /// original, so a command can pose a hand in metres directly in mm.
+    /// `units` becomes `mm` when `s` is this rig's unit's factor, else it is
+    /// kept with the factor noted.
+    pub fn scaled(&self, s: f64) -> Rig {
+        let p = |v: [f64; 3]| v.map(|c| c * s);
+        let mut r = self.clone();
+        r.palm.start = p(r.palm.start);
+        r.palm.end = p(r.palm.end);
+        let mut prismatic = Vec::with_capacity(self.dof());
+        for f in &mut r.fingers {
+            let c = &mut f.chain;
+            for m in [&mut c.base, &mut c.tool] {
+                for row in 0..3 {
+                    m[(row, 3)] *= s;
+                }
+            }
+            for j in &mut c.joints {
+                j.a *= s;
+                j.d *= s;
+                let lin = j.kind == JointType::Prismatic;
+                if lin {
+                    j.limits = j.limits.map(|l| l.map(|v| v * s));
+                }
+                prismatic.push(lin);
+            }
+            for b in &mut f.bones {
+                b.start = p(b.start);
+                b.end = p(b.end);
+            }
+        }
+        for (_, q) in &mut r.presets {
+            for (v, lin) in q.iter_mut().zip(&prismatic) {
+                if *lin {
+                    *v *= s;
+                }
+            }
+        }
+        r.units = match self.unit() {
+            Some(u) if u.mm() == s => "mm".into(),
+            _ if s == 1.0 => self.units.clone(),
+            _ => format!("{} x {s}", self.units),
+        };
+        r
     }
 
     fn finger_offset(&self, name: &str) -> Option<(usize, usize)> {

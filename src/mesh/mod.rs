@@ -17,6 +17,7 @@ pub mod obb;
 mod obj;
 mod off;
 mod stl;
+pub mod units;
 pub mod validate;
 pub mod weld;
 

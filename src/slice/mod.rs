@@ -275,9 +275,15 @@ pub fn slice(mesh: &Mesh, settings: &SliceSettings) -> Result<Slices> {
         )));
     }
     if dmin > height {
+        // A model thinner than a layer is most often one in metres or inches
+        // read as mm: say so.
+        let hint = crate::mesh::measure::Aabb::of(p)
+            .and_then(|b| crate::mesh::units::check_size(b.extent(), None))
+            .map(|w| format!(" ({w})"))
+            .unwrap_or_default();
         return Err(Error::setting(
             dmin_field,
-            format!("layer height {dmin} is larger than the model's height {height}"),
+            format!("layer height {dmin} is larger than the model's height {height}{hint}"),
         ));
     }
     let n = (height / dmin).ceil();

@@ -20,6 +20,7 @@ static void test_energy(void)
     MwEnergySummary sum;
     MwEnergyLayer layer;
     double j = 0, xyz[24], lines = 0, t_bed, t_hot;
+    const char *text = NULL;
     size_t i;
     MwMesh *m;
 
@@ -80,10 +81,44 @@ static void test_energy(void)
             }
             CHECK(lines > 0 && lines < sum.energy.total);
             EXPECT_ERR(mw_energy_layer(e, sum.layers, &layer), MW_ERR_INVALID_ARGUMENT, "layer 50");
+            /* A 20 x 20 x 10 mm box is a plausible part: no size warning. */
+            CHECK_NEAR(sum.size_mm[0], 20.0, 1e-12);
+            CHECK_NEAR(sum.size_mm[2], 10.0, 1e-12);
+            CHECK(sum.warnings == 0);
+            if (EXPECT_OK(mw_energy_warnings(e, &text)))
+                CHECK(text != NULL && text[0] == '\0');
         }
         mw_energy_free(e);
         e = NULL;
     }
+    mw_mesh_free(m);
+    /* The same box in metres (0.02 x 0.02 x 0.01), read as mm: estimated, and
+       flagged with the factor that fixes it. */
+    for (i = 0; i < 24; ++i)
+        xyz[i] = CUBE_XYZ[i] * (i % 3 == 2 ? 0.01 : 0.02);
+    m = MAKE_MESH(xyz, 24, CUBE_TRI, 36, 0);
+    if (m == NULL)
+        return;
+    ps.layer_height_mm = 0.005;
+    ps.infill.line_width = 0.004;
+    if (EXPECT_OK(mw_energy_estimate(m, "pla", "mk3s", &ps, &e))) {
+        if (EXPECT_OK(mw_energy_summary(e, &sum)))
+            CHECK(sum.warnings == MW_WARNING_TOO_SMALL);
+        if (EXPECT_OK(mw_energy_warnings(e, &text)))
+            CHECK(text != NULL && strstr(text, "if it is in metres, scale it by 1000") != NULL);
+        EXPECT_ERR(mw_energy_warnings(e, NULL), MW_ERR_NULL_POINTER, "out");
+        mw_energy_free(e);
+        e = NULL;
+    }
+    EXPECT_ERR(mw_energy_warnings(NULL, &text), MW_ERR_NULL_POINTER, "estimate");
+    mw_mesh_free(m);
+    ps.layer_height_mm = 0.2;
+    ps.infill.line_width = 0.4;
+    for (i = 0; i < 24; ++i)
+        xyz[i] = CUBE_XYZ[i] * (i % 3 == 2 ? 10.0 : 20.0);
+    m = MAKE_MESH(xyz, 24, CUBE_TRI, 36, 0);
+    if (m == NULL)
+        return;
     /* Defaults through NULLs: TPU on mk3s. */
     if (EXPECT_OK(mw_energy_estimate(m, NULL, NULL, NULL, &e)))
         mw_energy_free(e);

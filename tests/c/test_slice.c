@@ -22,6 +22,28 @@ static void test_slices(const char *data_dir)
 
     if (cube == NULL)
         return;
+    /* The defaults: uniform layers at the print settings' default height
+       (the unit cube at 0.2: five layers); the adaptive fields are set for a
+       caller who switches `heights`. */
+    {
+        MwSliceSettings d;
+        MwPrintSettings ps;
+        if (EXPECT_OK(mw_slice_settings_default(&d)) && EXPECT_OK(mw_print_settings_default("pla", &ps))) {
+            CHECK(d.heights == MW_HEIGHTS_UNIFORM);
+            CHECK_NEAR(d.layer_height, ps.layer_height_mm, 0);
+            CHECK(d.min_height > 0 && d.min_height <= d.max_height && d.cusp > 0);
+            if (EXPECT_OK(mw_slice(cube, &d, &s))) {
+                if (EXPECT_OK(mw_slices_summary(s, &sum)))
+                    CHECK_SIZE(sum.layers, 5);
+                mw_slices_free(s);
+            }
+            d.heights = MW_HEIGHTS_ADAPTIVE;
+            if (EXPECT_OK(mw_slice(cube, &d, &s)))
+                mw_slices_free(s);
+            s = NULL;
+        }
+        EXPECT_ERR(mw_slice_settings_default(NULL), MW_ERR_NULL_POINTER, "out");
+    }
     /* Four layers of the unit cube, each a unit square cut at mid-layer. */
     if (EXPECT_OK(mw_slice(cube, &st, &s))) {
         if (EXPECT_OK(mw_slices_summary(s, &sum))) {

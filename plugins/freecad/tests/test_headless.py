@@ -198,8 +198,10 @@ def run(tmp):
         check(len(lim) == 20 and all(lo <= 0.0 <= hi for lo, hi in lim), "limits contain rest")
     for t in (1.0, 0.5):
         out = os.path.join(tmp, "cli_power_%g.obj" % t)
-        ref = cli("pose", hand_f32, "--rig", RIG, "--preset", "power", "--t", t, "--out", out,
-                  "--json")["poses"][0]
+        # --scale 1: the CLI would scale the metre rig to mm; the macro's
+        # scale=1 keeps the rig's units.
+        ref = cli("pose", hand_f32, "--rig", RIG, "--preset", "power", "--t", t, "--scale", 1,
+                  "--out", out, "--json")["poses"][0]
         with mw.Mesh.load(out, keep_vertices=True) as cm:
             cli_v, cli_f = cm.vertices_flat(), cm.faces_flat()
         diag = math.dist(hand.Mesh.BoundBox.getPoint(0), hand.Mesh.BoundBox.getPoint(6))
@@ -247,7 +249,7 @@ def run(tmp):
     check(a_mesh.Topology[0] == p_mesh.Topology[0], "angles=preset's angles pose the same")
 
     # ---------------- grasp space ----------------
-    ref = cli("grasp-space", hand_f32, "--rig", RIG, "--preset", "power", "--json")
+    ref = cli("grasp-space", hand_f32, "--rig", RIG, "--preset", "power", "--scale", 1, "--json")
     gs = mwfc.grasp_space_objects(doc, hand, RIG, preset="power")
     s = gs["summary"]
     check(s["ellipsoids"] == len(ref["ellipsoids"]) and s["poses"] == ref["poses"],
@@ -565,27 +567,43 @@ def run(tmp):
           "macro headless bad preset: message, no traceback")
     # The macro's mask action writes the CLI's PNG of that layer.
     png = os.path.join(tmp, "macro_mask.png")
-    out = subprocess.run([fc, macro, "mask", hand_mm, "layer_height=2", "layer=%d" % mid,
+    # The hand in metres without scale= is estimated, with a warning that says
+    # which scale= fixes it (issue 19: never a silent wrong unit).
+    out = subprocess.run([fc, macro, "energy", hand_f32, "layer_height_mm=0.05"],
+                         capture_output=True, text=True, stdin=subprocess.DEVNULL)
+    check(out.returncode == 0 and "warning:" in out.stdout
+          and "if it is in metres, scale it by 1000 (scale=1000)" in out.stdout,
+          "macro headless energy of a hand in metres warns with scale=1000 (%r)"
+          % out.stdout[-300:])
+    check("warning" not in subprocess.run(
+        [fc, macro, "energy", hand_f32, "scale=1000", "layer_height_mm=0.6"],
+        capture_output=True, text=True, stdin=subprocess.DEVNULL).stdout,
+        "macro headless energy of the scaled hand: no warning")
+    out = subprocess.run([fc, macro, "mask", hand_mm, "layer_height_mm=2", "layer=%d" % mid,
                           "resolution=64", "out=" + png], capture_output=True, text=True,
                          stdin=subprocess.DEVNULL)
     check(out.returncode == 0 and os.path.isfile(png)
           and _read_gray_png(png) == _read_gray_png(os.path.join(png_dir, names[mid]))
           and "area" in out.stdout,
           "macro headless mask writes the CLI's PNG of layer %d (%r)" % (mid, out.stdout[-200:]))
-    out = subprocess.run([fc, macro, "mask", hand_mm, "layer_height=2", "layer=9999"],
+    out = subprocess.run([fc, macro, "mask", hand_mm, "layer_height_mm=2", "layer=9999"],
                          capture_output=True, text=True, stdin=subprocess.DEVNULL)
     check(out.returncode == 1 and "layer 9999" in out.stdout and "Traceback" not in out.stdout,
           "macro headless mask of a missing layer: status 1 and a message")
     # Unknown key=value options fail for every action, naming the key and the
     # valid ones (a typo must not silently fall back to a default).
     for action, args, bad, valid in (
-            ("slice", ["layer_height=2", "layer_hieght=5", "scal=1000"],
-             ["layer_hieght", "scal"], ["layer_height", "scale", "out"]),
+            ("slice", ["layer_height_mm=2", "layer_hieght=5", "scal=1000"],
+             ["layer_hieght", "scal"], ["layer_height_mm", "scale", "out"]),
+            # The old name of slice's and mask's layer height is refused, naming
+            # the one name every action uses now.
+            ("slice", ["layer_height=2"], ["layer_height"], ["layer_height_mm"]),
             ("pose", ["rig=" + RIG, "preset=power", "tt=0.5"], ["tt"], ["rig", "preset", "t"]),
             ("grasp", ["rig=" + RIG, "step=2"], ["step"], ["steps", "preset"]),
             ("energy", ["scale=1000", "speed=40"], ["speed"], ["speed_mm_s", "material"]),
             ("energy", ["scale=1000", "out=/tmp/x.txt"], ["out"], ["layer_height_mm"]),
-            ("mask", ["layer_height=2", "resolutoin=8"], ["resolutoin"], ["resolution", "frame"])):
+            ("mask", ["layer_height_mm=2", "resolutoin=8"], ["resolutoin"],
+             ["resolution", "frame"])):
         out = subprocess.run([fc, macro, action, hand_f32] + args, capture_output=True,
                              text=True, stdin=subprocess.DEVNULL)
         text = out.stdout + out.stderr

@@ -114,7 +114,7 @@ fn the_demo_report_agrees_with_the_standalone_commands() {
         .json();
     assert_rel(
         poses[2]["volume_mm3"].as_f64().unwrap(),
-        p["poses"][0]["volume_after"].as_f64().unwrap() * 1e9,
+        p["poses"][0]["volume_after"].as_f64().unwrap(), // pose scales the metre rig to mm itself
         1e-9,
         "full pose volume vs morphwatt pose",
     );
@@ -129,7 +129,7 @@ fn the_demo_report_agrees_with_the_standalone_commands() {
         .json();
     assert_rel(
         d["grasp_space"]["volume_mm3"].as_f64().unwrap(),
-        g["volume"].as_f64().unwrap() * 1e9,
+        g["volume"].as_f64().unwrap(), // in mm: grasp-space scales the metre rig itself
         1e-9,
         "grasp space volume vs morphwatt grasp-space",
     );

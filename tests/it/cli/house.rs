@@ -61,7 +61,8 @@ fn a_closed_pipe_ends_quietly_with_status_0() {
         let (reader, writer) = std::io::pipe().unwrap();
         drop(reader);
         let mut cmd = bin();
-        cmd.arg("inspect").arg(hand());
+        // (in mm: the hand in metres would warn about its size on stderr)
+        cmd.arg("inspect").arg(hand()).args(["--scale", "1000"]);
         if json {
             cmd.arg("--json");
         }
@@ -244,12 +245,13 @@ fn scad_and_pose_share_the_pose_target() {
         morphwatt::LoadOptions { weld: true },
     )
     .unwrap();
-    let (va, vb) = (a.measures().volume * 1e9, b.measures().volume);
+    // Both in mm: pose scales the metre rig itself, scad by --scale 1000.
+    let (va, vb) = (a.measures().volume, b.measures().volume);
     assert!(rel(vb, va) < 1e-5, "scad {vb} mm3 vs pose {va} mm3");
     assert!(
         rel(
             s["rest_volume"].as_f64().unwrap(),
-            pose["volume_before"].as_f64().unwrap() * 1e9
+            pose["volume_before"].as_f64().unwrap()
         ) < 1e-9
     );
     // --strict refuses the same angles in both.

@@ -12,3 +12,4 @@ mod kinematics;
 mod meter;
 mod scad;
 mod support;
+mod units;

@@ -87,9 +87,9 @@ fn scad_of_box(d: &Path, size: &str, args: &[&str], out: &str) -> Command {
 fn posed_hand_renders_with_the_posed_volume_in_mm() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    // The reference: `morphwatt pose`, in the rig's units (m).
+    // The reference: `morphwatt pose` in the rig's units (m, so --scale 1).
     let posed = on_hand("pose")
-        .args(["--preset", "power", "--json", "--out"])
+        .args(["--preset", "power", "--scale", "1", "--json", "--out"])
         .arg(d.join("posed.obj"))
         .ok();
     let reference = json(&posed)["poses"][0]["volume_after"].as_f64().unwrap();

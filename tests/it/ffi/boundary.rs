@@ -91,6 +91,7 @@ fn every_export() -> Vec<(&'static str, Call)> {
         mw_print_settings_default(null(), null_mut());
         mw_energy_estimate(null(), null(), null(), null(), null_mut());
         mw_energy_summary(null(), null_mut());
+        mw_energy_warnings(null(), null_mut());
         mw_energy_layer(null(), 0, null_mut());
         mw_energy_free(null_mut());
         mw_gcode_estimate(null(), null(), null(), null_mut());
@@ -130,6 +131,7 @@ fn every_export() -> Vec<(&'static str, Call)> {
         mw_grasp_space_hull(null(), null_mut());
         mw_grasp_space_fit(null(), null(), 0, null_mut());
         mw_grasp_space_free(null_mut());
+        mw_slice_settings_default(null_mut());
         mw_slice(null(), null(), null_mut());
         mw_slices_summary(null(), null_mut());
         mw_slices_layer(null(), 0, null_mut());

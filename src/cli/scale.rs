@@ -1,0 +1,98 @@
+//! The `--scale` option of every command that reads a mesh, one name and one
+//! meaning: multiply the file's coordinates by this factor to get mm. Without
+//! it a mesh is read as mm, except that a command driven by a rig whose
+//! `units` names a unit (`"units": "m"`) scales mesh and rig by that unit's
+//! factor and says so. A part whose size is implausible as read (under a few
+//! mm, [`units::check_size`]) gets a warning naming the `--scale` that would
+//! fix it.
+
+use crate::output::{note, warn};
+use morphwatt::grasp::rig::Rig;
+use morphwatt::mesh::measure::Aabb;
+use morphwatt::mesh::units::{self, SizeWarning};
+use morphwatt::{Error, LoadOptions, Mesh, Result};
+use std::path::Path;
+
+// No `///`: see `PrintArgs`.
+#[derive(clap::Args, Clone, Debug, Default)]
+pub struct ScaleArgs {
+    /// Multiply the mesh's coordinates by this factor to get mm (1000 for a
+    /// file in metres, 25.4 in inches, 10 in centimetres). Default 1, or the
+    /// factor of the rig's "units" for a command with --rig.
+    #[arg(long, allow_hyphen_values = true)]
+    pub scale: Option<f64>,
+}
+
+impl ScaleArgs {
+    /// The factor: `--scale`, else the unit `rig` states (noted on stderr),
+    /// else 1. An error for a factor that is not positive and finite.
+    pub fn factor(&self, rig: Option<&Rig>) -> Result<f64> {
+        if let Some(s) = self.scale {
+            if !(s.is_finite() && s > 0.0) {
+                return Err(Error::InvalidArgument(format!(
+                    "--scale {s} must be a positive finite factor"
+                )));
+            }
+            return Ok(s);
+        }
+        match rig.and_then(|r| r.unit().map(|u| (r, u))) {
+            Some((r, u)) if u.mm() != 1.0 => {
+                note(
+                    "scale",
+                    &format!(
+                        "the rig '{}' says its mesh is in {}: scaling mesh and rig by {} to mm \
+                         (--scale 1 keeps the file's units)",
+                        r.name,
+                        u.plural(),
+                        u.mm()
+                    ),
+                );
+                Ok(u.mm())
+            }
+            _ => Ok(1.0),
+        }
+    }
+
+    /// `path` loaded (welded) and scaled by [`ScaleArgs::factor`] without a rig.
+    pub fn load(&self, path: &Path) -> Result<Mesh> {
+        let s = self.factor(None)?;
+        scaled(Mesh::load(path, LoadOptions { weld: true })?, s)
+    }
+
+    /// The mesh at `path` and `rig`, both scaled by the factor (the rig's unit
+    /// by default), so that everything downstream is in mm.
+    pub fn load_rigged(&self, path: &Path, rig: Rig) -> Result<(Mesh, Rig, f64)> {
+        let s = self.factor(Some(&rig))?;
+        let m = scaled(Mesh::load(path, LoadOptions { weld: true })?, s)?;
+        let rig = if s == 1.0 { rig } else { rig.scaled(s) };
+        Ok((m, rig, s))
+    }
+}
+
+/// `m` with every coordinate times `s` (`m` itself when `s` is 1).
+pub fn scaled(m: Mesh, s: f64) -> Result<Mesh> {
+    if s == 1.0 {
+        return Ok(m);
+    }
+    let (p, f) = m.into_parts();
+    Mesh::new(p.iter().map(|v| v.map(|c| c * s)).collect(), f)
+}
+
+/// A size warning with the `--scale` that would fix it: "..., scale it by
+/// 1000 (--scale 1000)".
+pub fn with_flag(w: &SizeWarning) -> String {
+    let flags: Vec<String> = w.scales().iter().map(|k| format!("--scale {k}")).collect();
+    if flags.is_empty() {
+        w.to_string()
+    } else {
+        format!("{w} ({})", flags.join(" or "))
+    }
+}
+
+/// Warn on stderr, naming `path`, when `mesh`'s size (mm as read) is
+/// implausible for a print ([`units::check_size`], without a bed).
+pub fn warn_size(path: &Path, mesh: &Mesh) {
+    if let Some(w) = Aabb::of(mesh.positions()).and_then(|b| units::check_size(b.extent(), None)) {
+        warn(&format!("{}: {}", path.display(), with_flag(&w)));
+    }
+}

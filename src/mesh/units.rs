@@ -1,0 +1,278 @@
+//! The length unit of a mesh, and whether its size is plausible for a print.
+//!
+//! OBJ, STL and OFF files carry no unit; morphwatt reads their coordinates as
+//! millimetres, as slicers do. A file written in metres (the WebXR and SMPL
+//! hands), centimetres or inches is then 1000, 10 or 25.4 times too small, and
+//! a print of it is a few filament strands: a valid, silent, wrong answer.
+//! [`check_size`] catches it from the bounding box alone: a part whose largest
+//! extent is under [`MIN_PLAUSIBLE_MM`] is flagged with the units that would
+//! make it a plausible part ([`SizeWarning::TooSmall`]), and a footprint that
+//! fits the printer's bed in neither orientation with
+//! [`SizeWarning::LargerThanBed`]. A rig may state its mesh's unit (`"units":
+//! "m"`, [`Unit::parse`]), so a command driven by a rig scales itself.
+
+use serde::Serialize;
+use std::fmt;
+
+/// A part whose largest extent is below this (mm) is too small to be a print
+/// as read: 5 mm is a few perimeters' worth of a part at a 0.4 mm nozzle.
+pub const MIN_PLAUSIBLE_MM: f64 = 5.0;
+
+/// The units [`SizeWarning::TooSmall`] suggests are those that make the part's
+/// largest extent at least this (mm; twice [`MIN_PLAUSIBLE_MM`], so that a unit
+/// that barely clears the threshold is not offered: the 0.212 m hand in inches
+/// would be 5.4 mm)...
+pub const MIN_SUGGESTED_MM: f64 = 10.0;
+
+/// ...and at most this (mm): beyond every desktop printer's build volume.
+pub const MAX_PLAUSIBLE_MM: f64 = 2000.0;
+
+/// A length unit a mesh may be written in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Unit {
+    /// Millimetres (what morphwatt reads a file as).
+    Mm,
+    /// Centimetres.
+    Cm,
+    /// Metres.
+    M,
+    /// Inches.
+    In,
+}
+
+impl Unit {
+    /// Every unit, in the order a too-small part's suggestions list them.
+    pub const ALL: [Unit; 4] = [Unit::Mm, Unit::Cm, Unit::In, Unit::M];
+
+    /// The unit named `s` (`mm`, `cm`, `m`, `in`; the long names `millimetres`,
+    /// `centimetres`, `metres`, `inches` and their US spellings too), or `None`.
+    pub fn parse(s: &str) -> Option<Unit> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "mm" | "millimetre" | "millimetres" | "millimeter" | "millimeters" => Some(Unit::Mm),
+            "cm" | "centimetre" | "centimetres" | "centimeter" | "centimeters" => Some(Unit::Cm),
+            "m" | "metre" | "metres" | "meter" | "meters" => Some(Unit::M),
+            "in" | "inch" | "inches" => Some(Unit::In),
+            _ => None,
+        }
+    }
+
+    /// Millimetres in one of this unit: the scale factor from it to mm.
+    pub fn mm(self) -> f64 {
+        match self {
+            Unit::Mm => 1.0,
+            Unit::Cm => 10.0,
+            Unit::M => 1000.0,
+            Unit::In => 25.4,
+        }
+    }
+
+    /// The unit's name in the plural, as messages use it ("metres").
+    pub fn plural(self) -> &'static str {
+        match self {
+            Unit::Mm => "millimetres",
+            Unit::Cm => "centimetres",
+            Unit::M => "metres",
+            Unit::In => "inches",
+        }
+    }
+}
+
+/// Why a part's size, read as millimetres, is implausible for a print.
+///
+/// Serialized as `{"kind": "too_small" | "larger_than_bed", "size": [x, y, z],
+/// "scales": [{"unit": "m", "scale": 1000}], "bed_mm": [x, y] (larger_than_bed
+/// only), "message": "..."}`.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SizeWarning {
+    /// The largest extent is under [`MIN_PLAUSIBLE_MM`].
+    TooSmall {
+        /// Bounding-box extent (x, y, z) in the file's units.
+        size: [f64; 3],
+        /// The units in which the part would be a plausible size, with the
+        /// factor that scales it to mm (ascending factor; may be empty).
+        units: Vec<(Unit, f64)>,
+    },
+    /// The footprint (x, y extent) fits the bed in neither orientation.
+    LargerThanBed {
+        /// Bounding-box extent (x, y, z), mm.
+        size: [f64; 3],
+        /// The printer's bed (x, y), mm.
+        bed_mm: [f64; 2],
+    },
+}
+
+impl SizeWarning {
+    /// The bit of this warning in the C ABI's `MwEnergySummary.warnings`
+    /// (`MW_WARNING_TOO_SMALL` = 1, `MW_WARNING_LARGER_THAN_BED` = 2).
+    pub fn bit(&self) -> u32 {
+        match self {
+            SizeWarning::TooSmall { .. } => 1,
+            SizeWarning::LargerThanBed { .. } => 2,
+        }
+    }
+
+    /// The scale factors that would make the part plausible (for a command to
+    /// name its own option with them).
+    pub fn scales(&self) -> Vec<f64> {
+        match self {
+            SizeWarning::TooSmall { units, .. } => units.iter().map(|&(_, f)| f).collect(),
+            SizeWarning::LargerThanBed { .. } => Vec::new(),
+        }
+    }
+}
+
+impl Serialize for SizeWarning {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        #[derive(Serialize)]
+        struct Scale {
+            unit: Unit,
+            scale: f64,
+        }
+        let mut m = s.serialize_map(None)?;
+        match self {
+            SizeWarning::TooSmall { size, units } => {
+                m.serialize_entry("kind", "too_small")?;
+                m.serialize_entry("size", size)?;
+                let scales: Vec<Scale> = units
+                    .iter()
+                    .map(|&(unit, scale)| Scale { unit, scale })
+                    .collect();
+                m.serialize_entry("scales", &scales)?;
+            }
+            SizeWarning::LargerThanBed { size, bed_mm } => {
+                m.serialize_entry("kind", "larger_than_bed")?;
+                m.serialize_entry("size", size)?;
+                m.serialize_entry("scales", &[] as &[Scale])?;
+                m.serialize_entry("bed_mm", bed_mm)?;
+            }
+        }
+        m.serialize_entry("message", &self.to_string())?;
+        m.end()
+    }
+}
+
+/// `x` with four significant digits, without trailing zeros.
+fn sig(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let digits = (3 - x.abs().log10().floor() as i32).max(0) as usize;
+    let s = format!("{x:.digits$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
+impl fmt::Display for SizeWarning {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SizeWarning::TooSmall { size, units } => {
+                let largest = size.iter().cloned().fold(0.0, f64::max);
+                write!(
+                    f,
+                    "the model is {} x {} x {} units, read as mm; at {} mm across it is too small to print",
+                    sig(size[0]),
+                    sig(size[1]),
+                    sig(size[2]),
+                    sig(largest)
+                )?;
+                let mut first = true;
+                for (u, k) in units {
+                    let lead = if first { ": if it is in " } else { "; in " };
+                    write!(f, "{lead}{}, scale it by {}", u.plural(), sig(*k))?;
+                    first = false;
+                }
+                Ok(())
+            }
+            SizeWarning::LargerThanBed { size, bed_mm } => write!(
+                f,
+                "the model's footprint, {} x {} mm, does not fit the printer's {} x {} mm bed",
+                sig(size[0]),
+                sig(size[1]),
+                sig(bed_mm[0]),
+                sig(bed_mm[1])
+            ),
+        }
+    }
+}
+
+/// Check a part of bounding-box extent `size` (x, y, z, in the units it is read
+/// in, mm) against a plausible print, and against the bed (x, y, mm) when one is
+/// given. Non-finite sizes give no warning (the callers refuse them first).
+pub fn check_size(size: [f64; 3], bed_mm: Option<[f64; 2]>) -> Option<SizeWarning> {
+    if size.iter().any(|v| !v.is_finite() || *v < 0.0) {
+        return None;
+    }
+    let largest = size.iter().cloned().fold(0.0, f64::max);
+    if largest < MIN_PLAUSIBLE_MM {
+        let units = Unit::ALL
+            .iter()
+            .filter(|u| **u != Unit::Mm)
+            .map(|&u| (u, u.mm()))
+            .filter(|&(_, k)| {
+                let l = largest * k;
+                (MIN_SUGGESTED_MM..=MAX_PLAUSIBLE_MM).contains(&l)
+            })
+            .collect();
+        return Some(SizeWarning::TooSmall { size, units });
+    }
+    if let Some(bed) = bed_mm {
+        let fits = |a: f64, b: f64| size[0] <= a && size[1] <= b;
+        if !fits(bed[0], bed[1]) && !fits(bed[1], bed[0]) {
+            return Some(SizeWarning::LargerThanBed { size, bed_mm: bed });
+        }
+    }
+    None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_hand_in_metres_is_too_small_and_metres_is_the_one_suggestion() {
+        // The WebXR hand's extent in its file (m), and the message the issue
+        // asked for.
+        let w = check_size([0.0915, 0.1459, 0.0612], None).unwrap();
+        assert_eq!(w.scales(), vec![1000.0]);
+        let msg = w.to_string();
+        assert!(msg.contains("0.0915 x 0.1459 x 0.0612 units"), "{msg}");
+        assert!(
+            msg.ends_with("if it is in metres, scale it by 1000"),
+            "{msg}"
+        );
+        assert_eq!(w.bit(), 1);
+    }
+
+    #[test]
+    fn an_inch_sized_part_suggests_every_unit_that_lands_in_range() {
+        // 3.9 units: x10 = 39 mm and x25.4 = 99 mm are parts; x1000 is 3.9 m.
+        let w = check_size([3.9, 2.0, 1.0], None).unwrap();
+        assert_eq!(w.scales(), vec![10.0, 25.4]);
+    }
+
+    #[test]
+    fn plausible_parts_and_the_bed() {
+        assert_eq!(check_size([20.0, 30.0, 10.0], Some([250.0, 210.0])), None);
+        // 212 x 100 fits a 250 x 210 bed (the long side along x) and turned.
+        assert_eq!(check_size([100.0, 212.0, 50.0], Some([250.0, 210.0])), None);
+        let w = check_size([260.0, 220.0, 5.0], Some([250.0, 210.0])).unwrap();
+        assert_eq!(w.bit(), 2);
+        assert!(w.to_string().contains("260 x 220 mm"), "{w}");
+        assert_eq!(check_size([f64::NAN, 1.0, 1.0], None), None);
+    }
+
+    #[test]
+    fn unit_names() {
+        for u in Unit::ALL {
+            assert_eq!(Unit::parse(u.plural()), Some(u));
+        }
+        assert_eq!(Unit::parse(" M "), Some(Unit::M));
+        assert_eq!(Unit::parse("unitless"), None);
+        assert_eq!(Unit::In.mm(), 25.4);
+    }
+}

@@ -1,0 +1,220 @@
+#!/usr/bin/env python3
+"""Run the shell commands of README.md as a new user types them, on a copy of the
+checkout, and fail on the first that fails.
+
+    tests/readme.py MORPHWATT_BIN [LOG]
+
+Every command of README.md's shell blocks (indented blocks and ```sh fences; a
+trailing backslash continues a line) must be listed in COMMANDS below, by the
+start of its text, as run or skipped with the reason: a command added to the
+README and not classified here fails the test, so the README cannot drift from
+what runs.
+
+The commands run in order, each in a shell, in a copy of the checkout's files
+(git ls-files: tracked and untracked, not ignored) with HOME in that copy, so
+that nothing is written to the checkout or the user's home. One stand-in:
+``cargo`` on the PATH is a shim that gives the binaries tests/run already built
+(MORPHWATT_BIN and the library beside it) instead of building them again with the
+release profile: ``cargo run --release -- ARGS`` runs MORPHWATT_BIN ARGS, ``cargo
+build --release`` puts the built files in target/release, ``cargo install
+--locked --path .`` copies the CLI to ~/.cargo/bin. The release build itself is
+tested by tests/run's build stages (the same source, another profile).
+
+LOG (default: stdout) receives each command and what it printed: the record of
+the README on a fresh clone.
+"""
+
+import os
+import shlex
+import shutil
+import subprocess
+import sys
+import tempfile
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+
+# (start of the command, None to run it, or the reason it is not run here).
+COMMANDS = [
+    ("tests/run", "this is tests/run"),
+    ("cargo run --release -- demo", None),
+    ("cargo build --release", None),
+    ("cargo install --locked --path .", None),
+    ("cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DMORPHWATT_BUILD_TESTS=ON",
+     "tests/run's CMake stage runs this build and every ctest with the ci profile"),
+    ("ctest --test-dir build", "tests/run's ctest stage runs every ctest"),
+    ("cmake -S . -B build -DCMAKE_BUILD_TYPE=Release && cmake --build build -j2",
+     "tests/run's CMake stage builds the package (with the ci profile)"),
+    ("cmake --install build --prefix",
+     "tests/run's install stage installs the package and checks bin/morphwatt"),
+    ("cmake -S examples/c -B build-example",
+     "tests/run's install stage builds examples/c with find_package"),
+    ("LD_LIBRARY_PATH=install/lib build-example/print_energy",
+     "tests/run's install stage runs print_energy (shared) on the same box"),
+    ("build-example/print_energy_static",
+     "tests/run's install stage runs print_energy_static on the same box"),
+    ("PKG_CONFIG_PATH=install/lib/pkgconfig cc",
+     "tests/run's install stage builds and runs print_energy by pkg-config"),
+    ("M=~/.local/share/FreeCAD/Macro", None),
+    ("cp plugins/freecad/MorphWatt.FCMacro", None),
+    ("MORPHWATT_LIB=target/release/libmorphwatt.so freecadcmd", None),
+    ("cargo run --release -- scad", None),
+    ("openscad --hardwarnings -o build/hand_on_bed.stl", None),
+    ("cargo run --release -- generate box", None),
+    ("cargo run --release -- energy", None),
+    ("mkdir -p build", None),
+    ("cargo run --release -- pose", None),
+    ("cargo run --release -- grasp-space", None),
+]
+
+CARGO_SHIM = r'''#!/bin/sh
+# tests/readme.py's stand-in for cargo: the binaries tests/run built.
+set -e
+case "$*" in
+  "run --release -- "*) shift 3; exec "$MW_BIN" "$@" ;;
+  "build --release")
+    mkdir -p target/release
+    cp "$MW_BIN" "$MW_LIBDIR/libmorphwatt.so" "$MW_LIBDIR/libmorphwatt.a" target/release/ ;;
+  "install --locked --path .")
+    mkdir -p "$HOME/.cargo/bin"; cp "$MW_BIN" "$HOME/.cargo/bin/morphwatt"
+    echo "  Installed $HOME/.cargo/bin/morphwatt (tests/readme.py's cargo shim)" ;;
+  *) echo "tests/readme.py: the cargo shim does not know 'cargo $*'" >&2; exit 2 ;;
+esac
+'''
+
+
+def blocks(text):
+    """The shell blocks of a Markdown text, each a list of its commands
+    (continuation lines joined)."""
+    lines = text.splitlines()
+    raw, i, fence = [], 0, None
+    prev_blank = True
+    while i < len(lines):
+        line = lines[i]
+        if line.startswith("```"):
+            if fence is None:
+                fence = line[3:].strip()
+                raw.append([])
+            else:
+                fence = None
+            i += 1
+            prev_blank = False
+            continue
+        if fence is not None:
+            if fence in ("sh", "bash", "shell"):
+                raw[-1].append(line)
+            i += 1
+            continue
+        if line.startswith("    ") and prev_blank and not line.lstrip().startswith(("-", "*")):
+            # An indented code block: until the first non-indented, non-blank line.
+            raw.append([])
+            while i < len(lines) and (lines[i].startswith("    ") or not lines[i].strip()):
+                raw[-1].append(lines[i][4:])
+                i += 1
+            prev_blank = True
+            continue
+        prev_blank = not line.strip()
+        i += 1
+    result = []
+    for block in raw:
+        cmds, cur = [], ""
+        for l in block:
+            if not l.strip() and not cur:
+                continue
+            cur += l.rstrip()
+            if cur.endswith("\\"):
+                cur = cur[:-1] + " "
+                continue
+            cmds.append(" ".join(cur.split()))
+            cur = ""
+        if cmds:
+            result.append(cmds)
+    return result
+
+
+def classify(cmd):
+    for start, reason in COMMANDS:
+        if cmd.startswith(start):
+            return True, reason
+    return False, None
+
+
+def main():
+    if len(sys.argv) < 2:
+        print(__doc__, file=sys.stderr)
+        return 2
+    mw_bin = os.path.abspath(sys.argv[1])
+    log = open(sys.argv[2], "w") if len(sys.argv) > 2 else sys.stdout
+    with open(os.path.join(ROOT, "README.md")) as f:
+        blocks_ = blocks(f.read())
+    unknown = [c for b in blocks_ for c in b if not classify(c)[0]]
+    if unknown:
+        print("tests/readme.py: README commands not classified in COMMANDS:\n  "
+              + "\n  ".join(unknown), file=sys.stderr)
+        return 1
+    work = tempfile.mkdtemp(prefix="morphwatt-readme-")
+    try:
+        files = subprocess.run(
+            ["git", "ls-files", "-z", "--cached", "--others", "--exclude-standard"],
+            cwd=ROOT, check=True, capture_output=True).stdout.decode().split("\0")
+        clone = os.path.join(work, "morphwatt")
+        for rel in filter(None, files):
+            src = os.path.join(ROOT, rel)
+            if not os.path.isfile(src):
+                continue  # deleted in the work tree
+            dst = os.path.join(clone, rel)
+            os.makedirs(os.path.dirname(dst), exist_ok=True)
+            shutil.copy2(src, dst)
+        shim = os.path.join(work, "shim")
+        os.makedirs(shim)
+        with open(os.path.join(shim, "cargo"), "w") as f:
+            f.write(CARGO_SHIM)
+        os.chmod(os.path.join(shim, "cargo"), 0o755)
+        home = os.path.join(work, "home")
+        os.makedirs(home)
+        env = dict(os.environ, HOME=home, MW_BIN=mw_bin,
+                   MW_LIBDIR=os.path.dirname(mw_bin),
+                   PATH=shim + os.pathsep + os.path.join(home, ".cargo", "bin")
+                   + os.pathsep + os.environ.get("PATH", ""))
+        env.pop("MORPHWATT_LIB", None)
+        env.pop("CARGO_TARGET_DIR", None)
+        ran = skipped = 0
+        for block in blocks_:
+            # One shell per block, so that a variable set on one line of a block
+            # is seen by the next (as when a user pastes the block).
+            script = ["set -e -o pipefail"]
+            for cmd in block:
+                _, reason = classify(cmd)
+                if reason is not None:
+                    print("$ %s\n(not run here: %s)\n" % (cmd, reason), file=log)
+                    skipped += 1
+                    continue
+                script.append("echo '$ '%s" % shlex.quote(cmd))
+                script.append(cmd)
+                ran += 1
+            if len(script) == 1:
+                continue
+            p = subprocess.run(["bash", "-c", "\n".join(script)], cwd=clone, env=env,
+                               stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                               stderr=subprocess.STDOUT, text=True)
+            text = p.stdout.rstrip()
+            print("%s\n(exit %d)\n" % (text, p.returncode), file=log)
+            log.flush()
+            # freecadcmd ends with status 0 after an exception in a macro: its
+            # report counts as a failure too.
+            crashed = [w for w in ("Traceback", "Exception while processing", "panicked")
+                       if w in text]
+            if p.returncode != 0 or crashed:
+                print("tests/readme.py: a README block failed (exit %d%s):\n%s"
+                      % (p.returncode, ", " + crashed[0] if crashed else "", text[-3000:]),
+                      file=sys.stderr)
+                return 1
+        print("tests/readme.py: %d README commands ran as written, %d left to tests/run's "
+              "other stages" % (ran, skipped))
+        return 0
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
