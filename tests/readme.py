@@ -132,6 +132,58 @@ def blocks(text):
     return result
 
 
+def c_blocks(text):
+    """The ```c blocks of a Markdown text that are whole programs (have main)."""
+    out, cur = [], None
+    for line in text.splitlines():
+        if cur is None and line.strip() == "```c":
+            cur = []
+        elif cur is not None and line.startswith("```"):
+            if any("int main(" in l for l in cur):
+                out.append("\n".join(cur) + "\n")
+            cur = None
+        elif cur is not None:
+            cur.append(line)
+    return out
+
+
+def c_examples(mw_bin, work, log):
+    """Compile and run every whole program of docs/c-api.md (C99, warnings as
+    errors) on a 20 x 30 x 10 mm box, the bundled rig and its hand."""
+    with open(os.path.join(ROOT, "docs", "c-api.md")) as f:
+        progs = c_blocks(f.read())
+    libdir = os.path.dirname(mw_bin)
+    box = os.path.join(work, "box.stl")
+    subprocess.run([mw_bin, "generate", "box", "--size", "20,30,10", box], check=True,
+                   capture_output=True)
+    args = [box, os.path.join(ROOT, "data", "rigs", "hand_webxr_right.rig.json"),
+            os.path.join(ROOT, "tests", "data", "hand_webxr_right.obj")]
+    env = dict(os.environ, LD_LIBRARY_PATH=libdir)
+    for k, prog in enumerate(progs):
+        src = os.path.join(work, "example_%d.c" % k)
+        exe = os.path.join(work, "example_%d" % k)
+        with open(src, "w") as f:
+            f.write(prog)
+        cc = subprocess.run(["cc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic",
+                             "-I", os.path.join(ROOT, "include"), src, "-o", exe,
+                             "-L", libdir, "-lmorphwatt", "-lm"],
+                            capture_output=True, text=True)
+        run = cc.returncode == 0 and subprocess.run(
+            [exe] + args, capture_output=True, text=True, env=env, stdin=subprocess.DEVNULL)
+        first = prog.strip().splitlines()
+        print("docs/c-api.md example %d:\n%s" % (k, (cc.stdout + cc.stderr) if cc.returncode
+                                                  else run.stdout + run.stderr), file=log)
+        if cc.returncode != 0 or run.returncode != 0:
+            print("tests/readme.py: docs/c-api.md example %d (%d lines) %s:\n%s"
+                  % (k, len(first), "does not compile" if cc.returncode else
+                     "failed (exit %d)" % run.returncode,
+                     (cc.stderr if cc.returncode else run.stdout + run.stderr)[-3000:]),
+                  file=sys.stderr)
+            return 1
+    print("tests/readme.py: %d examples of docs/c-api.md compiled and ran" % len(progs))
+    return 0
+
+
 def classify(cmd):
     for start, reason in COMMANDS:
         if cmd.startswith(start):
@@ -211,7 +263,7 @@ def main():
                 return 1
         print("tests/readme.py: %d README commands ran as written, %d left to tests/run's "
               "other stages" % (ran, skipped))
-        return 0
+        return c_examples(mw_bin, work, log)
     finally:
         shutil.rmtree(work, ignore_errors=True)
 
