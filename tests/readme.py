@@ -57,6 +57,7 @@ COMMANDS = [
      "tests/run's install stage builds and runs print_energy by pkg-config"),
     ("M=~/.local/share/FreeCAD/Macro", None),
     ("cp plugins/freecad/MorphWatt.FCMacro", None),
+    ("freecadcmd $M/MorphWatt.FCMacro", None),
     ("MORPHWATT_LIB=target/release/libmorphwatt.so freecadcmd", None),
     ("cargo run --release -- scad", None),
     ("openscad --hardwarnings -o build/hand_on_bed.stl", None),
