@@ -3,8 +3,8 @@
 //! ([`morphwatt::demo`] does the work).
 
 use crate::args::{flagged, Flags, PrintArgs, PRINT_FLAGS};
-use crate::output::{emit, ln};
-use crate::scale::ScaleArgs;
+use crate::output::{emit, ln, warn};
+use crate::scale::{with_flag, ScaleArgs};
 use indicatif::{ProgressBar, ProgressStyle};
 use morphwatt::demo::{self, DemoSettings};
 use morphwatt::grasp::rig::Rig;
@@ -105,6 +105,17 @@ pub fn run_demo(a: &DemoArgs) -> Result<()> {
     bar.set_message("writing the report");
     let w = demo::report::write(&d, &a.out)?;
     bar.finish_and_clear();
+    // A pose that is implausible as a print (your own hand in other units than
+    // its rig says, or larger than the bed): said once per kind.
+    let mut said = Vec::new();
+    for p in &d.poses {
+        for w in &p.estimate.warnings {
+            if !said.contains(&w.bit()) {
+                said.push(w.bit());
+                warn(&format!("pose t = {:.2}: {}", p.t, with_flag(w, s.scale)));
+            }
+        }
+    }
     emit(a.json, &demo::report::to_json(&d), || {
         let mut t = String::new();
         for p in &d.poses {

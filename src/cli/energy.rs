@@ -43,7 +43,7 @@ pub fn run_energy(a: &EnergyArgs) -> Result<()> {
     let mat = a.print.material()?;
     let prn = a.print.printer()?;
     let s = a.print.settings(&mat, false)?;
-    let m = a.scale.load(&a.mesh)?;
+    let (m, scale) = a.scale.load(&a.mesh)?;
     let e = print_flagged(model::estimate(&m, &mat, &prn, &s)).map_err(|e| match e {
         // The file, and where to see the defects one by one.
         Error::InvalidMesh(msg) => Error::InvalidMesh(format!(
@@ -54,7 +54,7 @@ pub fn run_energy(a: &EnergyArgs) -> Result<()> {
         other => other,
     })?;
     for w in &e.warnings {
-        warn(&format!("{}: {}", a.mesh.display(), with_flag(w)));
+        warn(&format!("{}: {}", a.mesh.display(), with_flag(w, scale)));
     }
     let r = EnergyReport {
         mesh: a.mesh.display().to_string(),

@@ -246,7 +246,7 @@ pub fn run_grasp_space(a: &GraspSpaceArgs) -> Result<()> {
     // Before loading the rig and the mesh: bad settings fail at once.
     settings.validate()?;
     let (m, rig, scale) = a.scale.load_rigged(&a.mesh, Rig::load(&a.rig)?)?;
-    warn_size(&a.mesh, &m);
+    warn_size(&a.mesh, &m, scale);
     let space = GraspSpace::of_rig(&m, &rig, a.preset.as_deref(), a.steps, &settings)?;
     let elapsed = t0.elapsed().as_secs_f64();
     if let Some(p) = &a.hull {

@@ -50,8 +50,9 @@ pub fn run_inspect(a: &InspectArgs) -> Result<()> {
             weld: !a.keep_vertices,
         },
     )?;
-    let m = scaled(m, a.scale.factor(None)?)?;
-    warn_size(&a.mesh, &m);
+    let scale = a.scale.factor(None)?;
+    let m = scaled(m, scale)?;
+    warn_size(&a.mesh, &m, scale);
     // Refused as the C ABI refuses it (mw_mesh_validate, mw_mesh_measure):
     // a mesh too large to measure in f64 has no figures to print.
     let v = m.validation().checked()?;

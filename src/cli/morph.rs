@@ -289,8 +289,8 @@ pub fn run_pose(a: &PoseArgs) -> Result<()> {
     let t_end = a.target.t()?;
     let steps = a.target.steps_or(None)?;
     let names = rig.joint_names();
-    let (m, rig, _) = a.scale.load_rigged(&a.mesh, rig)?;
-    warn_size(&a.mesh, &m);
+    let (m, rig, scale) = a.scale.load_rigged(&a.mesh, rig)?;
+    warn_size(&a.mesh, &m, scale);
     let t0 = Instant::now();
     let mut settings = PoseSettings {
         limits: policy,

@@ -173,7 +173,7 @@ fn print_estimate(
     let mm = scad::scaled(part, scale).map_err(|e| flagged(e, SCAD_FLAGS))?;
     let e = print_flagged(model::estimate(&mm, &mat, &prn, &settings))?;
     for w in &e.warnings {
-        warn(&format!("{}: {}", a.mesh.display(), with_flag(w)));
+        warn(&format!("{}: {}", a.mesh.display(), with_flag(w, scale)));
     }
     let params = vec![
         ("print_material".to_string(), Value::Str(e.material.clone())),
@@ -293,7 +293,7 @@ pub fn run_scad(a: &ScadArgs) -> Result<()> {
     };
     if !a.estimate {
         // (--estimate warns with the bed too.)
-        warn_size(&a.mesh, &scaled(part.clone(), scale)?);
+        warn_size(&a.mesh, &scaled(part.clone(), scale)?, scale);
     }
     let estimate = if a.estimate {
         let (e, p) = print_estimate(a, &part, scale)?;

@@ -53,10 +53,11 @@ impl ScaleArgs {
         }
     }
 
-    /// `path` loaded (welded) and scaled by [`ScaleArgs::factor`] without a rig.
-    pub fn load(&self, path: &Path) -> Result<Mesh> {
+    /// `path` loaded (welded) and scaled by [`ScaleArgs::factor`] without a
+    /// rig, and the factor.
+    pub fn load(&self, path: &Path) -> Result<(Mesh, f64)> {
         let s = self.factor(None)?;
-        scaled(Mesh::load(path, LoadOptions { weld: true })?, s)
+        Ok((scaled(Mesh::load(path, LoadOptions { weld: true })?, s)?, s))
     }
 
     /// The mesh at `path` and `rig`, both scaled by the factor (the rig's unit
@@ -78,10 +79,14 @@ pub fn scaled(m: Mesh, s: f64) -> Result<Mesh> {
     Mesh::new(p.iter().map(|v| v.map(|c| c * s)).collect(), f)
 }
 
-/// A size warning with the `--scale` that would fix it: "..., scale it by
-/// 1000 (--scale 1000)".
-pub fn with_flag(w: &SizeWarning) -> String {
-    let flags: Vec<String> = w.scales().iter().map(|k| format!("--scale {k}")).collect();
+/// A size warning about a mesh already scaled by `current`, with the
+/// `--scale` that would fix it: "..., scale it by 1000 (--scale 1000)".
+pub fn with_flag(w: &SizeWarning, current: f64) -> String {
+    let flags: Vec<String> = w
+        .scales()
+        .iter()
+        .map(|k| format!("--scale {}", k * current))
+        .collect();
     if flags.is_empty() {
         w.to_string()
     } else {
@@ -89,10 +94,11 @@ pub fn with_flag(w: &SizeWarning) -> String {
     }
 }
 
-/// Warn on stderr, naming `path`, when `mesh`'s size (mm as read) is
-/// implausible for a print ([`units::check_size`], without a bed).
-pub fn warn_size(path: &Path, mesh: &Mesh) {
+/// Warn on stderr, naming `path`, when `mesh`'s size (mm, after the scale
+/// `current`) is implausible for a print ([`units::check_size`], without a
+/// bed).
+pub fn warn_size(path: &Path, mesh: &Mesh, current: f64) {
     if let Some(w) = Aabb::of(mesh.positions()).and_then(|b| units::check_size(b.extent(), None)) {
-        warn(&format!("{}: {}", path.display(), with_flag(&w)));
+        warn(&format!("{}: {}", path.display(), with_flag(&w, current)));
     }
 }

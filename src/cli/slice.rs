@@ -271,8 +271,8 @@ pub fn run_slice(a: &SliceArgs) -> Result<()> {
         }
         None => None,
     };
-    let m = a.scale.load(&a.mesh)?;
-    warn_size(&a.mesh, &m);
+    let (m, scale) = a.scale.load(&a.mesh)?;
+    warn_size(&a.mesh, &m, scale);
     let t0 = Instant::now();
     let s = slice(&m, &settings).map_err(flag)?;
     let elapsed = t0.elapsed().as_secs_f64();
@@ -503,8 +503,8 @@ pub fn run_layer_error(a: &LayerErrorArgs) -> Result<()> {
     let settings = SliceSettings::uniform(a.layer_height);
     let flag = |e| flagged(e, LAYER_ERROR_FLAGS);
     settings.validate().map_err(flag)?;
-    let ra = a.scale.load(&a.reference)?;
-    let rb = a.scale.load(&a.other)?;
+    let (ra, _) = a.scale.load(&a.reference)?;
+    let (rb, _) = a.scale.load(&a.other)?;
     let t0 = Instant::now();
     let ls = layer_deviation(&ra, &rb, &settings, a.step).map_err(flag)?;
     let elapsed = t0.elapsed().as_secs_f64();

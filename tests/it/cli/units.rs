@@ -64,6 +64,28 @@ fn energy_of_a_hand_in_metres_warns_and_names_the_scale_that_fixes_it() {
 }
 
 #[test]
+fn the_suggested_scale_accounts_for_the_scale_given() {
+    let dir = tempfile::tempdir().unwrap();
+    let b = generated_box(dir.path(), "box.stl", "20,30,10");
+    // A mm box scaled by 0.001 is 0.03 mm: read in metres (x1000) it is a
+    // part again, which is --scale 1 from the file.
+    let out = bin()
+        .arg("energy")
+        .arg(&b)
+        .args([
+            "--scale",
+            "0.001",
+            "--layer-height",
+            "0.001",
+            "--line-width",
+            "0.002",
+        ])
+        .ok();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("scale it by 1000 (--scale 1)"), "{err}");
+}
+
+#[test]
 fn a_part_larger_than_the_bed_is_flagged() {
     let dir = tempfile::tempdir().unwrap();
     // 260 x 230 mm: fits the mk3s's 250 x 210 bed in neither orientation.
