@@ -532,7 +532,7 @@ def run(tmp):
         loader.ABI_VERSION = 99
         try:
             expect_raises(mw.AbiMismatchError, mw.load_library,
-                          ["ABI version 2", "version 99"], "library: ABI mismatch")
+                          ["ABI version %d" % saved_abi, "version 99"], "library: ABI mismatch")
         finally:
             loader.ABI_VERSION = saved_abi
         check(mw.load_library().path == mw.library().path, "library: loads again when restored")
