@@ -1,30 +1,35 @@
 #!/usr/bin/env python3
-"""Run the shell commands of README.md as a new user types them, on a copy of the
-checkout, and fail on the first that fails.
+"""Run the shell commands of README.md and of the docs (docs/cli.md, the adapters'
+READMEs) as a new user types them, on a copy of the checkout, and fail on the
+first that fails; then compile and run docs/c-api.md's C programs.
 
     tests/readme.py MORPHWATT_BIN [LOG]
 
-Every command of README.md's shell blocks (indented blocks and ```sh fences; a
-trailing backslash continues a line) must be listed in COMMANDS below, by the
-start of its text, as run or skipped with the reason: a command added to the
-README and not classified here fails the test, so the README cannot drift from
-what runs.
+Every line of those documents' shell blocks (indented blocks and ```sh fences; a
+trailing backslash continues a line, a here-document is one command) must be
+listed in DOCS below, by the start of its text, as run or not, with the reason
+(a synopsis, an output shown, a command that needs a device, or one another
+stage of tests/run runs): a command added to a document and not classified here
+fails the test, so the documents cannot drift from what runs.
 
-The commands run in order, each in a shell, in a copy of the checkout's files
-(git ls-files: tracked and untracked, not ignored) with HOME in that copy, so
-that nothing is written to the checkout or the user's home. One stand-in:
-``cargo`` on the PATH is a shim that gives the binaries tests/run already built
-(MORPHWATT_BIN and the library beside it) instead of building them again with the
-release profile: ``cargo run --release -- ARGS`` runs MORPHWATT_BIN ARGS, ``cargo
-build --release`` puts the built files in target/release, ``cargo install
---locked --path .`` copies the CLI to ~/.cargo/bin. The release build itself is
-tested by tests/run's build stages (the same source, another profile).
+The commands run in order, one shell per document (as a user following it in
+one terminal: `M=...` or an `export` in one block is seen by the next), in a copy of the checkout's files (git ls-files: tracked and
+untracked, not ignored) with HOME in that copy, so that nothing is written to
+the checkout or the user's home. Stand-ins: ``cargo`` on the PATH is a shim that
+gives the binaries tests/run already built (MORPHWATT_BIN and the library beside
+it) instead of building them again with the release profile: ``cargo run
+--release -- ARGS`` runs MORPHWATT_BIN ARGS, ``cargo build --release`` puts the
+built files in target/release, ``cargo install --locked --path .`` copies the
+CLI to ~/.cargo/bin; and ``morphwatt`` on the PATH is MORPHWATT_BIN, as after
+an install. The release build itself is tested by tests/run's build stages (the
+same source, another profile).
 
 LOG (default: stdout) receives each command and what it printed: the record of
-the README on a fresh clone.
+the documents on a fresh clone.
 """
 
 import os
+import re
 import shlex
 import shutil
 import subprocess
@@ -34,39 +39,87 @@ import tempfile
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 
-# (start of the command, None to run it, or the reason it is not run here).
-COMMANDS = [
-    ("tests/run", "this is tests/run"),
-    ("cargo run --release -- demo", None),
-    ("cargo build --release", None),
-    ("cargo install --locked --path .", None),
-    ("cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DMORPHWATT_BUILD_TESTS=ON",
-     "tests/run's CMake stage runs this build and every ctest with the ci profile"),
-    ("ctest --test-dir build", "tests/run's ctest stage runs every ctest"),
-    ("cmake -S . -B build -DCMAKE_BUILD_TYPE=Release && cmake --build build -j2",
-     "tests/run's CMake stage builds the package (with the ci profile)"),
-    ("cmake --install build --prefix",
-     "tests/run's install stage installs the package and checks bin/morphwatt"),
-    ("cmake -S examples/c -B build-example",
-     "tests/run's install stage builds examples/c with find_package"),
-    ("LD_LIBRARY_PATH=install/lib build-example/print_energy",
-     "tests/run's install stage runs print_energy (shared) on the same box"),
-    ("build-example/print_energy_static",
-     "tests/run's install stage runs print_energy_static on the same box"),
-    ("PKG_CONFIG_PATH=install/lib/pkgconfig cc",
-     "tests/run's install stage builds and runs print_energy by pkg-config"),
-    ("M=~/.local/share/FreeCAD/Macro", None),
-    ("cp plugins/freecad/MorphWatt.FCMacro", None),
-    ("freecadcmd $M/MorphWatt.FCMacro", None),
-    ("MORPHWATT_LIB=target/release/libmorphwatt.so freecadcmd", None),
-    ("cargo run --release -- scad", None),
-    ("openscad --hardwarnings -o build/hand_on_bed.stl", None),
-    ("cargo run --release -- generate box", None),
-    ("cargo run --release -- energy", None),
-    ("mkdir -p build", None),
-    ("cargo run --release -- pose", None),
-    ("cargo run --release -- grasp-space", None),
-]
+# (start of the command, None to run it, or the reason it is not run here), per
+# document, in the order the documents run. A synopsis, an output or a file's
+# content shown in a code block is listed with the reason too.
+SYNOPSIS = "a synopsis of the command's options, not a command"
+OUTPUT = "what a command prints, not a command"
+USAGE = 2  # run it; it prints its usage and exits with status 2, as documented
+DOCS = {
+    "README.md": [
+        ("tests/run", "this is tests/run"),
+        ("cargo run --release -- demo", None),
+        ("cargo build --release", None),
+        ("cargo install --locked --path .", None),
+        ("cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DMORPHWATT_BUILD_TESTS=ON",
+         "tests/run's CMake stage runs this build and every ctest with the ci profile"),
+        ("ctest --test-dir build", "tests/run's ctest stage runs every ctest"),
+        ("cmake -S . -B build -DCMAKE_BUILD_TYPE=Release && cmake --build build -j2",
+         "tests/run's CMake stage builds the package (with the ci profile)"),
+        ("cmake --install build --prefix",
+         "tests/run's install stage installs the package and checks bin/morphwatt"),
+        ("cmake -S examples/c -B build-example",
+         "tests/run's install stage builds examples/c with find_package"),
+        ("LD_LIBRARY_PATH=install/lib build-example/print_energy",
+         "tests/run's install stage runs print_energy (shared) on the same box"),
+        ("build-example/print_energy_static",
+         "tests/run's install stage runs print_energy_static on the same box"),
+        ("PKG_CONFIG_PATH=install/lib/pkgconfig cc",
+         "tests/run's install stage builds and runs print_energy by pkg-config"),
+        ("M=~/.local/share/FreeCAD/Macro", None),
+        ("cp plugins/freecad/MorphWatt.FCMacro", None),
+        ("freecadcmd $M/MorphWatt.FCMacro", None),
+        ("MORPHWATT_LIB=target/release/libmorphwatt.so freecadcmd", None),
+        ("cargo run --release -- scad", None),
+        ("openscad --hardwarnings -o build/hand_on_bed.stl", None),
+        ("cargo run --release -- generate box", None),
+        ("cargo run --release -- energy", None),
+        ("mkdir -p build", None),
+        ("cargo run --release -- pose", None),
+        ("cargo run --release -- grasp-space", None),
+    ],
+    "docs/cli.md": [
+        ("morphwatt demo [OPTIONS]", SYNOPSIS),
+        ("morphwatt demo --out", None),
+        ("$ morphwatt inspect bad.obj", OUTPUT),
+        ("morphwatt: error:", OUTPUT),
+        ('{"fixed"', "the content of a --handles file"),
+        ("morphwatt meter", "needs a power meter on a serial port"),
+        ("# ... print; Ctrl-C when done ...", "a comment of the meter example"),
+        ("morphwatt integrate print.csv", "needs the power log the meter wrote"),
+        ("morphwatt gcode print.gcode", "needs a slicer's G-code file (print.gcode)"),
+        ("morphwatt generate box", None),
+        ("morphwatt generate torus", None),
+        ("morphwatt pose tests/", None),
+        ("morphwatt grasp-space tests/", None),
+        ("morphwatt slice build/", None),
+        ("morphwatt energy tests/", None),
+        ("morphwatt scad tests/", None),
+        ("morphwatt ", SYNOPSIS),  # the remaining `morphwatt CMD [OPTIONS] ...` lines
+    ],
+    "plugins/openscad/README.md": [
+        ("morphwatt scad MESH", SYNOPSIS),
+        ("[--", SYNOPSIS),
+        ("morphwatt scad tests/", None),
+        ("openscad --hardwarnings -o build/hand_on_bed.stl", None),
+        ("WARNING: Can't open import file", OUTPUT),
+        ("ECHO:", OUTPUT),
+    ],
+    "plugins/freecad/README.md": [
+        ("cargo build --release", None),
+        ("M=~/.local/share/FreeCAD/Macro", None),
+        ("mkdir -p $M", None),
+        ("cp plugins/freecad/MorphWatt.FCMacro", None),
+        ("export MORPHWATT_LIB=", None),
+        ("cat > /tmp/mw_fc_example.py", None),
+        ("freecadcmd -c \"exec(open('/tmp/mw_fc_example.py')", None),
+        ("freecadcmd plugins/freecad/MorphWatt.FCMacro # usage", USAGE),
+        ("freecadcmd plugins/freecad/MorphWatt.FCMacro", None),
+        ("python3 tools/gen_ctypes.py", None),
+        ("MORPHWATT_LIB=$PWD/target/release/libmorphwatt.so MORPHWATT_CLI=",
+         "ctest's freecad_headless runs this test"),
+    ],
+}
 
 CARGO_SHIM = r'''#!/bin/sh
 # tests/readme.py's stand-in for cargo: the binaries tests/run built.
@@ -118,15 +171,27 @@ def blocks(text):
         i += 1
     result = []
     for block in raw:
-        cmds, cur = [], ""
+        cmds, cur, heredoc = [], "", None
         for l in block:
+            if heredoc is not None:
+                # A here-document: its lines as they are, until the terminator.
+                cmds[-1] += "\n" + l
+                if l.strip() == heredoc:
+                    heredoc = None
+                continue
             if not l.strip() and not cur:
                 continue
             cur += l.rstrip()
             if cur.endswith("\\"):
                 cur = cur[:-1] + " "
                 continue
-            cmds.append(" ".join(cur.split()))
+            if cur.count('"') % 2 == 1:
+                # A double-quoted string that goes on to the next line.
+                cur += "\n"
+                continue
+            cmds.append(cur if "\n" in cur else " ".join(cur.split()))
+            m = re.search(r"<<-?'?([A-Za-z_]+)'?", cur)
+            heredoc = m.group(1) if m else None
             cur = ""
         if cmds:
             result.append(cmds)
@@ -185,8 +250,8 @@ def c_examples(mw_bin, work, log):
     return 0
 
 
-def classify(cmd):
-    for start, reason in COMMANDS:
+def classify(doc, cmd):
+    for start, reason in DOCS[doc]:
         if cmd.startswith(start):
             return True, reason
     return False, None
@@ -198,11 +263,14 @@ def main():
         return 2
     mw_bin = os.path.abspath(sys.argv[1])
     log = open(sys.argv[2], "w") if len(sys.argv) > 2 else sys.stdout
-    with open(os.path.join(ROOT, "README.md")) as f:
-        blocks_ = blocks(f.read())
-    unknown = [c for b in blocks_ for c in b if not classify(c)[0]]
+    docs = []
+    for doc in DOCS:
+        with open(os.path.join(ROOT, doc)) as f:
+            docs.append((doc, blocks(f.read())))
+    unknown = ["%s: %s" % (d, c.splitlines()[0]) for d, bl in docs for b in bl for c in b
+               if not classify(d, c)[0]]
     if unknown:
-        print("tests/readme.py: README commands not classified in COMMANDS:\n  "
+        print("tests/readme.py: commands not classified in DOCS:\n  "
               + "\n  ".join(unknown), file=sys.stderr)
         return 1
     work = tempfile.mkdtemp(prefix="morphwatt-readme-")
@@ -231,39 +299,46 @@ def main():
                    + os.pathsep + os.environ.get("PATH", ""))
         env.pop("MORPHWATT_LIB", None)
         env.pop("CARGO_TARGET_DIR", None)
+        # `morphwatt` itself on the PATH, for the docs that use the installed CLI.
+        os.symlink(mw_bin, os.path.join(shim, "morphwatt"))
         ran = skipped = 0
-        for block in blocks_:
-            # One shell per block, so that a variable set on one line of a block
-            # is seen by the next (as when a user pastes the block).
+        for doc, bl in docs:
+            # One shell per document, as a user following it in one terminal:
+            # a variable set or exported in one block is seen by the next.
             script = ["set -e -o pipefail"]
-            for cmd in block:
-                _, reason = classify(cmd)
-                if reason is not None:
-                    print("$ %s\n(not run here: %s)\n" % (cmd, reason), file=log)
-                    skipped += 1
-                    continue
-                script.append("echo '$ '%s" % shlex.quote(cmd))
-                script.append(cmd)
-                ran += 1
-            if len(script) == 1:
-                continue
+            for block in bl:
+                for cmd in block:
+                    _, reason = classify(doc, cmd)
+                    if reason == USAGE:
+                        script.append("echo %s" % shlex.quote("%s: $ %s" % (doc, cmd)))
+                        script.append("{ %s; } || [ $? = 2 ]" % cmd.split(" #")[0])
+                        ran += 1
+                        continue
+                    if reason is not None:
+                        script.append("echo %s" % shlex.quote(
+                            "%s: $ %s\n(not run here: %s)" % (doc, cmd, reason)))
+                        skipped += 1
+                        continue
+                    script.append("echo %s" % shlex.quote("%s: $ %s" % (doc, cmd.splitlines()[0])))
+                    script.append(cmd)
+                    ran += 1
             p = subprocess.run(["bash", "-c", "\n".join(script)], cwd=clone, env=env,
                                stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
                                stderr=subprocess.STDOUT, text=True)
             text = p.stdout.rstrip()
-            print("%s\n(exit %d)\n" % (text, p.returncode), file=log)
+            print("%s\n(%s: exit %d)\n" % (text, doc, p.returncode), file=log)
             log.flush()
             # freecadcmd ends with status 0 after an exception in a macro: its
             # report counts as a failure too.
             crashed = [w for w in ("Traceback", "Exception while processing", "panicked")
                        if w in text]
             if p.returncode != 0 or crashed:
-                print("tests/readme.py: a README block failed (exit %d%s):\n%s"
-                      % (p.returncode, ", " + crashed[0] if crashed else "", text[-3000:]),
+                print("tests/readme.py: a command of %s failed (exit %d%s):\n%s"
+                      % (doc, p.returncode, ", " + crashed[0] if crashed else "", text[-3000:]),
                       file=sys.stderr)
                 return 1
-        print("tests/readme.py: %d README commands ran as written, %d left to tests/run's "
-              "other stages" % (ran, skipped))
+        print("tests/readme.py: %d commands of %s ran as written, %d are not commands or are "
+              "left to tests/run's other stages" % (ran, ", ".join(DOCS), skipped))
         return c_examples(mw_bin, work, log)
     finally:
         shutil.rmtree(work, ignore_errors=True)
