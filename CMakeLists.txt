@@ -27,7 +27,7 @@ include(GNUInstallDirs)
 # The cargo profile of the library (and of the CLI the tests use). tests/run
 # passes `ci`, the profile its cargo build and cargo test already used, so the
 # library is not compiled a second time; installs keep the default `release`.
-set(MORPHWATT_CARGO_PROFILE "release" CACHE STRING "cargo profile to build the library with (release, ci, dev)")
+set(MORPHWATT_CARGO_PROFILE "release" CACHE STRING "cargo profile to build the library with (release, profiling, ci, dev)")
 if(MORPHWATT_CARGO_PROFILE STREQUAL "dev")
   set(MW_PROFILE_DIR debug)   # cargo's directory for the dev profile
 else()
@@ -78,8 +78,10 @@ add_library(morphwatt::morphwatt_static ALIAS morphwatt_static)
 install(FILES include/morphwatt.h DESTINATION "${CMAKE_INSTALL_INCLUDEDIR}")
 install(FILES "${MW_SHARED}" "${MW_STATIC}" DESTINATION "${CMAKE_INSTALL_LIBDIR}")
 install(PROGRAMS "${MW_CLI}" DESTINATION "${CMAKE_INSTALL_BINDIR}")
-# The release profile keeps debug information (for profiling and the
-# benchmarks); the installed files drop it unless MORPHWATT_INSTALL_STRIPPED=OFF.
+# The installed files carry no debug information unless
+# MORPHWATT_INSTALL_STRIPPED=OFF (with MORPHWATT_CARGO_PROFILE=profiling, the
+# release build with debug information; the release and ci profiles have none
+# for the dependencies).
 if(MORPHWATT_INSTALL_STRIPPED AND CMAKE_STRIP)
   get_filename_component(MW_SHARED_NAME "${MW_SHARED}" NAME)
   get_filename_component(MW_STATIC_NAME "${MW_STATIC}" NAME)
