@@ -453,3 +453,74 @@ fn soft_finger_rig_bends_the_fingertip_by_the_sum_of_its_angles() {
         - std::f64::consts::PI;
     assert!((turned.abs() - total).abs() < 1e-9, "{turned} vs {total}");
 }
+
+/// `Rig::scaled(s)` is the rig drawn s times larger: every finger frame's origin
+/// at every pose is s times the original's (rotations unchanged), the palm and
+/// bones scale, the presets and limits of revolute joints stay, and the units
+/// become mm when s is the stated unit's factor.
+#[test]
+fn a_scaled_rig_is_the_same_rig_drawn_larger() {
+    for (name, s) in [
+        ("hand_webxr_right.rig.json", 1000.0),
+        ("hand_smpl.rig.json", 200.0),
+    ] {
+        let r = rig(name);
+        let big = r.scaled(s);
+        assert_eq!(big.dof(), r.dof());
+        assert_eq!(
+            big.limits(),
+            r.limits(),
+            "{name}: revolute limits are angles"
+        );
+        for p in r.preset_names() {
+            assert_eq!(
+                big.preset(p).unwrap(),
+                r.preset(p).unwrap(),
+                "{name}: preset {p}"
+            );
+        }
+        let near = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1.0);
+        for k in 0..3 {
+            assert!(near(big.palm.start[k], s * r.palm.start[k]));
+            assert!(near(big.palm.normal[k], r.palm.normal[k]));
+        }
+        for (f, g) in r.fingers.iter().zip(&big.fingers) {
+            for (b, c) in f.bones.iter().zip(&g.bones) {
+                for k in 0..3 {
+                    assert!(near(c.end[k], s * b.end[k]), "{name}: bone {}", b.name);
+                }
+            }
+            // Frames at the rest pose and at the limits' midpoints.
+            let mid: Vec<f64> = f
+                .chain
+                .joints
+                .iter()
+                .map(|j| j.limits.map_or(0.3, |l| 0.5 * (l[0] + l[1])))
+                .collect();
+            for q in [vec![0.0; mid.len()], mid] {
+                let (a, b) = (f.chain.fk(&q).unwrap(), g.chain.fk(&q).unwrap());
+                for (ma, mb) in a.iter().zip(&b) {
+                    for row in 0..3 {
+                        assert!(near(mb[(row, 3)], s * ma[(row, 3)]), "{name}: origin");
+                        for col in 0..3 {
+                            assert!(
+                                (mb[(row, col)] - ma[(row, col)]).abs() < 1e-12,
+                                "{name}: rotation"
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+    assert_eq!(rig("hand_webxr_right.rig.json").scaled(1000.0).units, "mm");
+    assert_eq!(
+        rig("hand_webxr_right.rig.json").unit(),
+        Some(morphwatt::mesh::units::Unit::M)
+    );
+    assert_eq!(
+        rig("hand_smpl.rig.json").unit(),
+        None,
+        "free text is no unit"
+    );
+}
