@@ -11,7 +11,9 @@ Two setting sets per mesh:
 * matched: the settings the mesh model has, told to PrusaSlicer as they are: the
   layer height (also the first layer's), perimeters, infill pattern and density,
   line width, temperatures, one speed for every feature, no solid top or bottom
-  layers, no skirt, no retraction, no cooling slowdown (`--min-layer-time 0`).
+  layers, no solid infill of small regions (PrusaSlicer's `solid_infill_below_area`,
+  70 mm^2 by default), no skirt, no retraction, no cooling slowdown
+  (`--min-layer-time 0`).
 * profile: PrusaSlicer's own defaults for everything else (solid top and bottom
   layers, skirt, retraction, cooling slowdown, its first layer), the speeds still
   one for every feature: the gap a user meets who prints with a slicer's profile.
@@ -78,7 +80,9 @@ def prusa_args(mode):
     if mode == "matched":
         a += ["--top-solid-layers", "0", "--bottom-solid-layers", "0",
               "--top-solid-min-thickness", "0", "--bottom-solid-min-thickness", "0",
-              "--skirts", "0", "--retract-length", "0", "--slowdown-below-layer-time", "0"]
+              "--skirts", "0", "--retract-length", "0", "--slowdown-below-layer-time", "0",
+              # PrusaSlicer fills regions under 70 mm^2 solid; the model has no such rule.
+              "--solid-infill-below-area", "0"]
     return a
 
 
