@@ -95,7 +95,7 @@ DOCS = {
         ("morphwatt slice build/", None),
         ("morphwatt energy tests/", None),
         ("morphwatt scad tests/", None),
-        ("morphwatt ", SYNOPSIS),  # the remaining `morphwatt CMD [OPTIONS] ...` lines
+        (re.compile(r"morphwatt [a-z-]+ \[OPTIONS\]"), SYNOPSIS),
     ],
     "plugins/openscad/README.md": [
         ("morphwatt scad MESH", SYNOPSIS),
@@ -193,6 +193,11 @@ def blocks(text):
             m = re.search(r"<<-?'?([A-Za-z_]+)'?", cur)
             heredoc = m.group(1) if m else None
             cur = ""
+        if cur or heredoc is not None:
+            # An open quote or here-document at the end of a block: say so rather
+            # than drop the lines.
+            raise SystemExit("tests/readme.py: a block ends inside a quote or a "
+                             "here-document: %r" % (cur or cmds[-1])[:200])
         if cmds:
             result.append(cmds)
     return result
@@ -252,7 +257,7 @@ def c_examples(mw_bin, work, log):
 
 def classify(doc, cmd):
     for start, reason in DOCS[doc]:
-        if cmd.startswith(start):
+        if cmd.startswith(start) if isinstance(start, str) else start.match(cmd):
             return True, reason
     return False, None
 
@@ -320,7 +325,9 @@ def main():
                         skipped += 1
                         continue
                     script.append("echo %s" % shlex.quote("%s: $ %s" % (doc, cmd.splitlines()[0])))
-                    script.append(cmd)
+                    # In braces with its own exit: `set -e` ignores a failure
+                    # before the last command of an `a && b` list.
+                    script.append("{ %s\n} || exit $?" % cmd)
                     ran += 1
             p = subprocess.run(["bash", "-c", "\n".join(script)], cwd=clone, env=env,
                                stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,

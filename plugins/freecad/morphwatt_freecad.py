@@ -430,9 +430,11 @@ def format_energy_report(report):
     lines.append("  total    %10.1f kJ = %.4f kWh, mean %.1f W, cost %.4f" % (
         total / 1e3, report["energy_kwh"], report["mean_power_w"], report["cost"]))
     for w in report.get("size_warnings", []):
-        # The library says "scale it by F": name this macro's option for it.
+        # The library says "scale it by F" of the mesh it was given, which this
+        # report's scale had already scaled: the option to pass is F times it.
         factors = re.findall(r"scale it by ([0-9.]+)", w)
-        hint = " (%s)" % " or ".join("scale=%s" % f for f in factors) if factors else ""
+        hint = (" (%s)" % " or ".join("scale=%g" % (float(f) * report.get("scale", 1.0))
+                                      for f in factors) if factors else "")
         lines.append("warning: %s%s" % (w, hint))
     return "\n".join(lines)
 

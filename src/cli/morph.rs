@@ -290,6 +290,8 @@ pub fn run_pose(a: &PoseArgs) -> Result<()> {
     let steps = a.target.steps_or(None)?;
     let names = rig.joint_names();
     let (m, rig, scale) = a.scale.load_rigged(&a.mesh, rig)?;
+    // The target in the scaled rig's units (a prismatic joint's travel too).
+    let target = rig.scaled_joint_values(&target, scale);
     warn_size(&a.mesh, &m, scale);
     let t0 = Instant::now();
     let mut settings = PoseSettings {

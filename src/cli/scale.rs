@@ -80,17 +80,30 @@ pub fn scaled(m: Mesh, s: f64) -> Result<Mesh> {
 }
 
 /// A size warning about a mesh already scaled by `current`, with the
-/// `--scale` that would fix it: "..., scale it by 1000 (--scale 1000)".
+/// `--scale` that would fix it: "..., scale it by 1000 (--scale 1000)". The
+/// units it suggests are those of the file (its size before `current`), and
+/// the flag is the factor from the file to mm.
 pub fn with_flag(w: &SizeWarning, current: f64) -> String {
+    let (w, lead) = match w {
+        SizeWarning::TooSmall { size, .. } if current != 1.0 => {
+            let largest = size.iter().cloned().fold(0.0, f64::max) / current;
+            let w = SizeWarning::TooSmall {
+                size: *size,
+                units: units::plausible_units(largest),
+            };
+            (w, format!("after --scale {}, ", units::sig(current)))
+        }
+        other => (other.clone(), String::new()),
+    };
     let flags: Vec<String> = w
         .scales()
         .iter()
-        .map(|k| format!("--scale {}", k * current))
+        .map(|k| format!("--scale {}", units::sig(*k)))
         .collect();
     if flags.is_empty() {
-        w.to_string()
+        format!("{lead}{w}")
     } else {
-        format!("{w} ({})", flags.join(" or "))
+        format!("{lead}{w} ({})", flags.join(" or "))
     }
 }
 

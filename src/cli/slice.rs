@@ -466,10 +466,10 @@ pub struct LayerErrorArgs {
     other: PathBuf,
     #[command(flatten)]
     scale: ScaleArgs,
-    /// Layer height d (mesh units).
+    /// Layer height d (mm after --scale).
     #[arg(long)]
     layer_height: f64,
-    /// Sampling step along the contours (mesh units; the error is low by at
+    /// Sampling step along the contours (mm after --scale; the error is low by at
     /// most half of it). Default: a thousandth of the reference's bounding-box
     /// diagonal.
     #[arg(long)]

@@ -400,6 +400,20 @@ impl Rig {
         Unit::parse(&self.units)
     }
 
+    /// A joint vector of this rig (`q`, rig order) for the rig scaled by `s`
+    /// ([`Rig::scaled`]): prismatic joints' values (lengths) times `s`,
+    /// revolute ones (angles) as they are.
+    pub fn scaled_joint_values(&self, q: &[f64], s: f64) -> Vec<f64> {
+        let kinds = self
+            .fingers
+            .iter()
+            .flat_map(|f| f.chain.joints.iter().map(|j| j.kind));
+        q.iter()
+            .zip(kinds)
+            .map(|(&v, k)| if k == JointType::Prismatic { v * s } else { v })
+            .collect()
+    }
+
     /// This rig with every length multiplied by `s` (> 0, finite): the palm,
     /// the chains' bases, tools, `a` and `d`, prismatic limits and presets,
     /// and the bones. Angles, and the binding settings (in bone radii), stay.
@@ -410,9 +424,11 @@ impl Rig {
     pub fn scaled(&self, s: f64) -> Rig {
         let p = |v: [f64; 3]| v.map(|c| c * s);
         let mut r = self.clone();
+        for (_, q) in &mut r.presets {
+            *q = self.scaled_joint_values(q, s);
+        }
         r.palm.start = p(r.palm.start);
         r.palm.end = p(r.palm.end);
-        let mut prismatic = Vec::with_capacity(self.dof());
         for f in &mut r.fingers {
             let c = &mut f.chain;
             for m in [&mut c.base, &mut c.tool] {
@@ -423,22 +439,13 @@ impl Rig {
             for j in &mut c.joints {
                 j.a *= s;
                 j.d *= s;
-                let lin = j.kind == JointType::Prismatic;
-                if lin {
+                if j.kind == JointType::Prismatic {
                     j.limits = j.limits.map(|l| l.map(|v| v * s));
                 }
-                prismatic.push(lin);
             }
             for b in &mut f.bones {
                 b.start = p(b.start);
                 b.end = p(b.end);
-            }
-        }
-        for (_, q) in &mut r.presets {
-            for (v, lin) in q.iter_mut().zip(&prismatic) {
-                if *lin {
-                    *v *= s;
-                }
             }
         }
         r.units = match self.unit() {

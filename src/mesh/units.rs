@@ -153,10 +153,26 @@ impl Serialize for SizeWarning {
     }
 }
 
-/// `x` with four significant digits, without trailing zeros.
-fn sig(x: f64) -> String {
+/// The units in which a part whose largest extent is `largest` (in its
+/// file's numbers) is between [`MIN_SUGGESTED_MM`] and [`MAX_PLAUSIBLE_MM`],
+/// with their factors to mm, ascending (mm included: a caller that scaled the
+/// file may have scaled a part in mm).
+pub fn plausible_units(largest: f64) -> Vec<(Unit, f64)> {
+    Unit::ALL
+        .iter()
+        .map(|&u| (u, u.mm()))
+        .filter(|&(_, k)| (MIN_SUGGESTED_MM..=MAX_PLAUSIBLE_MM).contains(&(largest * k)))
+        .collect()
+}
+
+/// `x` with four significant digits, without trailing zeros; in scientific
+/// notation below 0.001 or from a million up (the messages' numbers).
+pub fn sig(x: f64) -> String {
     if x == 0.0 || !x.is_finite() {
         return format!("{x}");
+    }
+    if !(1e-3..1e6).contains(&x.abs()) {
+        return format!("{x:.3e}");
     }
     let digits = (3 - x.abs().log10().floor() as i32).max(0) as usize;
     let s = format!("{x:.digits$}");
@@ -209,14 +225,10 @@ pub fn check_size(size: [f64; 3], bed_mm: Option<[f64; 2]>) -> Option<SizeWarnin
     }
     let largest = size.iter().cloned().fold(0.0, f64::max);
     if largest < MIN_PLAUSIBLE_MM {
-        let units = Unit::ALL
-            .iter()
-            .filter(|u| **u != Unit::Mm)
-            .map(|&u| (u, u.mm()))
-            .filter(|&(_, k)| {
-                let l = largest * k;
-                (MIN_SUGGESTED_MM..=MAX_PLAUSIBLE_MM).contains(&l)
-            })
+        // Read as mm it is too small, so mm is not among the answers.
+        let units = plausible_units(largest)
+            .into_iter()
+            .filter(|&(u, _)| u != Unit::Mm)
             .collect();
         return Some(SizeWarning::TooSmall { size, units });
     }
@@ -264,6 +276,15 @@ mod tests {
         assert_eq!(w.bit(), 2);
         assert!(w.to_string().contains("260 x 220 mm"), "{w}");
         assert_eq!(check_size([f64::NAN, 1.0, 1.0], None), None);
+    }
+
+    #[test]
+    fn numbers_read_as_a_person_writes_them() {
+        assert_eq!(sig(0.1459), "0.1459");
+        assert_eq!(sig(212.0), "212");
+        assert_eq!(sig(25.4), "25.4");
+        assert_eq!(sig(2e-300), "2.000e-300");
+        assert_eq!(sig(3.5e9), "3.500e9");
     }
 
     #[test]

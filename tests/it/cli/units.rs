@@ -67,8 +67,9 @@ fn energy_of_a_hand_in_metres_warns_and_names_the_scale_that_fixes_it() {
 fn the_suggested_scale_accounts_for_the_scale_given() {
     let dir = tempfile::tempdir().unwrap();
     let b = generated_box(dir.path(), "box.stl", "20,30,10");
-    // A mm box scaled by 0.001 is 0.03 mm: read in metres (x1000) it is a
-    // part again, which is --scale 1 from the file.
+    // A mm box scaled by 0.001 is 0.03 mm. The units suggested are the file's
+    // (30 mm across: a part in mm, cm or inches), and each flag is the factor
+    // from the file to mm, not a factor on top of 0.001.
     let out = bin()
         .arg("energy")
         .arg(&b)
@@ -82,7 +83,20 @@ fn the_suggested_scale_accounts_for_the_scale_given() {
         ])
         .ok();
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("scale it by 1000 (--scale 1)"), "{err}");
+    assert!(err.contains("after --scale 0.001, the model is"), "{err}");
+    assert!(
+        err.contains("if it is in millimetres, scale it by 1;"),
+        "{err}"
+    );
+    assert!(
+        err.contains("(--scale 1 or --scale 10 or --scale 25.4)"),
+        "{err}"
+    );
+    // The hand in metres scaled by 3 (0.64 mm): only metres makes the file a
+    // part, so only --scale 1000 is offered (not inches, which would be 5 mm).
+    let out = bin().args(["inspect", &webxr(), "--scale", "3"]).ok();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.ends_with("(--scale 1000)\n"), "{err}");
 }
 
 #[test]

@@ -5,7 +5,7 @@
 
 use crate::common::data;
 use morphwatt::grasp::bind::Binding;
-use morphwatt::grasp::kinematics::LimitPolicy;
+use morphwatt::grasp::kinematics::{JointType, LimitPolicy};
 use morphwatt::grasp::pose::{PoseSettings, Poser};
 use morphwatt::grasp::rig::{apply, Rig};
 use morphwatt::mesh::{LoadOptions, Mesh};
@@ -455,29 +455,52 @@ fn soft_finger_rig_bends_the_fingertip_by_the_sum_of_its_angles() {
 }
 
 /// `Rig::scaled(s)` is the rig drawn s times larger: every finger frame's origin
-/// at every pose is s times the original's (rotations unchanged), the palm and
-/// bones scale, the presets and limits of revolute joints stay, and the units
-/// become mm when s is the stated unit's factor.
+/// at every pose is s times the original's (rotations unchanged) when the joint
+/// values are `scaled_joint_values` (a prismatic joint's travel times s, angles
+/// as they are), the palm and bones scale, the presets and limits follow the
+/// same rule, and the units become mm when s is the stated unit's factor. The
+/// two-finger fuzz seed has a prismatic joint.
 #[test]
 fn a_scaled_rig_is_the_same_rig_drawn_larger() {
-    for (name, s) in [
-        ("hand_webxr_right.rig.json", 1000.0),
-        ("hand_smpl.rig.json", 200.0),
-    ] {
-        let r = rig(name);
+    let seed = Rig::load(&data::repo(
+        "fuzz/seeds/fuzz_rig/two_fingers_modified.rig.json",
+    ))
+    .unwrap();
+    let cases = [
+        (rig("hand_webxr_right.rig.json"), 1000.0),
+        (rig("hand_smpl.rig.json"), 200.0),
+        (seed, 10.0),
+    ];
+    let mut prismatic = 0;
+    for (r, s) in cases {
+        let name = r.name.clone();
         let big = r.scaled(s);
         assert_eq!(big.dof(), r.dof());
-        assert_eq!(
-            big.limits(),
-            r.limits(),
-            "{name}: revolute limits are angles"
-        );
+        let kinds: Vec<bool> = r
+            .fingers
+            .iter()
+            .flat_map(|f| {
+                f.chain
+                    .joints
+                    .iter()
+                    .map(|j| j.kind == JointType::Prismatic)
+            })
+            .collect();
+        prismatic += kinds.iter().filter(|&&k| k).count();
+        for ((lb, l), lin) in big.limits().iter().zip(r.limits()).zip(&kinds) {
+            let f = if *lin { s } else { 1.0 };
+            assert_eq!(*lb, [l[0] * f, l[1] * f], "{name}: limits");
+        }
         for p in r.preset_names() {
-            assert_eq!(
-                big.preset(p).unwrap(),
-                r.preset(p).unwrap(),
-                "{name}: preset {p}"
-            );
+            let want: Vec<f64> = r
+                .preset(p)
+                .unwrap()
+                .iter()
+                .zip(&kinds)
+                .map(|(v, lin)| if *lin { v * s } else { *v })
+                .collect();
+            assert_eq!(big.preset(p).unwrap(), want, "{name}: preset {p}");
+            assert_eq!(r.scaled_joint_values(&r.preset(p).unwrap(), s), want);
         }
         let near = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1.0);
         for k in 0..3 {
@@ -498,7 +521,18 @@ fn a_scaled_rig_is_the_same_rig_drawn_larger() {
                 .map(|j| j.limits.map_or(0.3, |l| 0.5 * (l[0] + l[1])))
                 .collect();
             for q in [vec![0.0; mid.len()], mid] {
-                let (a, b) = (f.chain.fk(&q).unwrap(), g.chain.fk(&q).unwrap());
+                let qs: Vec<f64> = q
+                    .iter()
+                    .zip(&f.chain.joints)
+                    .map(|(v, j)| {
+                        if j.kind == JointType::Prismatic {
+                            v * s
+                        } else {
+                            *v
+                        }
+                    })
+                    .collect();
+                let (a, b) = (f.chain.fk(&q).unwrap(), g.chain.fk(&qs).unwrap());
                 for (ma, mb) in a.iter().zip(&b) {
                     for row in 0..3 {
                         assert!(near(mb[(row, 3)], s * ma[(row, 3)]), "{name}: origin");
@@ -513,6 +547,7 @@ fn a_scaled_rig_is_the_same_rig_drawn_larger() {
             }
         }
     }
+    assert!(prismatic > 0, "a prismatic joint is among the cases");
     assert_eq!(rig("hand_webxr_right.rig.json").scaled(1000.0).units, "mm");
     assert_eq!(
         rig("hand_webxr_right.rig.json").unit(),
