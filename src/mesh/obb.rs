@@ -323,6 +323,26 @@ pub(crate) fn obb_with_aabb(points: &[[f64; 3]], aabb: &super::Aabb) -> Obb {
             volume: extents[0] * extents[1] * extents[2],
         };
     }
+    // Points of moderate spread far from the origin (coordinates near f64's
+    // limit): the search's sums (hull centroid, covariance) would overflow on
+    // the raw coordinates, so it runs on the points relative to their centre,
+    // which the spread keeps small.
+    let far = aabb
+        .min
+        .iter()
+        .chain(&aabb.max)
+        .any(|v| v.abs() > 2f64.powi(900));
+    if far {
+        let rel: Vec<[f64; 3]> = points
+            .par_iter()
+            .map(|p| [p[0] - c[0], p[1] - c[1], p[2] - c[2]])
+            .collect();
+        let b = obb_unscaled(&rel, [0.0; 3]);
+        return Obb {
+            center: [c[0] + b.center[0], c[1] + b.center[1], c[2] + b.center[2]],
+            ..b
+        };
+    }
     obb_unscaled(points, c)
 }
 
