@@ -4,7 +4,7 @@
 
 use crate::args::{parse_temperature, print_flagged, PrintArgs};
 use crate::output::{emit, ln, warn};
-use crate::scale::{with_flag, ScaleArgs};
+use crate::scale::{warn_all, ScaleArgs};
 use morphwatt::energy::gcode::{estimate_file, GcodeOptions, Junction};
 use morphwatt::energy::model::{self, Estimate};
 use morphwatt::energy::{BreakdownKj, J_PER_KWH};
@@ -53,9 +53,7 @@ pub fn run_energy(a: &EnergyArgs) -> Result<()> {
         )),
         other => other,
     })?;
-    for w in &e.warnings {
-        warn(&format!("{}: {}", a.mesh.display(), with_flag(w, scale)));
-    }
+    warn_all(&a.mesh, &e.warnings, scale);
     let r = EnergyReport {
         mesh: a.mesh.display().to_string(),
         estimate: &e,

@@ -3,8 +3,8 @@
 //! ([`morphwatt::scad`] writes the files).
 
 use crate::args::{flagged, print_flagged, Flags, PoseTarget, PrintArgs};
-use crate::output::{emit, ln, warn};
-use crate::scale::{scaled, warn_size, with_flag, ScaleArgs};
+use crate::output::{emit, ln};
+use crate::scale::{scaled, warn_all, warn_size, ScaleArgs};
 use morphwatt::energy::model::{self, Estimate};
 use morphwatt::grasp::pose::{PoseSettings, Poser};
 use morphwatt::grasp::rig::Rig;
@@ -172,9 +172,7 @@ fn print_estimate(
     let settings = a.print.settings(&mat, false)?;
     let mm = scad::scaled(part, scale).map_err(|e| flagged(e, SCAD_FLAGS))?;
     let e = print_flagged(model::estimate(&mm, &mat, &prn, &settings))?;
-    for w in &e.warnings {
-        warn(&format!("{}: {}", a.mesh.display(), with_flag(w, scale)));
-    }
+    warn_all(&a.mesh, &e.warnings, scale);
     let params = vec![
         ("print_material".to_string(), Value::Str(e.material.clone())),
         ("print_printer".into(), Value::Str(e.printer.clone())),

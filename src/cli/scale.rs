@@ -107,6 +107,14 @@ pub fn with_flag(w: &SizeWarning, current: f64) -> String {
     }
 }
 
+/// Warn on stderr, naming `path`, with each of an estimate's size warnings
+/// (about a mesh scaled by `current`).
+pub fn warn_all(path: &Path, warnings: &[SizeWarning], current: f64) {
+    for w in warnings {
+        warn(&format!("{}: {}", path.display(), with_flag(w, current)));
+    }
+}
+
 /// Warn on stderr, naming `path`, when `mesh`'s size (mm, after the scale
 /// `current`) is implausible for a print ([`units::check_size`], without a
 /// bed).
