@@ -6,17 +6,20 @@ mesh estimated by `morphwatt energy` at the same settings. Issue 18's baseline.
 
     python3 benches/slicer_gap.py [--morphwatt BIN] [--prusa prusa-slicer] [--json]
 
-Two setting sets per mesh:
+Both sides get the same layer height (also the first layer's), perimeters, infill
+pattern and density, line width, temperatures, travel speed and the same firmware
+limits (the `mk3s` profile's, read from data/printers/mk3s.json and written into
+PrusaSlicer's G-code as its M201-M205). Three setting sets per mesh:
 
-* matched: the settings the mesh model has, told to PrusaSlicer as they are: the
-  layer height (also the first layer's), perimeters, infill pattern and density,
-  line width, temperatures, one speed for every feature, no solid top or bottom
-  layers, no solid infill of small regions (PrusaSlicer's `solid_infill_below_area`,
-  70 mm^2 by default), no skirt, no retraction, no cooling slowdown
-  (`--min-layer-time 0`).
-* profile: PrusaSlicer's own defaults for everything else (solid top and bottom
-  layers, skirt, retraction, cooling slowdown, its first layer), the speeds still
-  one for every feature: the gap a user meets who prints with a slicer's profile.
+* plain: one speed for every feature, no solid top or bottom layers, no solid
+  infill of small regions, no skirt, no retraction, no cooling slowdown, on both
+  sides (the features switched off, to see the walls and infill alone).
+* one-speed: PrusaSlicer's defaults for solid layers (3 + 3), small regions
+  (70 mm^2), skirt, retraction and cooling slowdown, and the model's (the same
+  defaults), one speed for every feature.
+* defaults: as one-speed with each side's default speed per feature (the model's
+  are PrusaSlicer 2.5's): the gap a user meets who prints with the slicer's
+  defaults.
 
 Printed per case: time, filament and energy of the mesh model over those of the
 G-code (1.000 = the same). Machine and material: the `mk3s` profile and PLA for both
@@ -40,6 +43,7 @@ TRAVEL = 150.0
 NOZZLE_C = 215
 BED_C = 60
 PERIMETERS = 2
+MODES = ("plain", "one-speed", "defaults")
 DENSITY = 20
 # morphwatt's infill pattern -> PrusaSlicer's name for it.
 PATTERN = ("triangles", "triangles")
@@ -66,6 +70,21 @@ def meshes(bin_, work):
     return out
 
 
+def machine_limits():
+    """PrusaSlicer's machine-limit options for the mk3s profile (normal,silent)."""
+    with open(os.path.join(ROOT, "data", "printers", "mk3s.json")) as f:
+        lim = json.load(f)["limits"]
+    out = []
+    for i, ax in enumerate("xyze"):
+        out += ["--machine-max-feedrate-" + ax, "%g,%g" % ((lim["max_feedrate_mm_s"][i],) * 2),
+                "--machine-max-acceleration-" + ax, "%g,%g" % ((lim["max_accel_mm_s2"][i],) * 2),
+                "--machine-max-jerk-" + ax, "%g,%g" % ((lim["jerk_mm_s"][i],) * 2)]
+    for key, name in (("accel_print_mm_s2", "extruding"), ("accel_retract_mm_s2", "retracting"),
+                      ("accel_travel_mm_s2", "travel")):
+        out += ["--machine-max-acceleration-" + name, "%g,%g" % ((lim[key],) * 2)]
+    return out + ["--machine-limits-usage", "emit_to_gcode"]
+
+
 def prusa_args(mode):
     a = ["--layer-height", str(LAYER), "--first-layer-height", str(LAYER),
          "--perimeters", str(PERIMETERS), "--fill-density", "%d%%" % DENSITY,
@@ -75,14 +94,26 @@ def prusa_args(mode):
          "--bed-temperature", str(BED_C), "--first-layer-bed-temperature", str(BED_C),
          "--travel-speed", str(TRAVEL), "--filament-diameter", "1.75",
          "--bed-shape", "0x0,250x0,250x210,0x210", "--gcode-flavor", "marlin2"]
-    for k in SPEED_KEYS:
-        a += ["--" + k, str(SPEED)]
-    if mode == "matched":
+    a += machine_limits()
+    if mode != "defaults":
+        for k in SPEED_KEYS:
+            a += ["--" + k, str(SPEED)]
+    if mode == "plain":
         a += ["--top-solid-layers", "0", "--bottom-solid-layers", "0",
               "--top-solid-min-thickness", "0", "--bottom-solid-min-thickness", "0",
               "--skirts", "0", "--retract-length", "0", "--slowdown-below-layer-time", "0",
-              # PrusaSlicer fills regions under 70 mm^2 solid; the model has no such rule.
               "--solid-infill-below-area", "0"]
+    return a
+
+
+def model_args(mode):
+    a = []
+    if mode != "defaults":
+        a += ["--speed", str(SPEED)]
+    if mode == "plain":
+        a += ["--top-solid-layers", "0", "--bottom-solid-layers", "0",
+              "--solid-infill-below-area", "0", "--skirts", "0", "--retract-length", "0",
+              "--min-layer-time", "0"]
     return a
 
 
@@ -102,12 +133,11 @@ def case(bin_, prusa, name, mesh, scale, mode, work):
         raise RuntimeError("prusa-slicer failed on %s: %s" % (name, (p.stdout + p.stderr)[-500:]))
     g = run_json([bin_, "gcode", gcode, "--printer", "mk3s", "--material", "pla", "--json"])
     m = run_json([bin_, "energy", mesh, "--scale", str(scale), "--material", "pla",
-                  "--printer", "mk3s", "--layer-height", str(LAYER), "--speed", str(SPEED),
+                  "--printer", "mk3s", "--layer-height", str(LAYER),
                   "--travel-speed", str(TRAVEL), "--nozzle-temp", "%dC" % NOZZLE_C,
                   "--bed-temp", "%dC" % BED_C, "--infill", PATTERN[0],
                   "--density", str(DENSITY), "--line-width", str(WIDTH),
-                  "--perimeters", str(PERIMETERS), "--min-layer-time",
-                  "0" if mode == "matched" else "5", "--json"])
+                  "--perimeters", str(PERIMETERS), "--json"] + model_args(mode))
     return {
         "case": name, "mode": mode,
         "gcode_time_s": g["time_s"], "model_time_s": m["print_time_s"],
@@ -122,11 +152,15 @@ def main():
     ap.add_argument("--morphwatt", default=os.path.join(ROOT, "target", "release", "morphwatt"))
     ap.add_argument("--prusa", default="prusa-slicer")
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--only", help="comma-separated case names to run (default: all)")
     a = ap.parse_args()
     rows = []
     with tempfile.TemporaryDirectory() as work:
+        only = set(a.only.split(",")) if a.only else None
         for name, mesh, scale in meshes(a.morphwatt, work):
-            for mode in ("matched", "profile"):
+            if only is not None and name not in only:
+                continue
+            for mode in MODES:
                 rows.append(case(a.morphwatt, a.prusa, name, mesh, scale, mode, work))
     if a.json:
         print(json.dumps(rows, indent=1))

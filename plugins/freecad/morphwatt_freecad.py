@@ -366,19 +366,27 @@ def format_mask(mask, info):
 
 def apply_overrides(settings, overrides):
     """Set fields of a :class:`morphwatt.PrintSettings` from a dict (field names as
-    in MwPrintSettings: ``layer_height_mm``, ``speed_mm_s``, ``nozzle_temp_k``, ...;
-    ``infill`` may be a dict of MwInfillSettings fields). Unknown names raise."""
+    in MwPrintSettings: ``layer_height_mm``, ``nozzle_temp_k``, ...; a struct field,
+    ``speeds``, ``infill`` or ``shells``, may be a dict of its own fields; and
+    ``speed_mm_s`` sets every feature's speed in ``speeds`` at once, the one V_F of
+    the paper). Unknown names raise."""
     names = [n for n, _ in mw.PrintSettings._fields_]
     for key, value in (overrides or {}).items():
+        if key == "speed_mm_s":
+            for sk, _ in type(settings.speeds)._fields_:
+                setattr(settings.speeds, sk, value)
+            continue
         if key not in names:
-            raise ValueError("unknown print setting %r; known: %s" % (key, ", ".join(names)))
-        if key == "infill" and isinstance(value, dict):
-            inames = [n for n, _ in mw.InfillSettings._fields_]
+            raise ValueError("unknown print setting %r; known: speed_mm_s, %s"
+                             % (key, ", ".join(names)))
+        current = getattr(settings, key)
+        if isinstance(value, dict) and hasattr(type(current), "_fields_"):
+            inames = [n for n, _ in type(current)._fields_]
             for ik, iv in value.items():
                 if ik not in inames:
-                    raise ValueError("unknown infill setting %r; known: %s"
-                                     % (ik, ", ".join(inames)))
-                setattr(settings.infill, ik, iv)
+                    raise ValueError("unknown %s setting %r; known: %s"
+                                     % (key, ik, ", ".join(inames)))
+                setattr(current, ik, iv)
         else:
             setattr(settings, key, value)
     return settings

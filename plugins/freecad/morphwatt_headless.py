@@ -70,12 +70,18 @@ OPTIONS = {
 
 
 def valid_keys(action):
-    """The ``key=value`` options ``action`` accepts (energy: also every
-    MwPrintSettings field but the nested ``infill``)."""
+    """The ``key=value`` options ``action`` accepts (energy: also every scalar
+    MwPrintSettings field, ``speed_mm_s`` for every feature's speed at once, and
+    a nested struct's fields dotted: ``speeds.infill_mm_s``, ``shells.top_layers``,
+    ``infill.density``)."""
     keys = list(OPTIONS[action])
     if action == "energy":
-        # infill is a nested struct and cannot be given as one key=value.
-        keys += [n for n, _ in mw.PrintSettings._fields_ if n != "infill"]
+        keys.append("speed_mm_s")
+        for n, t in mw.PrintSettings._fields_:
+            if hasattr(t, "_fields_"):
+                keys += ["%s.%s" % (n, f) for f, _ in t._fields_]
+            else:
+                keys.append(n)
     return keys
 
 
@@ -116,7 +122,13 @@ def run(args):
 def _energy(doc, obj, opts, scale, out):
     material = opts.pop("material", "tpu")
     printer = opts.pop("printer", "mk3s")
-    overrides = {k: _number(v) for k, v in opts.items()}
+    overrides = {}
+    for k, v in opts.items():
+        if "." in k:
+            group, field = k.split(".", 1)
+            overrides.setdefault(group, {})[field] = _number(v)
+        else:
+            overrides[k] = _number(v)
     rep = mwfc.estimate_energy(obj, material, printer, scale, overrides)
     _msg(mwfc.format_energy_report(rep))
 

@@ -36,11 +36,8 @@ pub struct PrintArgs {
     /// Layer thickness d (mm).
     #[arg(long, default_value_t = 0.2)]
     pub layer_height: f64,
-    /// Printing velocity V_F (mm/s).
-    #[arg(long, default_value_t = 50.0)]
-    pub speed: f64,
     /// Travel speed (mm/s).
-    #[arg(long, default_value_t = 150.0)]
+    #[arg(long, default_value_t = 130.0)]
     pub travel_speed: f64,
     /// Nozzle temperature T_n: kelvin (493.15) or Celsius with a C (220C);
     /// default the material's.
@@ -83,9 +80,8 @@ pub struct PrintArgs {
     /// Electricity price per kWh, for the cost line.
     #[arg(long, default_value_t = 0.30)]
     pub price: f64,
-    /// Shortest layer time (s): faster layers are slowed to it; 0 turns it off.
-    #[arg(long, default_value_t = 5.0)]
-    pub min_layer_time: f64,
+    #[command(flatten)]
+    pub features: crate::features::FeatureArgs,
 }
 
 /// A command's settings fields (as [`Error::InvalidSetting`] names them)
@@ -96,7 +92,6 @@ pub type Flags = &'static [(&'static str, &'static str)];
 /// [`InfillSettings`] and [`SupportSettings`]) and their flags.
 pub const PRINT_FLAGS: Flags = &[
     ("layer_height_mm", "--layer-height"),
-    ("speed_mm_s", "--speed"),
     ("travel_speed_mm_s", "--travel-speed"),
     ("nozzle_temp_k", "--nozzle-temp"),
     ("bed_temp_k", "--bed-temp"),
@@ -108,7 +103,29 @@ pub const PRINT_FLAGS: Flags = &[
     ("perimeters", "--perimeters"),
     ("threshold_deg", "--support-angle"),
     ("price_per_kwh", "--price"),
+    ("perimeter_mm_s", "--perimeter-speed"),
+    ("external_perimeter_mm_s", "--external-perimeter-speed"),
+    ("small_perimeter_mm_s", "--small-perimeter-speed"),
+    ("infill_mm_s", "--infill-speed"),
+    ("solid_infill_mm_s", "--solid-infill-speed"),
+    ("top_solid_infill_mm_s", "--top-solid-infill-speed"),
+    ("support_mm_s", "--support-material-speed"),
+    ("first_layer_mm_s", "--first-layer-speed"),
+    ("skirt_mm_s", "--skirt-speed"),
+    ("top_layers", "--top-solid-layers"),
+    ("bottom_layers", "--bottom-solid-layers"),
+    ("top_min_thickness_mm", "--top-solid-min-thickness"),
+    ("bottom_min_thickness_mm", "--bottom-solid-min-thickness"),
+    ("solid_below_area_mm2", "--solid-infill-below-area"),
+    ("solid_angle_deg", "--fill-angle"),
+    ("skirt_loops", "--skirts"),
+    ("skirt_distance_mm", "--skirt-distance"),
+    ("retract_length_mm", "--retract-length"),
+    ("retract_speed_mm_s", "--retract-speed"),
+    ("retract_min_travel_mm", "--retract-before-travel"),
+    ("retract_lift_mm", "--retract-lift"),
     ("min_layer_time_s", "--min-layer-time"),
+    ("min_print_speed_mm_s", "--min-print-speed"),
 ];
 
 impl PrintArgs {
@@ -139,7 +156,6 @@ impl PrintArgs {
         }
         let mut s = PrintSettings::for_material(material);
         s.layer_height_mm = self.layer_height;
-        s.speed_mm_s = self.speed;
         s.travel_speed_mm_s = self.travel_speed;
         if let Some(t) = self.nozzle_temp {
             s.nozzle_temp_k = t;
@@ -161,7 +177,7 @@ impl PrintArgs {
             bed_z: None,
         });
         s.price_per_kwh = self.price;
-        s.min_layer_time_s = self.min_layer_time;
+        self.features.apply(&mut s);
         print_flagged(s.validate(material))?;
         print_flagged(s.infill.validate())?;
         if let Some(sup) = &s.supports {
@@ -408,14 +424,35 @@ mod tests {
         let tpu = material::lookup("tpu").unwrap();
         let base = PrintSettings::for_material(&tpu);
         type Edit = fn(&mut PrintSettings);
-        let edits: [Edit; 11] = [
+        let edits: [Edit; 34] = [
             |s| s.layer_height_mm = 0.0,
-            |s| s.speed_mm_s = f64::NAN,
+            |s| s.speeds.perimeter_mm_s = f64::NAN,
+            |s| s.speeds.external_perimeter_mm_s = 0.0,
+            |s| s.speeds.small_perimeter_mm_s = -1.0,
+            |s| s.speeds.infill_mm_s = 0.0,
+            |s| s.speeds.solid_infill_mm_s = 0.0,
+            |s| s.speeds.top_solid_infill_mm_s = 0.0,
+            |s| s.speeds.support_mm_s = 0.0,
+            |s| s.speeds.first_layer_mm_s = 0.0,
+            |s| s.speeds.skirt_mm_s = 0.0,
+            |s| s.shells.top_layers = usize::MAX,
+            |s| s.shells.bottom_layers = usize::MAX,
+            |s| s.shells.top_min_thickness_mm = -1.0,
+            |s| s.shells.bottom_min_thickness_mm = f64::NAN,
+            |s| s.shells.solid_below_area_mm2 = -1.0,
+            |s| s.shells.solid_angle_deg = f64::INFINITY,
+            |s| s.skirt.loops = usize::MAX,
+            |s| s.skirt.distance_mm = -1.0,
+            |s| s.retraction.length_mm = -1.0,
+            |s| s.retraction.speed_mm_s = 0.0,
+            |s| s.retraction.min_travel_mm = f64::NAN,
+            |s| s.retraction.lift_mm = -0.5,
+            |s| s.cooling.min_speed_mm_s = -1.0,
             |s| s.travel_speed_mm_s = -1.0,
             |s| s.filament_diameter_mm = f64::INFINITY,
             |s| s.ambient_k = 0.0,
             |s| s.temp_gradient_k_mm = f64::NAN,
-            |s| s.min_layer_time_s = -1.0,
+            |s| s.cooling.slowdown_below_s = -1.0,
             |s| s.price_per_kwh = f64::NAN,
             |s| s.nozzle_temp_k = 300.0,
             |s| s.bed_temp_k = Some(f64::NAN),
@@ -584,7 +621,10 @@ mod tests {
         ];
         check_table("demo", crate::demo::DEMO_FLAGS, &demo_named);
         // The demo's print settings are named by their own fields.
-        assert_eq!(demo(|d| d.print.speed_mm_s = 0.0), "speed_mm_s");
+        assert_eq!(
+            demo(|d| d.print.speeds.infill_mm_s = 0.0),
+            "infill_mm_s"
+        );
 
         let scad_named = [
             named(morphwatt::scad::check_name("1st")),

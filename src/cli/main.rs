@@ -7,6 +7,7 @@
 mod args;
 mod demo;
 mod energy;
+mod features;
 mod grasp;
 mod mesh;
 mod morph;

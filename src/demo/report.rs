@@ -383,7 +383,18 @@ pub fn sections(demo: &Demo, dir: &Path) -> Result<Vec<Section>> {
         vec!["material".into(), s.material.name.clone()],
         vec!["printer".into(), s.printer.name.clone()],
         vec!["layer height".into(), format!("{} mm", pr.layer_height_mm)],
-        vec!["print speed".into(), format!("{} mm/s", pr.speed_mm_s)],
+        vec![
+            "print speeds".into(),
+            format!(
+                "perimeters {} (external {}), infill {}, solid {}, top {}, first layer {} mm/s",
+                pr.speeds.perimeter_mm_s,
+                pr.speeds.external_perimeter_mm_s,
+                pr.speeds.infill_mm_s,
+                pr.speeds.solid_infill_mm_s,
+                pr.speeds.top_solid_infill_mm_s,
+                pr.speeds.first_layer_mm_s
+            ),
+        ],
         vec!["nozzle".into(), c(pr.nozzle_temp_k)],
         vec![
             "bed".into(),

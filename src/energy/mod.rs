@@ -6,6 +6,9 @@
 //!   from a file) and the melting energy itself.
 //! * [`model`]: a print from a mesh and settings: Eq 27, Eq 28 (from volume
 //!   and from the slicer's toolpaths), energy per layer and in total.
+//! * [`bead`]: the extruded line's cross-section and spacing (Slic3r's flow).
+//! * [`moves`]: the model's toolpaths as a slicer's moves (feature speeds,
+//!   retraction, skirt, cooling slowdown), timed by the G-code planner.
 //! * [`printer`]: printer profiles and the power model (heated bed, hot end,
 //!   motors, electronics) with exact heat-up, hold and cool-down of each
 //!   heater; [`printer::Machine`] runs it forward in time.
@@ -18,9 +21,11 @@
 //! Energies are joules at the wall (through the power supply), split into the
 //! lines of a [`Breakdown`]; times are seconds, lengths mm, temperatures K.
 
+pub mod bead;
 pub mod gcode;
 pub mod material;
 pub mod model;
+pub mod moves;
 pub mod printer;
 mod profiles;
 

@@ -8,20 +8,20 @@
 //! support columns under overhangs ([`crate::slice::support`]) add a pillar of
 //! w x w per column and layer. Per layer k:
 //!
-//! * extruded volume `V_k = L_k w d` (L_k the extrusion length, w the line
-//!   width, d the layer thickness: a rectangular bead, the "S_A" of Eq 28);
-//! * time `t_k`: every path of the layer (perimeters, then infill, in print
-//!   order) run at the print speed V_F and every travel jump between them at
-//!   the travel speed, each with trapezoidal acceleration at the printer's
-//!   print acceleration a; at a vertex where the heading turns from unit
-//!   direction u to u' the speed is limited to `J / |u' - u|` (classic jerk J,
-//!   the printer's XY jerk: the speed change across the corner stays within
-//!   J), paths start and end at J, and a forward and a backward pass make
-//!   every segment reachable (the firmware planners' look-ahead). Without
-//!   acceleration limits this is `L_k / V_F + T_k / V_travel`, Eq 28 from the
-//!   real toolpath. Support pillars add `w` of extrusion and two turning
-//!   points per column at the print speed. A layer faster than the shortest
-//!   layer time is slowed to it (as slicers do for cooling);
+//! * which parts of the layer are solid (top and bottom shells, small
+//!   regions: [`crate::slice::shells`]), filled at density 1, the rest with
+//!   the sparse pattern;
+//! * extruded volume `V_k = L_k A` (L_k the extrusion length, A the bead's
+//!   cross-section at line width w and thickness d, Slicer's flow model:
+//!   [`super::bead`]; the "S_A" of Eq 28), the lines laid at the bead's
+//!   spacing;
+//! * time `t_k`: the layer's moves as a slicer writes them (each feature at
+//!   its speed, travel with retraction, the layer change, the skirt, the
+//!   cooling slowdown), timed by the G-code estimator's planner under the
+//!   printer's firmware limits ([`super::moves`]); support pillars add `w`
+//!   of extrusion per column at the support speed, from and to the jerk
+//!   speed. Without acceleration limits this is Eq 28 from the real
+//!   toolpath, `sum L_f / V_f + T_k / V_travel` over the features f;
 //! * the hot end set to `T_n + grad_T (z_k - z_min)` (the temperature
 //!   gradient of Eq 38's parameters, K/mm), and `V_k` melted at it (Eq 27
 //!   with T_m = the set nozzle temperature: the filament leaves the nozzle
@@ -32,10 +32,14 @@
 //! `t_k` with the motors moving; its energy is read off per layer.
 //!
 //! Eq 28's volume form `t_T = r V_T / (S_A V_F)` is reported beside it, with
-//! `r` the fraction of the section deposited (perimeters and infill over the
-//! section area) and `S_A = w d`.
+//! `r` the fraction of the section deposited (the extruded lines' footprint,
+//! length times spacing, over the section area), `S_A = A` and `V_F` the
+//! print speed averaged over the extrusion length (`L_T / sum L_f / V_f`).
 
+use super::bead::Bead;
+use super::gcode::planner::trapezoid_time;
 use super::material::Material;
+use super::moves::{self, Cooling, LayerMoves, MoveSettings, Retraction, Speeds};
 use super::printer::{Machine, Printer};
 use super::{Breakdown, J_PER_KWH};
 use crate::error::{Error, Result};
@@ -43,8 +47,9 @@ use crate::mesh::measure::Aabb;
 use crate::mesh::units::{self, SizeWarning};
 use crate::mesh::Mesh;
 use crate::slice::infill::{self, InfillSettings};
+use crate::slice::shells::{self, ShellSettings};
 use crate::slice::support::{self, SupportSettings};
-use crate::slice::{self, SliceSettings};
+use crate::slice::{self, SliceSettings, Slices};
 use serde::Serialize;
 
 /// Print settings of the model.
@@ -52,8 +57,8 @@ use serde::Serialize;
 pub struct PrintSettings {
     /// Layer thickness d, mm.
     pub layer_height_mm: f64,
-    /// Printing velocity V_F, mm/s.
-    pub speed_mm_s: f64,
+    /// Printing velocity V_F per feature, mm/s.
+    pub speeds: Speeds,
     /// Travel speed, mm/s.
     pub travel_speed_mm_s: f64,
     /// Nozzle temperature T_n at the first layer, K.
@@ -67,36 +72,46 @@ pub struct PrintSettings {
     pub ambient_k: f64,
     /// Filament diameter, mm.
     pub filament_diameter_mm: f64,
-    /// Infill pattern, density, line width and perimeters.
+    /// Infill pattern, density, line width w (the bead's width: lines lie
+    /// at its spacing, [`Bead::spacing_mm`]) and perimeters.
     pub infill: InfillSettings,
+    /// What is filled solid: top and bottom shells, small regions.
+    pub shells: ShellSettings,
+    /// Skirt loops around the first layers.
+    pub skirt: Skirt,
+    /// Retraction on travel.
+    pub retraction: Retraction,
+    /// The cooling slowdown of fast layers.
+    pub cooling: Cooling,
     /// Support columns under overhangs (`None`: no supports).
     pub supports: Option<SupportSettings>,
-    /// Shortest layer time, s: faster layers are slowed to it so that they
-    /// cool (PrusaSlicer's `slowdown_below_layer_time`, default 5 s; Cura's
-    /// minimum layer time). 0 turns it off.
-    pub min_layer_time_s: f64,
     /// Electricity price per kWh (any currency), for the cost line.
     pub price_per_kwh: f64,
 }
 
 impl PrintSettings {
-    /// Typical settings for `material`: 0.2 mm layers at 50 mm/s, 150 mm/s
-    /// travel, the material's nozzle and bed temperatures, no gradient,
-    /// 22 C room, 1.75 mm filament, the default infill, no supports, 5 s
-    /// shortest layer time, 0.30 per kWh.
+    /// Typical settings for `material`: 0.2 mm layers, PrusaSlicer 2.5's
+    /// speeds ([`Speeds::prusa`]), 130 mm/s travel, shells
+    /// ([`ShellSettings::prusa`]), skirt ([`Skirt::prusa`]), retraction
+    /// ([`Retraction::prusa`]) and cooling slowdown ([`Cooling::prusa`]),
+    /// the material's nozzle and bed temperatures, no gradient, 22 C room,
+    /// 1.75 mm filament, the default infill, no supports, 0.30 per kWh.
     pub fn for_material(material: &Material) -> Self {
         PrintSettings {
             layer_height_mm: 0.2,
-            speed_mm_s: 50.0,
-            travel_speed_mm_s: 150.0,
+            speeds: Speeds::prusa(),
+            travel_speed_mm_s: 130.0,
             nozzle_temp_k: material.nozzle_temp_k,
             temp_gradient_k_mm: 0.0,
             bed_temp_k: None,
             ambient_k: super::printer::DEFAULT_AMBIENT_K,
             filament_diameter_mm: 1.75,
             infill: InfillSettings::default(),
+            shells: ShellSettings::prusa(),
+            skirt: Skirt::prusa(),
+            retraction: Retraction::prusa(),
+            cooling: Cooling::prusa(),
             supports: None,
-            min_layer_time_s: 5.0,
             price_per_kwh: 0.30,
         }
     }
@@ -116,7 +131,6 @@ impl PrintSettings {
                 self.layer_height_mm,
                 "mm",
             ),
-            ("speed_mm_s", "speed", self.speed_mm_s, "mm/s"),
             (
                 "travel_speed_mm_s",
                 "travel speed",
@@ -148,15 +162,11 @@ impl PrintSettings {
                 ),
             ));
         }
-        if !(self.min_layer_time_s.is_finite() && self.min_layer_time_s >= 0.0) {
-            return Err(Error::setting(
-                "min_layer_time_s",
-                format!(
-                    "shortest layer time must be >= 0, got {} s",
-                    self.min_layer_time_s
-                ),
-            ));
-        }
+        self.speeds.validate()?;
+        self.shells.validate()?;
+        self.skirt.validate()?;
+        self.retraction.validate()?;
+        self.cooling.validate()?;
         if !(self.price_per_kwh.is_finite() && self.price_per_kwh >= 0.0) {
             return Err(Error::setting(
                 "price_per_kwh",
@@ -333,7 +343,17 @@ pub fn estimate(
             slices.open_chains()
         )));
     }
-    let paths = infill::toolpaths(&slices, &settings.infill)?;
+    let w = settings.infill.line_width;
+    let bead = Bead {
+        width_mm: w,
+        height_mm: d,
+    };
+    // The walls and lines lie at the bead's spacing.
+    let geometry = InfillSettings {
+        line_width: bead.spacing_mm(),
+        ..settings.infill
+    };
+    let paths = shells::toolpaths(&slices, &geometry, &settings.shells)?;
     let (columns_per_layer, support_columns) = match &settings.supports {
         Some(s) => {
             let sup = support::supports(mesh, s)?;
@@ -355,25 +375,61 @@ pub fn estimate(
         })?;
     }
 
-    let w = settings.infill.line_width;
-    let v = settings.speed_mm_s;
     let lim = &printer.limits;
-    let v = v
-        .min(lim.max_feedrate_mm_s[0])
-        .min(lim.max_feedrate_mm_s[1]);
-    let v_travel = settings
-        .travel_speed_mm_s
-        .min(lim.max_feedrate_mm_s[0])
-        .min(lim.max_feedrate_mm_s[1]);
     let jerk = lim.jerk_mm_s[0].min(lim.jerk_mm_s[1]);
-    let motion = Motion {
-        accel: lim.accel_print_mm_s2,
-        travel_accel: lim.accel_travel_mm_s2,
-        jerk,
-    };
     // A support pillar: w of extrusion from and to the jerk speed.
-    let pillar_s = motion.segment_time(w, v, jerk.min(v), jerk.min(v), lim.accel_print_mm_s2);
+    let v_sup = settings
+        .speeds
+        .support_mm_s
+        .min(lim.max_feedrate_mm_s[0])
+        .min(lim.max_feedrate_mm_s[1]);
+    let pillar_s = trapezoid_time(w, jerk.min(v_sup), v_sup, jerk.min(v_sup), lim.accel_print_mm_s2);
     let filament_area = std::f64::consts::PI * (settings.filament_diameter_mm / 2.0).powi(2);
+    let skirt = skirt_loops(&slices, &settings.skirt, bead.spacing_mm());
+    let no_skirt: Vec<Vec<[f64; 2]>> = Vec::new();
+    let layer_moves: Vec<LayerMoves> = slices
+        .layers
+        .iter()
+        .zip(&paths)
+        .enumerate()
+        .map(|(k, (layer, p))| LayerMoves {
+            paths: p,
+            skirt: if k < settings.skirt.layers { &skirt } else { &no_skirt },
+            thickness: layer.thickness,
+            bead_mm2: Bead {
+                width_mm: w,
+                height_mm: layer.thickness,
+            }
+            .area_mm2(),
+        })
+        .collect();
+    let times = moves::layer_times(
+        &layer_moves,
+        &MoveSettings {
+            printer,
+            speeds: settings.speeds,
+            travel_mm_s: settings.travel_speed_mm_s,
+            retraction: settings.retraction,
+            cooling: settings.cooling,
+            filament_mm2: filament_area,
+        },
+    );
+    let skirt_length: f64 = skirt.iter().map(|c| polyline_length(c)).sum();
+    // V_F averaged over the extrusion length (the module doc).
+    let sp = &settings.speeds;
+    let (mut nominal_s, mut nominal_len) = (0.0, 0.0);
+    for p in &paths {
+        let walls = p.extrusion_length - p.solid_length - p.infill_length;
+        nominal_s += walls / sp.perimeter_mm_s
+            + p.solid_length / sp.solid_infill_mm_s
+            + p.infill_length / sp.infill_mm_s;
+        nominal_len += p.extrusion_length;
+    }
+    let v_mean = if nominal_s > 0.0 {
+        nominal_len / nominal_s
+    } else {
+        sp.perimeter_mm_s
+    };
 
     let mut m = Machine::new(printer, settings.ambient_k);
     m.set_bed(Some(bed_k));
@@ -387,13 +443,23 @@ pub fn estimate(
     let mut layers = Vec::with_capacity(slices.layers.len());
     let mut covered_area = 0.0;
     let mut section_area = 0.0;
-    for ((layer, p), cols) in slices.layers.iter().zip(&paths).zip(&columns_per_layer) {
+    for (k, ((layer, p), cols)) in slices
+        .layers
+        .iter()
+        .zip(&paths)
+        .zip(&columns_per_layer)
+        .enumerate()
+    {
         let thickness = layer.thickness;
-        let extrusion = p.extrusion_length + *cols as f64 * w;
+        let skirt_here = if k < settings.skirt.layers {
+            skirt_length
+        } else {
+            0.0
+        };
+        let extrusion = p.extrusion_length + *cols as f64 * w + skirt_here;
         let turning = p.turning_points + 2 * cols;
-        let volume = extrusion * w * thickness;
-        let time = (motion.layer_time(p, v, v_travel) + *cols as f64 * pillar_s)
-            .max(settings.min_layer_time_s);
+        let volume = extrusion * layer_moves[k].bead_mm2;
+        let time = times[k] + *cols as f64 * pillar_s;
         let t_n = settings.nozzle_temp_k + settings.temp_gradient_k_mm * (layer.z - slices.zmin);
         if t_n < material.melt_temp_k {
             return Err(Error::setting(
@@ -411,7 +477,7 @@ pub fn estimate(
         let before = m.energy;
         m.run(time, true);
         m.extrude(material, volume);
-        covered_area += p.extrusion_length * w;
+        covered_area += p.extrusion_length * bead.spacing_mm();
         section_area += layer.area.max(0.0);
         layers.push(LayerEstimate {
             z: layer.z,
@@ -438,7 +504,7 @@ pub fn estimate(
     } else {
         0.0
     };
-    let eq28_time_s = r * mesh_volume_mm3 / (w * d * v);
+    let eq28_time_s = r * mesh_volume_mm3 / (bead.area_mm2() * v_mean);
     let eq27_melting_j = super::material::melting_energy_j(
         material,
         volume_mm3,
@@ -479,101 +545,120 @@ pub fn estimate(
     })
 }
 
-/// Accelerations and jerk of the toolpath timing.
-struct Motion {
-    accel: f64,
-    travel_accel: f64,
-    jerk: f64,
+/// Skirt loops around the first layers (PrusaSlicer's names in brackets).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Skirt {
+    /// Loops (0: no skirt; `skirts`).
+    pub loops: usize,
+    /// Gap between the part and the innermost loop, mm (`skirt_distance`).
+    pub distance_mm: f64,
+    /// Layers with a skirt (`skirt_height`).
+    pub layers: usize,
 }
 
-impl Motion {
-    /// Time of one straight segment of `len` mm entered at `v0` and left at
-    /// `v1` (both at most `v`), cruising at `v` mm/s, accelerating at `a`:
-    /// the trapezoid, or the triangle when it is too short to cruise, s.
-    fn segment_time(&self, len: f64, v: f64, v0: f64, v1: f64, a: f64) -> f64 {
-        if len <= 0.0 {
-            return 0.0;
+/// Most skirt loops accepted.
+pub const MAX_SKIRT_LOOPS: usize = 1000;
+
+impl Skirt {
+    /// PrusaSlicer 2.5's defaults: one loop 6 mm from the part, on the first
+    /// layer.
+    pub fn prusa() -> Self {
+        Skirt {
+            loops: 1,
+            distance_mm: 6.0,
+            layers: 1,
         }
-        let d_acc = (v * v - v0 * v0) / (2.0 * a);
-        let d_dec = (v * v - v1 * v1) / (2.0 * a);
-        if d_acc + d_dec <= len {
-            (v - v0) / a + (v - v1) / a + (len - d_acc - d_dec) / v
+    }
+
+    /// No skirt.
+    pub fn none() -> Self {
+        Skirt {
+            loops: 0,
+            distance_mm: 6.0,
+            layers: 0,
+        }
+    }
+
+    /// Check the loop count (at most [`MAX_SKIRT_LOOPS`]) and a finite
+    /// distance >= 0; the error names the field.
+    pub fn validate(&self) -> Result<()> {
+        if self.loops > MAX_SKIRT_LOOPS {
+            return Err(Error::setting(
+                "skirt_loops",
+                format!(
+                    "{} skirt loops is more than the limit {MAX_SKIRT_LOOPS}",
+                    self.loops
+                ),
+            ));
+        }
+        if !(self.distance_mm.is_finite() && self.distance_mm >= 0.0) {
+            return Err(Error::setting(
+                "skirt_distance_mm",
+                format!(
+                    "skirt distance must be a finite number >= 0, got {} mm",
+                    self.distance_mm
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The skirt's loops (closed): the convex hull of the first layer offset
+/// outward by the distance plus half a line, then a line spacing per loop.
+fn skirt_loops(slices: &Slices, skirt: &Skirt, spacing: f64) -> Vec<Vec<[f64; 2]>> {
+    if skirt.loops == 0 || skirt.layers == 0 {
+        return Vec::new();
+    }
+    let Some(first) = slices.layers.first() else {
+        return Vec::new();
+    };
+    let pts: Vec<[f64; 2]> = first.loops.iter().flat_map(|l| l.points.iter().copied()).collect();
+    let hull = convex_hull(pts);
+    if hull.len() < 3 {
+        return Vec::new();
+    }
+    let mut out = Vec::new();
+    for i in 0..skirt.loops {
+        let delta = skirt.distance_mm + (i as f64 + 0.5) * spacing;
+        for mut c in infill::offset(&[hull.clone()], delta) {
+            c.push(c[0]);
+            out.push(c);
+        }
+    }
+    out
+}
+
+/// Convex hull (counter-clockwise, Andrew's monotone chain).
+fn convex_hull(mut p: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
+    p.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    p.dedup();
+    if p.len() < 3 {
+        return p;
+    }
+    let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| {
+        (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+    };
+    let mut h: Vec<[f64; 2]> = Vec::with_capacity(2 * p.len());
+    for pass in 0..2 {
+        let start = h.len();
+        let it: Box<dyn Iterator<Item = &[f64; 2]>> = if pass == 0 {
+            Box::new(p.iter())
         } else {
-            let peak = ((2.0 * a * len + v0 * v0 + v1 * v1) / 2.0).sqrt();
-            (peak - v0) / a + (peak - v1) / a
-        }
-    }
-
-    /// Time along a polyline at cruise speed `v`: junction speeds from the
-    /// jerk rule, then a forward and a backward pass, then the trapezoids, s.
-    fn path_time(&self, pts: &[[f64; 2]], v: f64, a: f64, speeds: &mut Vec<f64>) -> f64 {
-        let seg = |i: usize| {
-            let (p, q) = (pts[i], pts[i + 1]);
-            let (dx, dy) = (q[0] - p[0], q[1] - p[1]);
-            let l = (dx * dx + dy * dy).sqrt();
-            (
-                l,
-                if l > 0.0 {
-                    [dx / l, dy / l]
-                } else {
-                    [0.0, 0.0]
-                },
-            )
+            Box::new(p.iter().rev())
         };
-        let n = pts.len();
-        if n < 2 {
-            return 0.0;
-        }
-        let start = self.jerk.min(v);
-        // speeds[i]: speed at vertex i.
-        speeds.clear();
-        speeds.push(start);
-        let mut prev = seg(0);
-        for i in 1..n - 1 {
-            let cur = seg(i);
-            let du = ((cur.1[0] - prev.1[0]).powi(2) + (cur.1[1] - prev.1[1]).powi(2)).sqrt();
-            let vj = if du > 1e-12 {
-                (self.jerk / du).min(v)
-            } else {
-                v
-            };
-            speeds.push(vj.max(start.min(vj)));
-            prev = cur;
-        }
-        speeds.push(start);
-        for i in 0..n - 1 {
-            let l = seg(i).0;
-            let reach = (speeds[i] * speeds[i] + 2.0 * a * l).sqrt();
-            if speeds[i + 1] > reach {
-                speeds[i + 1] = reach;
+        for &q in it {
+            while h.len() >= start + 2 && cross(h[h.len() - 2], h[h.len() - 1], q) <= 0.0 {
+                h.pop();
             }
+            h.push(q);
         }
-        for i in (0..n - 1).rev() {
-            let l = seg(i).0;
-            let reach = (speeds[i + 1] * speeds[i + 1] + 2.0 * a * l).sqrt();
-            if speeds[i] > reach {
-                speeds[i] = reach;
-            }
-        }
-        (0..n - 1)
-            .map(|i| self.segment_time(seg(i).0, v, speeds[i], speeds[i + 1], a))
-            .sum()
+        h.pop();
     }
+    h
+}
 
-    /// One layer: its paths in print order and the travel jumps between them, s.
-    fn layer_time(&self, p: &infill::LayerPaths, v: f64, v_travel: f64) -> f64 {
-        let mut speeds = Vec::new();
-        let mut t = 0.0;
-        let mut at: Option<[f64; 2]> = None;
-        let vt0 = self.jerk.min(v_travel);
-        for path in p.paths() {
-            if let (Some(a), Some(b)) = (at, path.first()) {
-                let l = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
-                t += self.segment_time(l, v_travel, vt0, vt0, self.travel_accel);
-            }
-            t += self.path_time(path, v, self.accel, &mut speeds);
-            at = path.last().copied();
-        }
-        t
-    }
+/// Length of a polyline, mm.
+fn polyline_length(p: &[[f64; 2]]) -> f64 {
+    p.windows(2).map(|w| infill::dist(w[0], w[1])).sum()
 }

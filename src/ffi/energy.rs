@@ -6,14 +6,13 @@ use super::boundary::call;
 use super::cenum::c_enum;
 use super::handle::{release, Handle};
 use super::mesh::MwMesh;
-use super::slice::{infill_default, infill_of, MwInfillSettings};
+use super::print::MwPrintSettings;
 use super::MwStatus;
 use crate::energy::material::{self, Material};
 use crate::energy::model::{self, Estimate, PrintSettings};
 use crate::energy::printer::{self, Printer};
 use crate::energy::Breakdown;
 use crate::error::Error;
-use crate::slice::support::SupportSettings;
 use std::ffi::{c_char, CString};
 
 /// Where a print's energy goes, J at the wall. `total` is the sum of the
@@ -138,38 +137,6 @@ pub struct MwPrinter {
     pub accel_travel_mm_s2: f64,
     /// Classic jerk per axis (mm/s).
     pub jerk_mm_s: [f64; 4],
-}
-
-/// Settings of `mw_energy_estimate`. Lengths mm, speeds mm/s, temperatures K.
-#[repr(C)]
-#[derive(Debug, Clone, Copy)]
-pub struct MwPrintSettings {
-    /// Layer thickness d (mm).
-    pub layer_height_mm: f64,
-    /// Printing velocity V_F (mm/s).
-    pub speed_mm_s: f64,
-    /// Travel speed (mm/s).
-    pub travel_speed_mm_s: f64,
-    /// Nozzle temperature T_n at the first layer (K).
-    pub nozzle_temp_k: f64,
-    /// Nozzle set-point change per mm of height (K/mm).
-    pub temp_gradient_k_mm: f64,
-    /// Bed temperature (K); 0 or NaN: the material's.
-    pub bed_temp_k: f64,
-    /// Room temperature T_a (K).
-    pub ambient_k: f64,
-    /// Filament diameter (mm).
-    pub filament_diameter_mm: f64,
-    /// Shortest layer time (s); 0 turns it off.
-    pub min_layer_time_s: f64,
-    /// Electricity price per kWh (any currency).
-    pub price_per_kwh: f64,
-    /// Perimeters and infill.
-    pub infill: MwInfillSettings,
-    /// 1: support columns under overhangs; 0: none.
-    pub supports: u32,
-    /// Overhang threshold for supports (degrees from vertical).
-    pub support_angle_deg: f64,
 }
 
 /// A print estimate (opaque). Made by `mw_energy_estimate`, freed by
@@ -381,10 +348,14 @@ pub unsafe extern "C" fn mw_printer_lookup(name: *const c_char, out: *mut MwPrin
     })
 }
 
-/// The default settings for `material` (NULL: TPU): 0.2 mm layers at
-/// 50 mm/s, 150 mm/s travel, the material's temperatures, 22 C room,
-/// 1.75 mm filament, triangles at 20 % with 2 perimeters, no supports, 5 s
-/// shortest layer, 0.30 per kWh.
+/// The default settings for `material` (NULL: TPU): 0.2 mm layers,
+/// PrusaSlicer 2.5's feature speeds (perimeters 60, external 30, small 15,
+/// infill 80, solid 20, top 15, support 60, first layer 30 mm/s), 130 mm/s
+/// travel, 3 top and 3 bottom solid layers, regions under 70 mm^2 solid,
+/// one skirt loop 6 mm out, 2 mm retraction at 40 mm/s on travels of 2 mm
+/// or more, layers under 5 s slowed to it but not below 10 mm/s, the
+/// material's temperatures, 22 C room, 1.75 mm filament, triangles at 20 %
+/// with 2 perimeters, no supports, 0.30 per kWh.
 ///
 /// Errors: `MW_ERR_NULL_POINTER` (`out`); `MW_ERR_INVALID_ARGUMENT` (unknown
 /// material).
@@ -400,23 +371,8 @@ pub unsafe extern "C" fn mw_print_settings_default(
     call("mw_print_settings_default", || {
         // SAFETY: contract above.
         let m = unsafe { material_of(material, "material") }?;
-        let s = PrintSettings::for_material(&m);
         // SAFETY: contract above.
-        unsafe { arg_out(out, "out") }?.put(MwPrintSettings {
-            layer_height_mm: s.layer_height_mm,
-            speed_mm_s: s.speed_mm_s,
-            travel_speed_mm_s: s.travel_speed_mm_s,
-            nozzle_temp_k: s.nozzle_temp_k,
-            temp_gradient_k_mm: s.temp_gradient_k_mm,
-            bed_temp_k: m.bed_temp_k,
-            ambient_k: s.ambient_k,
-            filament_diameter_mm: s.filament_diameter_mm,
-            min_layer_time_s: s.min_layer_time_s,
-            price_per_kwh: s.price_per_kwh,
-            infill: infill_default(),
-            supports: 0,
-            support_angle_deg: SupportSettings::default().threshold_deg,
-        });
+        unsafe { arg_out(out, "out") }?.put(MwPrintSettings::of(&PrintSettings::for_material(&m), &m));
         Ok(())
     })
 }
@@ -450,36 +406,7 @@ pub unsafe extern "C" fn mw_energy_estimate(
         let s = if settings.is_null() {
             PrintSettings::for_material(&mat)
         } else {
-            let c = unsafe { arg_ref(settings, "settings") }?;
-            PrintSettings {
-                layer_height_mm: c.layer_height_mm,
-                speed_mm_s: c.speed_mm_s,
-                travel_speed_mm_s: c.travel_speed_mm_s,
-                nozzle_temp_k: c.nozzle_temp_k,
-                temp_gradient_k_mm: c.temp_gradient_k_mm,
-                bed_temp_k: if c.bed_temp_k.is_nan() || c.bed_temp_k == 0.0 {
-                    None
-                } else {
-                    Some(c.bed_temp_k)
-                },
-                ambient_k: c.ambient_k,
-                filament_diameter_mm: c.filament_diameter_mm,
-                infill: infill_of(&c.infill)?,
-                supports: match c.supports {
-                    0 => None,
-                    1 => Some(SupportSettings {
-                        threshold_deg: c.support_angle_deg,
-                        bed_z: None,
-                    }),
-                    other => {
-                        return Err(Error::InvalidArgument(format!(
-                            "supports must be 0 or 1, got {other}"
-                        )))
-                    }
-                },
-                min_layer_time_s: c.min_layer_time_s,
-                price_per_kwh: c.price_per_kwh,
-            }
+            unsafe { arg_ref(settings, "settings") }?.to_settings()?
         };
         let out = unsafe { arg_out(out, "out") }?;
         let estimate = model::estimate(&m.mesh, &mat, &prn, &s)?;

@@ -31,6 +31,7 @@ mod mesh;
 mod morph;
 mod mvee;
 mod png;
+mod print;
 mod rig;
 mod slice;
 mod status;
@@ -63,7 +64,10 @@ use std::ffi::{c_char, CStr};
 /// copy-out buffer (`docs/c-api-changes.md`). Version 3: `MwEnergySummary`
 /// gained `size_mm` and `warnings` (`MW_WARNING_*`, text by
 /// `mw_energy_warnings`), and `mw_slice_settings_default` was added.
-pub const MW_ABI_VERSION: u32 = 3;
+/// Version 4: `MwPrintSettings` holds a speed per feature (`MwSpeeds`),
+/// solid shells (`MwShellSettings`), skirt, retraction and the slowdown's
+/// minimum speed instead of one `speed_mm_s`.
+pub const MW_ABI_VERSION: u32 = 4;
 
 /// The library version, e.g. `"0.1.0"` (a static string; do not free).
 /// Never NULL: `""` after a caught internal error.

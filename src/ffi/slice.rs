@@ -483,7 +483,11 @@ pub(crate) fn infill_of(c: &MwInfillSettings) -> Result<InfillSettings, Error> {
 
 /// The C form of `InfillSettings::default()`.
 pub(crate) fn infill_default() -> MwInfillSettings {
-    let d = InfillSettings::default();
+    infill_to_c(&InfillSettings::default())
+}
+
+/// The C form of `d`.
+pub(crate) fn infill_to_c(d: &InfillSettings) -> MwInfillSettings {
     MwInfillSettings {
         pattern: match d.pattern {
             Pattern::Lines => MwInfillPattern::MW_INFILL_LINES,

@@ -245,13 +245,27 @@ pub struct LayerPaths {
     /// Perimeter contours in print order, each closed: its first point is
     /// repeated at its end.
     pub perimeters: Vec<Vec<[f64; 2]>>,
-    /// Infill segments in print order, each printed from its first point to
-    /// its last (two points: every pattern is made of straight lines).
+    /// How many of `perimeters`, from the first, are the outermost shell
+    /// (the external perimeters, which slicers print at their own speed).
+    pub external_perimeters: usize,
+    /// Top-surface solid infill segments in print order (the layer's parts
+    /// with nothing above them; [`crate::slice::shells`]); empty from
+    /// [`toolpaths`] and [`layer_paths`].
+    pub top_solid: Vec<Vec<[f64; 2]>>,
+    /// Other solid infill segments in print order (top and bottom shells
+    /// below or above the surface, small regions; [`crate::slice::shells`]);
+    /// empty from [`toolpaths`] and [`layer_paths`].
+    pub solid: Vec<Vec<[f64; 2]>>,
+    /// Sparse infill segments in print order, each printed from its first
+    /// point to its last (two points: every pattern is made of straight
+    /// lines).
     pub infill: Vec<Vec<[f64; 2]>>,
-    /// L_T: extruded length, perimeters plus infill (mm).
+    /// L_T: extruded length, perimeters, solid and sparse infill (mm).
     pub extrusion_length: f64,
-    /// Extruded length of the infill alone (mm).
+    /// Extruded length of the sparse infill alone (mm).
     pub infill_length: f64,
+    /// Extruded length of the solid infill, top surfaces included (mm).
+    pub solid_length: f64,
     /// Sum of the jumps between consecutive paths of the layer (mm).
     pub travel_length: f64,
     /// n_point: turning points of the layer's whole toolpath (module doc).
@@ -259,9 +273,14 @@ pub struct LayerPaths {
 }
 
 impl LayerPaths {
-    /// Every path in print order: perimeters, then infill.
+    /// Every path in print order: perimeters, top solid, solid, then sparse
+    /// infill.
     pub fn paths(&self) -> impl Iterator<Item = &Vec<[f64; 2]>> {
-        self.perimeters.iter().chain(&self.infill)
+        self.perimeters
+            .iter()
+            .chain(&self.top_solid)
+            .chain(&self.solid)
+            .chain(&self.infill)
     }
 }
 
@@ -295,7 +314,7 @@ pub fn toolpaths(slices: &Slices, settings: &InfillSettings) -> Result<Vec<Layer
         .collect()
 }
 
-fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
+pub(crate) fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
     (a[0] - b[0]).hypot(a[1] - b[1])
 }
 
@@ -305,7 +324,7 @@ fn polyline_length(p: &[[f64; 2]]) -> f64 {
 
 /// The region offset by `delta` (negative: inward) as contours (outer
 /// counter-clockwise, holes clockwise), empty when it vanishes.
-fn offset(region: &[Vec<[f64; 2]>], delta: f64) -> Vec<Vec<[f64; 2]>> {
+pub(crate) fn offset(region: &[Vec<[f64; 2]>], delta: f64) -> Vec<Vec<[f64; 2]>> {
     let style = OutlineStyle::new(delta).line_join(LineJoin::Miter(MITER_MIN_ANGLE));
     region
         .outline(&style)
@@ -315,7 +334,18 @@ fn offset(region: &[Vec<[f64; 2]>], delta: f64) -> Vec<Vec<[f64; 2]>> {
         .collect()
 }
 
-fn paths_of(loops: &[Loop], s: &InfillSettings) -> Result<LayerPaths> {
+/// A layer's walls: its perimeters (in `paths`), its region (the loops as
+/// one polygon set) and its infill region (inside the innermost wall; empty
+/// when the shells vanish), and where the head is after the walls.
+pub(crate) struct Walls {
+    pub paths: LayerPaths,
+    pub region: Vec<Vec<[f64; 2]>>,
+    pub infill_region: Vec<Vec<[f64; 2]>>,
+    pub pos: Option<[f64; 2]>,
+}
+
+/// The perimeters and regions of a layer (the module doc's first part).
+pub(crate) fn walls(loops: &[Loop], s: &InfillSettings) -> Result<Walls> {
     for (i, l) in loops.iter().enumerate() {
         if let Some(q) = l
             .points
@@ -334,11 +364,16 @@ fn paths_of(loops: &[Loop], s: &InfillSettings) -> Result<LayerPaths> {
         .map(|l| l.points.clone())
         .collect();
     let mut out = LayerPaths::default();
+    let mut pos: Option<[f64; 2]> = None;
     if region.is_empty() {
-        return Ok(out);
+        return Ok(Walls {
+            paths: out,
+            region,
+            infill_region: Vec::new(),
+            pos,
+        });
     }
     let w = s.line_width;
-    let mut pos: Option<[f64; 2]> = None;
     let mut vanished = false;
     for k in 0..s.perimeters {
         let shell = offset(&region, -(k as f64 + 0.5) * w);
@@ -361,21 +396,54 @@ fn paths_of(loops: &[Loop], s: &InfillSettings) -> Result<LayerPaths> {
             pos = closed.last().copied();
             out.extrusion_length += polyline_length(&closed);
             out.perimeters.push(closed);
+            if k == 0 {
+                out.external_perimeters += 1;
+            }
         }
     }
     let infill_region = if vanished {
         Vec::new()
     } else if s.perimeters == 0 {
-        region
+        region.clone()
     } else {
         offset(&region, -(s.perimeters as f64) * w)
     };
-    if !infill_region.is_empty() {
-        let segs = clip_pattern(&infill_region, s)?;
-        out.infill_length = segs.iter().map(|g| dist(g[0], g[1])).sum();
-        out.extrusion_length += out.infill_length;
-        order_segments(segs, &mut pos, &mut out);
+    Ok(Walls {
+        paths: out,
+        region,
+        infill_region,
+        pos,
+    })
+}
+
+/// `region` filled with the pattern of `s`, ordered from `pos` (which moves
+/// to the end of the last segment), the travel between segments added to
+/// `travel`: the segments and their extruded length (mm).
+pub(crate) fn fill(
+    region: &[Vec<[f64; 2]>],
+    s: &InfillSettings,
+    pos: &mut Option<[f64; 2]>,
+    travel: &mut f64,
+) -> Result<(Vec<Vec<[f64; 2]>>, f64)> {
+    if region.is_empty() {
+        return Ok((Vec::new(), 0.0));
     }
+    let segs = clip_pattern(region, s)?;
+    let length = segs.iter().map(|g| dist(g[0], g[1])).sum();
+    Ok((order_segments(segs, pos, travel), length))
+}
+
+fn paths_of(loops: &[Loop], s: &InfillSettings) -> Result<LayerPaths> {
+    let Walls {
+        paths: mut out,
+        infill_region,
+        mut pos,
+        ..
+    } = walls(loops, s)?;
+    let (segs, length) = fill(&infill_region, s, &mut pos, &mut out.travel_length)?;
+    out.infill = segs;
+    out.infill_length = length;
+    out.extrusion_length += length;
     out.turning_points = turning_points(out.paths());
     Ok(out)
 }
@@ -486,11 +554,17 @@ fn clip_pattern(region: &[Vec<[f64; 2]>], s: &InfillSettings) -> Result<Vec<[[f6
     Ok(segs)
 }
 
-/// Greedy nearest-neighbour order of the segments from `pos`, appended to
-/// `out.infill` with the travel between them.
-fn order_segments(segs: Vec<[[f64; 2]; 2]>, pos: &mut Option<[f64; 2]>, out: &mut LayerPaths) {
+/// Greedy nearest-neighbour order of the segments from `pos`, the travel
+/// between them added to `travel` (not the jump to the first from no
+/// position).
+fn order_segments(
+    segs: Vec<[[f64; 2]; 2]>,
+    pos: &mut Option<[f64; 2]>,
+    travel: &mut f64,
+) -> Vec<Vec<[f64; 2]>> {
+    let mut out = Vec::with_capacity(segs.len());
     if segs.is_empty() {
-        return;
+        return out;
     }
     let ends: Vec<[f64; 2]> = segs.iter().flat_map(|g| [g[0], g[1]]).collect();
     let mut tree = KdTree::new(&ends);
@@ -506,16 +580,17 @@ fn order_segments(segs: Vec<[[f64; 2]; 2]>, pos: &mut Option<[f64; 2]>, out: &mu
         tree.remove(e);
         tree.remove(e ^ 1);
         if pos.is_some() {
-            out.travel_length += dist(here, a);
+            *travel += dist(here, a);
         }
         *pos = Some(b);
         here = b;
-        out.infill.push(vec![a, b]);
+        out.push(vec![a, b]);
     }
+    out
 }
 
 /// Turning points of the paths joined in order (see the module doc).
-fn turning_points<'a>(paths: impl Iterator<Item = &'a Vec<[f64; 2]>>) -> usize {
+pub(crate) fn turning_points<'a>(paths: impl Iterator<Item = &'a Vec<[f64; 2]>>) -> usize {
     let mut pts: Vec<[f64; 2]> = Vec::new();
     for q in paths.flatten() {
         if pts.last().is_none_or(|&l| dist(l, *q) > MERGE_EPS) {

@@ -9,6 +9,7 @@
 //! - [`mask`]: Layer Customised Masks (binary or exact area coverage, PNG).
 //! - [`support`]: vertical support columns under overhangs and their length figures (Fig 8b).
 //! - [`infill`]: perimeters and infill toolpaths, path length and turning points.
+//! - [`shells`]: solid top and bottom shells and small regions, as slicers fill them.
 //!
 //! Uniform layers: layer `k` spans `[zmin + k d, zmin + (k + 1) d]` and is cut
 //! at its mid-height `z_k = zmin + (k + 1/2) d` (as slicers do), for
@@ -33,6 +34,7 @@ pub mod features;
 pub mod infill;
 pub mod mask;
 pub mod section;
+pub mod shells;
 pub mod support;
 
 use crate::mesh::Mesh;

@@ -47,7 +47,7 @@ fn cli_energy_prints_the_breakdown() {
     let tpu = material::lookup("tpu").unwrap();
     let mut s = PrintSettings::for_material(&tpu);
     s.layer_height_mm = 0.25;
-    s.speed_mm_s = 30.0;
+    s.speeds = morphwatt::energy::moves::Speeds::uniform(30.0);
     s.nozzle_temp_k = celsius(230.0);
     let lib = estimate(
         &Mesh::load(&stl, morphwatt::LoadOptions { weld: true }).unwrap(),

@@ -7,10 +7,13 @@
 
 use crate::common::{rel, rel_diff};
 use morphwatt::energy::material::{self, celsius, melting_energy_j, Material};
-use morphwatt::energy::model::{estimate, PrintSettings};
+use morphwatt::energy::bead::Bead;
+use morphwatt::energy::model::{estimate, PrintSettings, Skirt};
+use morphwatt::energy::moves::{Cooling, Retraction, Speeds};
 use morphwatt::energy::printer::{self, Heater, HeaterState, Machine, Printer};
 use morphwatt::mesh::{generate, Mesh};
 use morphwatt::slice::infill::{toolpaths, InfillSettings, Pattern};
+use morphwatt::slice::shells::ShellSettings;
 use morphwatt::slice::{slice, SliceSettings};
 use morphwatt::Error;
 
@@ -344,37 +347,139 @@ fn solid_box_deposits_its_volume_and_the_lines_add_up() {
     assert!(share < 0.05, "{share}");
 }
 
-#[test]
-fn without_acceleration_limits_the_time_is_eq28_from_the_toolpath() {
-    let pla = material::lookup("pla").unwrap();
+/// `s` with one speed `v`, no shells, skirt, retraction or slowdown: the
+/// toolpath of `infill::toolpaths` at the bead's spacing, nothing else.
+fn plain(mut s: PrintSettings, v: f64) -> PrintSettings {
+    s.speeds = Speeds::uniform(v);
+    s.shells = ShellSettings::none();
+    s.skirt = Skirt::none();
+    s.retraction = Retraction::none();
+    s.cooling = Cooling {
+        slowdown_below_s: 0.0,
+        min_speed_mm_s: 0.0,
+    };
+    s
+}
+
+/// The mk3s profile without acceleration, jerk or speed limits.
+fn unlimited() -> Printer {
     let mut p = printer::lookup("mk3s").unwrap();
     p.limits.accel_print_mm_s2 = 1e15;
     p.limits.accel_travel_mm_s2 = 1e15;
-    p.limits.jerk_mm_s = [1e9, 1e9, 1e9, 1e9];
-    p.limits.max_feedrate_mm_s = [1e9, 1e9, 1e9, 1e9];
-    let mut s = settings_100(&pla);
-    s.min_layer_time_s = 0.0;
+    p.limits.accel_retract_mm_s2 = 1e15;
+    p.limits.max_accel_mm_s2 = [1e15; 4];
+    p.limits.jerk_mm_s = [1e9; 4];
+    p.limits.max_feedrate_mm_s = [1e9; 4];
+    p
+}
+
+#[test]
+fn without_acceleration_limits_the_time_is_eq28_from_the_toolpath() {
+    let pla = material::lookup("pla").unwrap();
+    let p = unlimited();
+    let s = plain(settings_100(&pla), 40.0);
     let mesh = box_mesh();
     let e = estimate(&mesh, &pla, &p, &s).unwrap();
-    let slices = slice(&mesh, &SliceSettings::uniform(0.2)).unwrap();
-    let paths = toolpaths(&slices, &s.infill).unwrap();
-    let expect: f64 = paths
-        .iter()
-        .map(|l| l.extrusion_length / s.speed_mm_s + l.travel_length / s.travel_speed_mm_s)
-        .sum();
+    let d = s.layer_height_mm;
+    let slices = slice(&mesh, &SliceSettings::uniform(d)).unwrap();
+    // The walls and lines lie at the bead's spacing (Slic3r's flow).
+    let spacing = Bead {
+        width_mm: s.infill.line_width,
+        height_mm: d,
+    }
+    .spacing_mm();
+    let geometry = InfillSettings {
+        line_width: spacing,
+        ..s.infill
+    };
+    let paths = toolpaths(&slices, &geometry).unwrap();
+    // Per layer: the extrusion at V_F, the jumps between paths, the jump
+    // from the previous layer's last point and the layer change at the
+    // travel speed.
+    let mut last: Option<[f64; 2]> = None;
+    let mut expect = 0.0;
+    for l in &paths {
+        let first = l.paths().next().unwrap()[0];
+        let jump = last.map_or(0.0, |q| (first[0] - q[0]).hypot(first[1] - q[1]));
+        expect += l.extrusion_length / 40.0 + (l.travel_length + jump + d) / s.travel_speed_mm_s;
+        last = l.paths().last().unwrap().last().copied();
+    }
     assert!(
         rel(e.print_time_s, expect, 1e-6),
         "{} vs {expect}",
         e.print_time_s
     );
-    // With real limits it can only be slower, and the shortest layer time
-    // holds.
+    // With real limits it can only be slower.
     let real = estimate(&mesh, &pla, &printer::lookup("mk3s").unwrap(), &s).unwrap();
     assert!(real.print_time_s > e.print_time_s);
+    // The cooling slowdown without a minimum speed stretches every layer to
+    // the shortest layer time (no acceleration limits: the slicer's length
+    // over feed rate is the planner's time).
     let mut slow = s;
-    slow.min_layer_time_s = 60.0;
-    let slow = estimate(&mesh, &pla, &p, &slow).unwrap();
-    assert!(slow.layers.iter().all(|l| l.time_s >= 60.0));
+    slow.cooling.slowdown_below_s = 60.0;
+    let slowed = estimate(&mesh, &pla, &p, &slow).unwrap();
+    for (a, b) in slowed.layers.iter().zip(&e.layers) {
+        assert!(rel(a.time_s, b.time_s.max(60.0), 1e-6), "{} {}", a.time_s, b.time_s);
+    }
+    // A minimum speed at V_F leaves nothing to slow.
+    slow.cooling.min_speed_mm_s = 40.0;
+    let kept = estimate(&mesh, &pla, &p, &slow).unwrap();
+    assert!(rel(kept.print_time_s, e.print_time_s, 1e-9));
+}
+
+#[test]
+fn solid_shells_fill_the_top_and_bottom_and_cost_time() {
+    // A 20 x 20 x 10 box at 20 % lines: the bottom and top 3 layers solid
+    // (of 50), the rest sparse, so the deposited volume is about the walls
+    // plus 6 solid layers plus 20 % of the 44 others.
+    let pla = material::lookup("pla").unwrap();
+    let p = unlimited();
+    let mut s = plain(settings_100(&pla), 40.0);
+    s.infill.density = 0.2;
+    let sparse = estimate(&box_mesh(), &pla, &p, &s).unwrap();
+    s.shells = ShellSettings {
+        solid_below_area_mm2: 0.0,
+        ..ShellSettings::prusa()
+    };
+    let shelled = estimate(&box_mesh(), &pla, &p, &s).unwrap();
+    let d = s.layer_height_mm;
+    let bead = Bead {
+        width_mm: s.infill.line_width,
+        height_mm: d,
+    };
+    // The infill region inside two walls: a square of side 20 - 4 s.
+    let side = 20.0 - 4.0 * bead.spacing_mm();
+    let per_layer = side * side * d;
+    let extra = 6.0 * per_layer * (1.0 - 0.2);
+    assert!(
+        rel(shelled.volume_mm3 - sparse.volume_mm3, extra, 0.03),
+        "{} vs {extra}",
+        shelled.volume_mm3 - sparse.volume_mm3
+    );
+    // The solid layers are the first and last three.
+    for (k, (a, b)) in shelled.layers.iter().zip(&sparse.layers).enumerate() {
+        let solid = k < 3 || k >= 47;
+        assert_eq!(a.volume_mm3 > b.volume_mm3 * 1.5, solid, "layer {k}");
+    }
+    // A minimum thickness of 1 mm asks for 5 layers at 0.2 mm.
+    s.shells.top_min_thickness_mm = 1.0;
+    let thick = estimate(&box_mesh(), &pla, &p, &s).unwrap();
+    for (k, (a, b)) in thick.layers.iter().zip(&sparse.layers).enumerate() {
+        let solid = k < 3 || k >= 45;
+        assert_eq!(a.volume_mm3 > b.volume_mm3 * 1.5, solid, "layer {k}");
+    }
+    // Below 70 mm^2 the whole infill region (15 x 15 mm here) would stay
+    // sparse; a threshold above its area makes every layer solid.
+    s.shells = ShellSettings::none();
+    s.shells.solid_below_area_mm2 = side * side + 1.0;
+    let small = estimate(&box_mesh(), &pla, &p, &s).unwrap();
+    let full = estimate(&box_mesh(), &pla, &p, &plain(settings_100(&pla), 40.0)).unwrap();
+    assert!(
+        rel(small.volume_mm3, full.volume_mm3, 0.01),
+        "{} vs {}",
+        small.volume_mm3,
+        full.volume_mm3
+    );
 }
 
 #[test]
@@ -382,12 +487,16 @@ fn invariants_translation_gradient_and_supports() {
     let tpu = material::lookup("tpu").unwrap();
     let p = printer::lookup("mk3s").unwrap();
     let mut s = PrintSettings::for_material(&tpu);
-    // Lines along x spaced w / rho = 2 mm on a grid fixed to the bed.
+    // Lines along x spaced s / rho = 2 mm on a grid fixed to the bed: the
+    // bead's spacing s = w - d (1 - pi/4) is 0.4 mm at this width; solid
+    // lines along x and y 0.4 mm apart.
     s.infill.pattern = Pattern::Lines;
+    s.infill.line_width = 0.4 + 0.2 * (1.0 - std::f64::consts::FRAC_PI_4);
+    s.shells.solid_angle_deg = 0.0;
     let a = estimate(&box_mesh(), &tpu, &p, &s).unwrap();
     // A rigid translation in xy by a whole number of line spacings across
-    // the lines changes nothing.
-    let moved = generate::cuboid([20.0, 20.0, 10.0], [37.3, -12.0, 5.0]);
+    // the lines (x by 40 = 100 x 0.4, y by -112 = -56 x 2) changes nothing.
+    let moved = generate::cuboid([20.0, 20.0, 10.0], [140.0, -12.0, 5.0]);
     let b = estimate(&moved, &tpu, &p, &s).unwrap();
     assert!(rel(a.energy.total_j(), b.energy.total_j(), 1e-6));
     assert!(rel(a.time_s, b.time_s, 1e-6));
@@ -444,11 +553,36 @@ fn bad_settings_are_named() {
     let base = PrintSettings::for_material(&pla);
     check(
         PrintSettings {
-            speed_mm_s: 0.0,
+            speeds: Speeds {
+                infill_mm_s: 0.0,
+                ..base.speeds
+            },
             ..base
         },
-        "speed",
-        Some("speed_mm_s"),
+        "infill speed",
+        Some("infill_mm_s"),
+    );
+    check(
+        PrintSettings {
+            shells: ShellSettings {
+                solid_below_area_mm2: f64::NAN,
+                ..base.shells
+            },
+            ..base
+        },
+        "solid infill below area",
+        Some("solid_below_area_mm2"),
+    );
+    check(
+        PrintSettings {
+            retraction: Retraction {
+                speed_mm_s: -40.0,
+                ..base.retraction
+            },
+            ..base
+        },
+        "retraction speed",
+        Some("retract_speed_mm_s"),
     );
     check(
         PrintSettings {
