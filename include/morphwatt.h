@@ -60,7 +60,10 @@
 // copy-out buffer (`docs/c-api-changes.md`). Version 3: `MwEnergySummary`
 // gained `size_mm` and `warnings` (`MW_WARNING_*`, text by
 // `mw_energy_warnings`), and `mw_slice_settings_default` was added.
-#define MW_ABI_VERSION 3
+// Version 4: `MwPrintSettings` holds a speed per feature (`MwSpeeds`),
+// solid shells (`MwShellSettings`), skirt, retraction and the slowdown's
+// minimum speed instead of one `speed_mm_s`.
+#define MW_ABI_VERSION 4
 
 // `MwEnergySummary.warnings` bit: the part's largest extent is under 5 mm,
 // most often a file in metres or inches read as mm (`mw_energy_warnings`
@@ -468,6 +471,28 @@ typedef struct MwPrinter {
   double jerk_mm_s[4];
 } MwPrinter;
 
+// Print speed per feature (mm/s), PrusaSlicer's features.
+typedef struct MwSpeeds {
+  // Inner walls.
+  double perimeter_mm_s;
+  // The outermost wall.
+  double external_perimeter_mm_s;
+  // Closed walls shorter than 2 pi 6.5 mm.
+  double small_perimeter_mm_s;
+  // Sparse infill.
+  double infill_mm_s;
+  // Solid infill.
+  double solid_infill_mm_s;
+  // Top surfaces.
+  double top_solid_infill_mm_s;
+  // Support columns.
+  double support_mm_s;
+  // Every print move of the first layer.
+  double first_layer_mm_s;
+  // The skirt above the first layer.
+  double skirt_mm_s;
+} MwSpeeds;
+
 // Settings of `mw_slices_toolpaths`. Lengths in mesh units (mm).
 typedef struct MwInfillSettings {
   // An `MwInfillPattern` value.
@@ -483,12 +508,29 @@ typedef struct MwInfillSettings {
   size_t perimeters;
 } MwInfillSettings;
 
-// Settings of `mw_energy_estimate`. Lengths mm, speeds mm/s, temperatures K.
+// What is filled solid.
+typedef struct MwShellSettings {
+  // Solid layers under a top surface.
+  size_t top_layers;
+  // Solid layers over a bottom surface.
+  size_t bottom_layers;
+  // Least top shell thickness (mm); 0: by count alone.
+  double top_min_thickness_mm;
+  // Least bottom shell thickness (mm); 0: by count alone.
+  double bottom_min_thickness_mm;
+  // Sparse regions smaller than this are solid (mm^2); 0: none.
+  double solid_below_area_mm2;
+  // Direction of the solid lines on even layers (degrees; odd layers +90).
+  double solid_angle_deg;
+} MwShellSettings;
+
+// Settings of `mw_energy_estimate`. Lengths mm, speeds mm/s, temperatures
+// K, times s. Start from `mw_print_settings_default` and change fields.
 typedef struct MwPrintSettings {
   // Layer thickness d (mm).
   double layer_height_mm;
-  // Printing velocity V_F (mm/s).
-  double speed_mm_s;
+  // Printing velocity V_F per feature (mm/s).
+  struct MwSpeeds speeds;
   // Travel speed (mm/s).
   double travel_speed_mm_s;
   // Nozzle temperature T_n at the first layer (K).
@@ -501,12 +543,35 @@ typedef struct MwPrintSettings {
   double ambient_k;
   // Filament diameter (mm).
   double filament_diameter_mm;
-  // Shortest layer time (s); 0 turns it off.
+  // Layers estimated faster than this are slowed down (s); 0: off.
   double min_layer_time_s;
+  // The slowdown slows no print move below this (mm/s).
+  double min_print_speed_mm_s;
   // Electricity price per kWh (any currency).
   double price_per_kwh;
-  // Perimeters and infill.
+  // Perimeters and infill; `line_width` is the bead's width.
   struct MwInfillSettings infill;
+  // Solid top and bottom shells and small regions.
+  struct MwShellSettings shells;
+  // A free infill line end follows the wall this far (mm); 0: no anchors.
+  double infill_anchor_mm;
+  // Infill line ends are joined along the wall up to this length (mm); 0:
+  // not joined.
+  double infill_anchor_max_mm;
+  // Skirt loops; 0: none.
+  size_t skirt_loops;
+  // Gap between the part and the skirt (mm).
+  double skirt_distance_mm;
+  // Layers with a skirt.
+  size_t skirt_layers;
+  // Filament pulled back before a travel (mm); 0: no retraction.
+  double retract_length_mm;
+  // Retract and deretract speed (mm/s).
+  double retract_speed_mm_s;
+  // Travels shorter than this do not retract (mm).
+  double retract_min_travel_mm;
+  // Z-hop while retracted (mm); 0: none.
+  double retract_lift_mm;
   // 1: support columns under overhangs; 0: none.
   uint32_t supports;
   // Overhang threshold for supports (degrees from vertical).
@@ -1067,10 +1132,14 @@ MW_MUST_USE MwStatus mw_melting_energy(const char *material, double volume_mm3, 
 // `name` a NUL-terminated string; `out` writable.
 MW_MUST_USE MwStatus mw_printer_lookup(const char *name, struct MwPrinter *out);
 
-// The default settings for `material` (NULL: TPU): 0.2 mm layers at
-// 50 mm/s, 150 mm/s travel, the material's temperatures, 22 C room,
-// 1.75 mm filament, triangles at 20 % with 2 perimeters, no supports, 5 s
-// shortest layer, 0.30 per kWh.
+// The default settings for `material` (NULL: TPU): 0.2 mm layers,
+// PrusaSlicer 2.5's feature speeds (perimeters 60, external 30, small 15,
+// infill 80, solid 20, top 15, support 60, first layer 30 mm/s), 130 mm/s
+// travel, 3 top and 3 bottom solid layers, regions under 70 mm^2 solid,
+// one skirt loop 6 mm out, 2 mm retraction at 40 mm/s on travels of 2 mm
+// or more, layers under 5 s slowed to it but not below 10 mm/s, the
+// material's temperatures, 22 C room, 1.75 mm filament, triangles at 20 %
+// with 2 perimeters, no supports, 0.30 per kWh.
 //
 // Errors: `MW_ERR_NULL_POINTER` (`out`); `MW_ERR_INVALID_ARGUMENT` (unknown
 // material).

@@ -42,7 +42,10 @@ def _plain(v):
 #: copy-out buffer (`docs/c-api-changes.md`). Version 3: `MwEnergySummary`
 #: gained `size_mm` and `warnings` (`MW_WARNING_*`, text by
 #: `mw_energy_warnings`), and `mw_slice_settings_default` was added.
-MW_ABI_VERSION = 3
+#: Version 4: `MwPrintSettings` holds a speed per feature (`MwSpeeds`),
+#: solid shells (`MwShellSettings`), skirt, retraction and the slowdown's
+#: minimum speed instead of one `speed_mm_s`.
+MW_ABI_VERSION = 4
 #: `MwEnergySummary.warnings` bit: the part's largest extent is under 5 mm,
 #: most often a file in metres or inches read as mm (`mw_energy_warnings`
 #: says by which factor to scale it).
@@ -422,6 +425,34 @@ class MwPrinter(Struct):
     ]
 
 
+class MwSpeeds(Struct):
+    """Print speed per feature (mm/s), PrusaSlicer's features.
+
+    Fields:
+
+    - ``perimeter_mm_s`` (double): Inner walls.
+    - ``external_perimeter_mm_s`` (double): The outermost wall.
+    - ``small_perimeter_mm_s`` (double): Closed walls shorter than 2 pi 6.5 mm.
+    - ``infill_mm_s`` (double): Sparse infill.
+    - ``solid_infill_mm_s`` (double): Solid infill.
+    - ``top_solid_infill_mm_s`` (double): Top surfaces.
+    - ``support_mm_s`` (double): Support columns.
+    - ``first_layer_mm_s`` (double): Every print move of the first layer.
+    - ``skirt_mm_s`` (double): The skirt above the first layer.
+    """
+    _fields_ = [
+        ("perimeter_mm_s", ctypes.c_double),
+        ("external_perimeter_mm_s", ctypes.c_double),
+        ("small_perimeter_mm_s", ctypes.c_double),
+        ("infill_mm_s", ctypes.c_double),
+        ("solid_infill_mm_s", ctypes.c_double),
+        ("top_solid_infill_mm_s", ctypes.c_double),
+        ("support_mm_s", ctypes.c_double),
+        ("first_layer_mm_s", ctypes.c_double),
+        ("skirt_mm_s", ctypes.c_double),
+    ]
+
+
 class MwInfillSettings(Struct):
     """Settings of `mw_slices_toolpaths`. Lengths in mesh units (mm).
 
@@ -444,28 +475,70 @@ class MwInfillSettings(Struct):
     ]
 
 
+class MwShellSettings(Struct):
+    """What is filled solid.
+
+    Fields:
+
+    - ``top_layers`` (size_t): Solid layers under a top surface.
+    - ``bottom_layers`` (size_t): Solid layers over a bottom surface.
+    - ``top_min_thickness_mm`` (double): Least top shell thickness (mm); 0: by count alone.
+    - ``bottom_min_thickness_mm`` (double): Least bottom shell thickness (mm); 0: by count
+      alone.
+    - ``solid_below_area_mm2`` (double): Sparse regions smaller than this are solid (mm^2); 0:
+      none.
+    - ``solid_angle_deg`` (double): Direction of the solid lines on even layers (degrees; odd
+      layers +90).
+    """
+    _fields_ = [
+        ("top_layers", ctypes.c_size_t),
+        ("bottom_layers", ctypes.c_size_t),
+        ("top_min_thickness_mm", ctypes.c_double),
+        ("bottom_min_thickness_mm", ctypes.c_double),
+        ("solid_below_area_mm2", ctypes.c_double),
+        ("solid_angle_deg", ctypes.c_double),
+    ]
+
+
 class MwPrintSettings(Struct):
-    """Settings of `mw_energy_estimate`. Lengths mm, speeds mm/s, temperatures K.
+    """Settings of `mw_energy_estimate`. Lengths mm, speeds mm/s, temperatures
+    K, times s. Start from `mw_print_settings_default` and change fields.
 
     Fields:
 
     - ``layer_height_mm`` (double): Layer thickness d (mm).
-    - ``speed_mm_s`` (double): Printing velocity V_F (mm/s).
+    - ``speeds`` (struct MwSpeeds): Printing velocity V_F per feature (mm/s).
     - ``travel_speed_mm_s`` (double): Travel speed (mm/s).
     - ``nozzle_temp_k`` (double): Nozzle temperature T_n at the first layer (K).
     - ``temp_gradient_k_mm`` (double): Nozzle set-point change per mm of height (K/mm).
     - ``bed_temp_k`` (double): Bed temperature (K); 0 or NaN: the material's.
     - ``ambient_k`` (double): Room temperature T_a (K).
     - ``filament_diameter_mm`` (double): Filament diameter (mm).
-    - ``min_layer_time_s`` (double): Shortest layer time (s); 0 turns it off.
+    - ``min_layer_time_s`` (double): Layers estimated faster than this are slowed down (s); 0:
+      off.
+    - ``min_print_speed_mm_s`` (double): The slowdown slows no print move below this (mm/s).
     - ``price_per_kwh`` (double): Electricity price per kWh (any currency).
-    - ``infill`` (struct MwInfillSettings): Perimeters and infill.
+    - ``infill`` (struct MwInfillSettings): Perimeters and infill; `line_width` is the bead's
+      width.
+    - ``shells`` (struct MwShellSettings): Solid top and bottom shells and small regions.
+    - ``infill_anchor_mm`` (double): A free infill line end follows the wall this far (mm); 0:
+      no anchors.
+    - ``infill_anchor_max_mm`` (double): Infill line ends are joined along the wall up to this
+      length (mm); 0: not joined.
+    - ``skirt_loops`` (size_t): Skirt loops; 0: none.
+    - ``skirt_distance_mm`` (double): Gap between the part and the skirt (mm).
+    - ``skirt_layers`` (size_t): Layers with a skirt.
+    - ``retract_length_mm`` (double): Filament pulled back before a travel (mm); 0: no
+      retraction.
+    - ``retract_speed_mm_s`` (double): Retract and deretract speed (mm/s).
+    - ``retract_min_travel_mm`` (double): Travels shorter than this do not retract (mm).
+    - ``retract_lift_mm`` (double): Z-hop while retracted (mm); 0: none.
     - ``supports`` (uint32_t): 1: support columns under overhangs; 0: none.
     - ``support_angle_deg`` (double): Overhang threshold for supports (degrees from vertical).
     """
     _fields_ = [
         ("layer_height_mm", ctypes.c_double),
-        ("speed_mm_s", ctypes.c_double),
+        ("speeds", MwSpeeds),
         ("travel_speed_mm_s", ctypes.c_double),
         ("nozzle_temp_k", ctypes.c_double),
         ("temp_gradient_k_mm", ctypes.c_double),
@@ -473,8 +546,19 @@ class MwPrintSettings(Struct):
         ("ambient_k", ctypes.c_double),
         ("filament_diameter_mm", ctypes.c_double),
         ("min_layer_time_s", ctypes.c_double),
+        ("min_print_speed_mm_s", ctypes.c_double),
         ("price_per_kwh", ctypes.c_double),
         ("infill", MwInfillSettings),
+        ("shells", MwShellSettings),
+        ("infill_anchor_mm", ctypes.c_double),
+        ("infill_anchor_max_mm", ctypes.c_double),
+        ("skirt_loops", ctypes.c_size_t),
+        ("skirt_distance_mm", ctypes.c_double),
+        ("skirt_layers", ctypes.c_size_t),
+        ("retract_length_mm", ctypes.c_double),
+        ("retract_speed_mm_s", ctypes.c_double),
+        ("retract_min_travel_mm", ctypes.c_double),
+        ("retract_lift_mm", ctypes.c_double),
         ("supports", ctypes.c_uint32),
         ("support_angle_deg", ctypes.c_double),
     ]
@@ -1159,7 +1243,9 @@ STRUCTS = (
     MwMaterial,
     MwHeater,
     MwPrinter,
+    MwSpeeds,
     MwInfillSettings,
+    MwShellSettings,
     MwPrintSettings,
     MwBreakdown,
     MwEnergySummary,
@@ -1255,10 +1341,14 @@ PROTOTYPES = {
     #: a JSON file holding one.
     # MwStatus mw_printer_lookup(const char *name, struct MwPrinter *out)
     "mw_printer_lookup": (MwStatus, [ctypes.c_char_p, ctypes.POINTER(MwPrinter)], ("name", "out")),
-    #: The default settings for `material` (NULL: TPU): 0.2 mm layers at
-    #: 50 mm/s, 150 mm/s travel, the material's temperatures, 22 C room,
-    #: 1.75 mm filament, triangles at 20 % with 2 perimeters, no supports, 5 s
-    #: shortest layer, 0.30 per kWh.
+    #: The default settings for `material` (NULL: TPU): 0.2 mm layers,
+    #: PrusaSlicer 2.5's feature speeds (perimeters 60, external 30, small 15,
+    #: infill 80, solid 20, top 15, support 60, first layer 30 mm/s), 130 mm/s
+    #: travel, 3 top and 3 bottom solid layers, regions under 70 mm^2 solid,
+    #: one skirt loop 6 mm out, 2 mm retraction at 40 mm/s on travels of 2 mm
+    #: or more, layers under 5 s slowed to it but not below 10 mm/s, the
+    #: material's temperatures, 22 C room, 1.75 mm filament, triangles at 20 %
+    #: with 2 perimeters, no supports, 0.30 per kWh.
     # MwStatus mw_print_settings_default(const char *material,
     #     struct MwPrintSettings *out)
     "mw_print_settings_default": (

@@ -118,6 +118,8 @@ pub const PRINT_FLAGS: Flags = &[
     ("bottom_min_thickness_mm", "--bottom-solid-min-thickness"),
     ("solid_below_area_mm2", "--solid-infill-below-area"),
     ("solid_angle_deg", "--fill-angle"),
+    ("infill_anchor_mm", "--infill-anchor"),
+    ("infill_anchor_max_mm", "--infill-anchor-max"),
     ("skirt_loops", "--skirts"),
     ("skirt_distance_mm", "--skirt-distance"),
     ("retract_length_mm", "--retract-length"),
@@ -153,6 +155,14 @@ impl PrintArgs {
                 "--density {} must be in (0, 100] percent",
                 self.density
             )));
+        }
+        if let Some(v) = self.features.speed {
+            // --speed sets nine fields; name the flag the user typed.
+            if !(v.is_finite() && v > 0.0) {
+                return Err(Error::InvalidArgument(format!(
+                    "speed must be a positive finite number, got {v} mm/s (--speed)"
+                )));
+            }
         }
         let mut s = PrintSettings::for_material(material);
         s.layer_height_mm = self.layer_height;
@@ -441,6 +451,8 @@ mod tests {
             |s| s.shells.bottom_min_thickness_mm = f64::NAN,
             |s| s.shells.solid_below_area_mm2 = -1.0,
             |s| s.shells.solid_angle_deg = f64::INFINITY,
+            |s| s.anchors.length_mm = -1.0,
+            |s| s.anchors.max_mm = f64::NAN,
             |s| s.skirt.loops = usize::MAX,
             |s| s.skirt.distance_mm = -1.0,
             |s| s.retraction.length_mm = -1.0,
@@ -621,10 +633,7 @@ mod tests {
         ];
         check_table("demo", crate::demo::DEMO_FLAGS, &demo_named);
         // The demo's print settings are named by their own fields.
-        assert_eq!(
-            demo(|d| d.print.speeds.infill_mm_s = 0.0),
-            "infill_mm_s"
-        );
+        assert_eq!(demo(|d| d.print.speeds.infill_mm_s = 0.0), "infill_mm_s");
 
         let scad_named = [
             named(morphwatt::scad::check_name("1st")),

@@ -66,6 +66,14 @@ pub struct FeatureArgs {
     /// [default: 45].
     #[arg(long, allow_hyphen_values = true)]
     pub fill_angle: Option<f64>,
+    /// A free infill line end follows the wall this far (mm; 0: no anchors)
+    /// [default: 2.4].
+    #[arg(long)]
+    pub infill_anchor: Option<f64>,
+    /// Infill line ends are joined along the wall up to this length (mm; 0:
+    /// not joined) [default: 50].
+    #[arg(long)]
+    pub infill_anchor_max: Option<f64>,
     /// Skirt loops around the first layer (0: none) [default: 1].
     #[arg(long)]
     pub skirts: Option<usize>,
@@ -130,6 +138,8 @@ impl FeatureArgs {
                 &mut s.shells.solid_below_area_mm2,
             ),
             (self.fill_angle, &mut s.shells.solid_angle_deg),
+            (self.infill_anchor, &mut s.anchors.length_mm),
+            (self.infill_anchor_max, &mut s.anchors.max_mm),
             (self.skirt_distance, &mut s.skirt.distance_mm),
             (self.retract_length, &mut s.retraction.length_mm),
             (self.retract_speed, &mut s.retraction.speed_mm_s),

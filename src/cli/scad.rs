@@ -34,7 +34,13 @@ use std::path::{Path, PathBuf};
             "material", "printer", "layer_height", "speed", "travel_speed", "nozzle_temp",
             "bed_temp", "temp_gradient", "ambient", "filament_diameter", "infill", "density",
             "line_width", "perimeters", "supports", "no_supports", "support_angle", "price",
-            "min_layer_time",
+            "perimeter_speed", "external_perimeter_speed", "small_perimeter_speed",
+            "infill_speed", "solid_infill_speed", "top_solid_infill_speed",
+            "support_material_speed", "first_layer_speed", "skirt_speed", "top_solid_layers",
+            "bottom_solid_layers", "top_solid_min_thickness", "bottom_solid_min_thickness",
+            "solid_infill_below_area", "fill_angle", "infill_anchor", "infill_anchor_max", "skirts", "skirt_distance", "skirt_height",
+            "retract_length", "retract_speed", "retract_before_travel", "retract_lift",
+            "min_layer_time", "min_print_speed",
         ])
         .multiple(true)
         .requires("estimate")

@@ -350,10 +350,14 @@ pub fn run(
         );
         let m = scaled(&p.mesh, s)?;
         let lift = -m.measures().aabb.min[2];
+        // The pose as its STL file holds it (float32 coordinates), so the
+        // report's figures are those of `morphwatt energy` on that file: the
+        // slicer model's discrete choices (which infill lines join, where a
+        // path is simplified) can tip on the last bits of a coordinate.
         let m = Mesh::new(
             m.positions()
                 .iter()
-                .map(|q| [q[0], q[1], q[2] + lift])
+                .map(|q| [q[0], q[1], q[2] + lift].map(|c| c as f32 as f64))
                 .collect(),
             m.faces().to_vec(),
         )?;

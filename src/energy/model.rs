@@ -10,7 +10,8 @@
 //!
 //! * which parts of the layer are solid (top and bottom shells, small
 //!   regions: [`crate::slice::shells`]), filled at density 1, the rest with
-//!   the sparse pattern;
+//!   the sparse pattern, the lines joined along the walls as slicers join
+//!   them ([`crate::slice::connect`]);
 //! * extruded volume `V_k = L_k A` (L_k the extrusion length, A the bead's
 //!   cross-section at line width w and thickness d, Slicer's flow model:
 //!   [`super::bead`]; the "S_A" of Eq 28), the lines laid at the bead's
@@ -46,6 +47,7 @@ use crate::error::{Error, Result};
 use crate::mesh::measure::Aabb;
 use crate::mesh::units::{self, SizeWarning};
 use crate::mesh::Mesh;
+use crate::slice::connect::Anchors;
 use crate::slice::infill::{self, InfillSettings};
 use crate::slice::shells::{self, ShellSettings};
 use crate::slice::support::{self, SupportSettings};
@@ -77,6 +79,8 @@ pub struct PrintSettings {
     pub infill: InfillSettings,
     /// What is filled solid: top and bottom shells, small regions.
     pub shells: ShellSettings,
+    /// How infill lines are joined along the walls.
+    pub anchors: Anchors,
     /// Skirt loops around the first layers.
     pub skirt: Skirt,
     /// Retraction on travel.
@@ -92,7 +96,8 @@ pub struct PrintSettings {
 impl PrintSettings {
     /// Typical settings for `material`: 0.2 mm layers, PrusaSlicer 2.5's
     /// speeds ([`Speeds::prusa`]), 130 mm/s travel, shells
-    /// ([`ShellSettings::prusa`]), skirt ([`Skirt::prusa`]), retraction
+    /// ([`ShellSettings::prusa`]), infill joined along the walls
+    /// ([`Anchors::prusa`]), skirt ([`Skirt::prusa`]), retraction
     /// ([`Retraction::prusa`]) and cooling slowdown ([`Cooling::prusa`]),
     /// the material's nozzle and bed temperatures, no gradient, 22 C room,
     /// 1.75 mm filament, the default infill, no supports, 0.30 per kWh.
@@ -108,6 +113,7 @@ impl PrintSettings {
             filament_diameter_mm: 1.75,
             infill: InfillSettings::default(),
             shells: ShellSettings::prusa(),
+            anchors: Anchors::prusa(),
             skirt: Skirt::prusa(),
             retraction: Retraction::prusa(),
             cooling: Cooling::prusa(),
@@ -164,6 +170,7 @@ impl PrintSettings {
         }
         self.speeds.validate()?;
         self.shells.validate()?;
+        self.anchors.validate()?;
         self.skirt.validate()?;
         self.retraction.validate()?;
         self.cooling.validate()?;
@@ -353,7 +360,7 @@ pub fn estimate(
         line_width: bead.spacing_mm(),
         ..settings.infill
     };
-    let paths = shells::toolpaths(&slices, &geometry, &settings.shells)?;
+    let paths = shells::toolpaths(&slices, &geometry, &settings.shells, &settings.anchors)?;
     let (columns_per_layer, support_columns) = match &settings.supports {
         Some(s) => {
             let sup = support::supports(mesh, s)?;
@@ -383,7 +390,13 @@ pub fn estimate(
         .support_mm_s
         .min(lim.max_feedrate_mm_s[0])
         .min(lim.max_feedrate_mm_s[1]);
-    let pillar_s = trapezoid_time(w, jerk.min(v_sup), v_sup, jerk.min(v_sup), lim.accel_print_mm_s2);
+    let pillar_s = trapezoid_time(
+        w,
+        jerk.min(v_sup),
+        v_sup,
+        jerk.min(v_sup),
+        lim.accel_print_mm_s2,
+    );
     let filament_area = std::f64::consts::PI * (settings.filament_diameter_mm / 2.0).powi(2);
     let skirt = skirt_loops(&slices, &settings.skirt, bead.spacing_mm());
     let no_skirt: Vec<Vec<[f64; 2]>> = Vec::new();
@@ -394,7 +407,11 @@ pub fn estimate(
         .enumerate()
         .map(|(k, (layer, p))| LayerMoves {
             paths: p,
-            skirt: if k < settings.skirt.layers { &skirt } else { &no_skirt },
+            skirt: if k < settings.skirt.layers {
+                &skirt
+            } else {
+                &no_skirt
+            },
             thickness: layer.thickness,
             bead_mm2: Bead {
                 width_mm: w,
@@ -613,7 +630,11 @@ fn skirt_loops(slices: &Slices, skirt: &Skirt, spacing: f64) -> Vec<Vec<[f64; 2]
     let Some(first) = slices.layers.first() else {
         return Vec::new();
     };
-    let pts: Vec<[f64; 2]> = first.loops.iter().flat_map(|l| l.points.iter().copied()).collect();
+    let pts: Vec<[f64; 2]> = first
+        .loops
+        .iter()
+        .flat_map(|l| l.points.iter().copied())
+        .collect();
     let hull = convex_hull(pts);
     if hull.len() < 3 {
         return Vec::new();

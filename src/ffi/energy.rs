@@ -372,7 +372,8 @@ pub unsafe extern "C" fn mw_print_settings_default(
         // SAFETY: contract above.
         let m = unsafe { material_of(material, "material") }?;
         // SAFETY: contract above.
-        unsafe { arg_out(out, "out") }?.put(MwPrintSettings::of(&PrintSettings::for_material(&m), &m));
+        unsafe { arg_out(out, "out") }?
+            .put(MwPrintSettings::of(&PrintSettings::for_material(&m), &m));
         Ok(())
     })
 }

@@ -7,6 +7,7 @@ use crate::energy::material::Material;
 use crate::energy::model::{PrintSettings, Skirt};
 use crate::energy::moves::{Cooling, Retraction, Speeds};
 use crate::error::Error;
+use crate::slice::connect::Anchors;
 use crate::slice::shells::ShellSettings;
 use crate::slice::support::SupportSettings;
 
@@ -83,6 +84,11 @@ pub struct MwPrintSettings {
     pub infill: MwInfillSettings,
     /// Solid top and bottom shells and small regions.
     pub shells: MwShellSettings,
+    /// A free infill line end follows the wall this far (mm); 0: no anchors.
+    pub infill_anchor_mm: f64,
+    /// Infill line ends are joined along the wall up to this length (mm); 0:
+    /// not joined.
+    pub infill_anchor_max_mm: f64,
     /// Skirt loops; 0: none.
     pub skirt_loops: usize,
     /// Gap between the part and the skirt (mm).
@@ -140,6 +146,8 @@ impl MwPrintSettings {
                 solid_below_area_mm2: sh.solid_below_area_mm2,
                 solid_angle_deg: sh.solid_angle_deg,
             },
+            infill_anchor_mm: s.anchors.length_mm,
+            infill_anchor_max_mm: s.anchors.max_mm,
             skirt_loops: s.skirt.loops,
             skirt_distance_mm: s.skirt.distance_mm,
             skirt_layers: s.skirt.layers,
@@ -150,7 +158,9 @@ impl MwPrintSettings {
             supports: u32::from(s.supports.is_some()),
             support_angle_deg: s
                 .supports
-                .map_or(SupportSettings::default().threshold_deg, |x| x.threshold_deg),
+                .map_or(SupportSettings::default().threshold_deg, |x| {
+                    x.threshold_deg
+                }),
         }
     }
 
@@ -191,6 +201,10 @@ impl MwPrintSettings {
                 bottom_min_thickness_mm: sh.bottom_min_thickness_mm,
                 solid_below_area_mm2: sh.solid_below_area_mm2,
                 solid_angle_deg: sh.solid_angle_deg,
+            },
+            anchors: Anchors {
+                length_mm: c.infill_anchor_mm,
+                max_mm: c.infill_anchor_max_mm,
             },
             skirt: Skirt {
                 loops: c.skirt_loops,

@@ -68,6 +68,7 @@
 //! size. The offsets dominate the cost (about 2 ms per 1000-vertex contour
 //! and shell); clipping and ordering are small beside them.
 
+use crate::slice::connect::{self, Anchors};
 use crate::slice::{Loop, Slices};
 use crate::{Error, Result};
 use i_overlay::core::fill_rule::FillRule;
@@ -416,12 +417,14 @@ pub(crate) fn walls(loops: &[Loop], s: &InfillSettings) -> Result<Walls> {
     })
 }
 
-/// `region` filled with the pattern of `s`, ordered from `pos` (which moves
-/// to the end of the last segment), the travel between segments added to
-/// `travel`: the segments and their extruded length (mm).
+/// `region` filled with the pattern of `s`, its lines joined along the
+/// boundary by `anchors` ([`crate::slice::connect`]), ordered from `pos`
+/// (which moves to the end of the last path), the travel between paths
+/// added to `travel`: the paths and their extruded length (mm).
 pub(crate) fn fill(
     region: &[Vec<[f64; 2]>],
     s: &InfillSettings,
+    anchors: &Anchors,
     pos: &mut Option<[f64; 2]>,
     travel: &mut f64,
 ) -> Result<(Vec<Vec<[f64; 2]>>, f64)> {
@@ -429,8 +432,9 @@ pub(crate) fn fill(
         return Ok((Vec::new(), 0.0));
     }
     let segs = clip_pattern(region, s)?;
-    let length = segs.iter().map(|g| dist(g[0], g[1])).sum();
-    Ok((order_segments(segs, pos, travel), length))
+    let paths = connect::join(region, &segs, anchors);
+    let length = paths.iter().map(|p| polyline_length(p)).sum();
+    Ok((order_paths(paths, pos, travel), length))
 }
 
 fn paths_of(loops: &[Loop], s: &InfillSettings) -> Result<LayerPaths> {
@@ -440,7 +444,13 @@ fn paths_of(loops: &[Loop], s: &InfillSettings) -> Result<LayerPaths> {
         mut pos,
         ..
     } = walls(loops, s)?;
-    let (segs, length) = fill(&infill_region, s, &mut pos, &mut out.travel_length)?;
+    let (segs, length) = fill(
+        &infill_region,
+        s,
+        &Anchors::none(),
+        &mut pos,
+        &mut out.travel_length,
+    )?;
     out.infill = segs;
     out.infill_length = length;
     out.extrusion_length += length;
@@ -554,37 +564,39 @@ fn clip_pattern(region: &[Vec<[f64; 2]>], s: &InfillSettings) -> Result<Vec<[[f6
     Ok(segs)
 }
 
-/// Greedy nearest-neighbour order of the segments from `pos`, the travel
-/// between them added to `travel` (not the jump to the first from no
-/// position).
-fn order_segments(
-    segs: Vec<[[f64; 2]; 2]>,
+/// Greedy nearest-neighbour order of the paths from `pos` (each may be
+/// reversed), the travel between them added to `travel` (not the jump to
+/// the first from no position).
+fn order_paths(
+    paths: Vec<Vec<[f64; 2]>>,
     pos: &mut Option<[f64; 2]>,
     travel: &mut f64,
 ) -> Vec<Vec<[f64; 2]>> {
-    let mut out = Vec::with_capacity(segs.len());
-    if segs.is_empty() {
+    let mut out = Vec::with_capacity(paths.len());
+    let paths: Vec<Vec<[f64; 2]>> = paths.into_iter().filter(|p| !p.is_empty()).collect();
+    if paths.is_empty() {
         return out;
     }
-    let ends: Vec<[f64; 2]> = segs.iter().flat_map(|g| [g[0], g[1]]).collect();
+    let ends: Vec<[f64; 2]> = paths.iter().flat_map(|g| [g[0], g[g.len() - 1]]).collect();
     let mut tree = KdTree::new(&ends);
-    let mut here = pos.unwrap_or(segs[0][0]);
-    for _ in 0..segs.len() {
+    let mut here = pos.unwrap_or(paths[0][0]);
+    let mut slots: Vec<Option<Vec<[f64; 2]>>> = paths.into_iter().map(Some).collect();
+    for _ in 0..slots.len() {
         let Some(e) = tree.nearest(here) else { break };
-        let g = segs[e / 2];
-        let (a, b) = if e % 2 == 0 {
-            (g[0], g[1])
-        } else {
-            (g[1], g[0])
-        };
         tree.remove(e);
         tree.remove(e ^ 1);
-        if pos.is_some() {
-            *travel += dist(here, a);
+        let Some(mut g) = slots[e / 2].take() else {
+            continue;
+        };
+        if e % 2 == 1 {
+            g.reverse();
         }
-        *pos = Some(b);
-        here = b;
-        out.push(vec![a, b]);
+        if pos.is_some() {
+            *travel += dist(here, g[0]);
+        }
+        here = g[g.len() - 1];
+        *pos = Some(here);
+        out.push(g);
     }
     out
 }

@@ -9,6 +9,7 @@
 //! - [`mask`]: Layer Customised Masks (binary or exact area coverage, PNG).
 //! - [`support`]: vertical support columns under overhangs and their length figures (Fig 8b).
 //! - [`infill`]: perimeters and infill toolpaths, path length and turning points.
+//! - [`connect`]: infill lines joined along the region's boundary (anchors).
 //! - [`shells`]: solid top and bottom shells and small regions, as slicers fill them.
 //!
 //! Uniform layers: layer `k` spans `[zmin + k d, zmin + (k + 1) d]` and is cut
@@ -29,6 +30,7 @@
 //! (Eq 31), so holes subtract. Lengths in the mesh's units (mm).
 
 pub mod adaptive;
+pub mod connect;
 pub mod deviation;
 pub mod features;
 pub mod infill;

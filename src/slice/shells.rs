@@ -26,6 +26,7 @@
 //!
 //! The set operations are i_overlay's (non-zero fill), as the offsets are.
 
+use crate::slice::connect::Anchors;
 use crate::slice::infill::{self, InfillSettings, LayerPaths, Pattern};
 use crate::slice::Slices;
 use crate::{Error, Result};
@@ -187,7 +188,11 @@ fn islands(region: &Region) -> Vec<(Region, f64)> {
     }
     // A union with nothing groups the contours into shapes.
     region
-        .overlay(&Vec::<Vec<[f64; 2]>>::new(), OverlayRule::Subject, FillRule::NonZero)
+        .overlay(
+            &Vec::<Vec<[f64; 2]>>::new(),
+            OverlayRule::Subject,
+            FillRule::NonZero,
+        )
         .into_iter()
         .map(|shape| {
             let area = shape.iter().map(|c| signed_area(c)).sum::<f64>().abs();
@@ -209,7 +214,8 @@ fn signed_area(c: &[[f64; 2]]) -> f64 {
 
 /// Every layer's toolpaths with solid shells: walls, top surface, solid and
 /// sparse infill (the module doc). `infill` gives the walls, line spacing
-/// and sparse pattern; `shells` what is solid. In parallel over layers.
+/// and sparse pattern; `shells` what is solid; `anchors` how the infill
+/// lines are joined ([`crate::slice::connect`]). In parallel over layers.
 ///
 /// # Errors
 /// As [`infill::toolpaths`]; shell settings out of range
@@ -218,9 +224,11 @@ pub fn toolpaths(
     slices: &Slices,
     infill: &InfillSettings,
     shells: &ShellSettings,
+    anchors: &Anchors,
 ) -> Result<Vec<LayerPaths>> {
     infill.validate()?;
     shells.validate()?;
+    anchors.validate()?;
     let walls: Vec<infill::Walls> = slices
         .layers
         .par_iter()
@@ -256,11 +264,8 @@ pub fn toolpaths(
             if !r.is_empty() && shells.any() {
                 let d = slices.layers[k].thickness;
                 let nt = ShellSettings::layers(shells.top_layers, shells.top_min_thickness_mm, d);
-                let nb = ShellSettings::layers(
-                    shells.bottom_layers,
-                    shells.bottom_min_thickness_mm,
-                    d,
-                );
+                let nb =
+                    ShellSettings::layers(shells.bottom_layers, shells.bottom_min_thickness_mm, d);
                 let covered = |dir: isize, count: usize| -> Region {
                     let mut c = area(k as isize + dir).clone();
                     for j in 2..=count as isize {
@@ -301,11 +306,12 @@ pub fn toolpaths(
             }
             let ss = solid_settings(k);
             let prefix = |e: Error| e.prefixed(&format!("layer {k} (z {}): ", slices.layers[k].z));
-            let (t, lt) = infill::fill(&top, &ss, &mut pos, &mut out.travel_length).map_err(prefix)?;
-            let (s, ls) =
-                infill::fill(&solid, &ss, &mut pos, &mut out.travel_length).map_err(prefix)?;
-            let (f, lf) =
-                infill::fill(&sparse, infill, &mut pos, &mut out.travel_length).map_err(prefix)?;
+            let (t, lt) = infill::fill(&top, &ss, anchors, &mut pos, &mut out.travel_length)
+                .map_err(prefix)?;
+            let (s, ls) = infill::fill(&solid, &ss, anchors, &mut pos, &mut out.travel_length)
+                .map_err(prefix)?;
+            let (f, lf) = infill::fill(&sparse, infill, anchors, &mut pos, &mut out.travel_length)
+                .map_err(prefix)?;
             out.top_solid = t;
             out.solid = s;
             out.infill = f;

@@ -123,9 +123,13 @@ static void test_energy(void)
     if (EXPECT_OK(mw_energy_estimate(m, NULL, NULL, NULL, &e)))
         mw_energy_free(e);
     e = untouched;
-    ps.speed_mm_s = 0;
-    EXPECT_ERR(mw_energy_estimate(m, "pla", "mk3s", &ps, &e), MW_ERR_INVALID_ARGUMENT, "speed");
-    ps.speed_mm_s = 50;
+    ps.speeds.infill_mm_s = 0;
+    EXPECT_ERR(mw_energy_estimate(m, "pla", "mk3s", &ps, &e), MW_ERR_INVALID_ARGUMENT, "infill speed");
+    ps.speeds.infill_mm_s = 80;
+    ps.shells.solid_below_area_mm2 = -1;
+    EXPECT_ERR(mw_energy_estimate(m, "pla", "mk3s", &ps, &e), MW_ERR_INVALID_ARGUMENT,
+               "solid infill below area");
+    ps.shells.solid_below_area_mm2 = 70;
     ps.nozzle_temp_k = 215; /* kelvin: below room temperature */
     EXPECT_ERR(mw_energy_estimate(m, "pla", "mk3s", &ps, &e), MW_ERR_INVALID_ARGUMENT, "kelvin");
     ps.nozzle_temp_k = 488.15;

@@ -404,10 +404,16 @@ def run(tmp):
           and mk3s.kinematics == 0 and 0.0 < mk3s.psu_efficiency <= 1.0,
           "printer mk3s: 250 x 210 mm bed of 220 W, bed-slinger (%s)" % mk3s.to_dict())
     d = mw.print_settings_default("tpu")
-    check((d.layer_height_mm, d.speed_mm_s, d.travel_speed_mm_s, d.filament_diameter_mm,
-           d.min_layer_time_s, d.price_per_kwh, d.infill.pattern, d.infill.density,
+    # PrusaSlicer 2.5's defaults (its --help-fff): perimeters 60, infill 80 mm/s,
+    # travel 130 mm/s, 3 top and 3 bottom solid layers, one skirt loop, 2 mm
+    # retraction, slowdown below 5 s to no less than 10 mm/s.
+    check((d.layer_height_mm, d.speeds.perimeter_mm_s, d.speeds.infill_mm_s,
+           d.travel_speed_mm_s, d.filament_diameter_mm, d.min_layer_time_s,
+           d.min_print_speed_mm_s, d.shells.top_layers, d.shells.bottom_layers, d.skirt_loops,
+           d.retract_length_mm, d.price_per_kwh, d.infill.pattern, d.infill.density,
            d.infill.line_width, d.infill.perimeters, d.supports)
-          == (0.2, 50.0, 150.0, 1.75, 5.0, 0.30, mw.MW_INFILL_TRIANGLES, 0.2, 0.4, 2, 0)
+          == (0.2, 60.0, 80.0, 130.0, 1.75, 5.0, 10.0, 3, 3, 1, 2.0, 0.30,
+              mw.MW_INFILL_TRIANGLES, 0.2, 0.4, 2, 0)
           and d.nozzle_temp_k == tpu.nozzle_temp_k, "default print settings as documented")
     check(rep["settings"]["layer_height_mm"] == 0.3, "energy: the override reached the settings")
     text = mwfc.format_energy_report(rep)

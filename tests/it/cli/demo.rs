@@ -78,7 +78,8 @@ fn the_demo_report_agrees_with_the_standalone_commands() {
     let ts: Vec<f64> = poses.iter().map(|p| p["t"].as_f64().unwrap()).collect();
     assert_eq!(ts, [0.0, 0.5, 1.0]);
 
-    // t = 0 is the rest mesh: trimesh's volume, in mm³.
+    // t = 0 is the rest mesh: trimesh's volume, in mm³ (the demo prints the
+    // pose as its float32 STL holds it: 1e-7).
     let stats: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(data::repo("tests/data/stats.json")).unwrap(),
     )
@@ -87,7 +88,7 @@ fn the_demo_report_agrees_with_the_standalone_commands() {
     assert_rel(
         poses[0]["volume_mm3"].as_f64().unwrap(),
         v_trimesh,
-        1e-9,
+        1e-7,
         "open pose volume",
     );
     // ...and its layers are simple: each kept mask covers the section's area.
@@ -115,7 +116,7 @@ fn the_demo_report_agrees_with_the_standalone_commands() {
     assert_rel(
         poses[2]["volume_mm3"].as_f64().unwrap(),
         p["poses"][0]["volume_after"].as_f64().unwrap(), // pose scales the metre rig to mm itself
-        1e-9,
+        1e-7,                                            // the demo's pose as its float32 STL
         "full pose volume vs morphwatt pose",
     );
 

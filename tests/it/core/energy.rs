@@ -6,12 +6,13 @@
 //! length, invariants and bad input (the CLI is in cli::energy).
 
 use crate::common::{rel, rel_diff};
-use morphwatt::energy::material::{self, celsius, melting_energy_j, Material};
 use morphwatt::energy::bead::Bead;
+use morphwatt::energy::material::{self, celsius, melting_energy_j, Material};
 use morphwatt::energy::model::{estimate, PrintSettings, Skirt};
 use morphwatt::energy::moves::{Cooling, Retraction, Speeds};
 use morphwatt::energy::printer::{self, Heater, HeaterState, Machine, Printer};
 use morphwatt::mesh::{generate, Mesh};
+use morphwatt::slice::connect::Anchors;
 use morphwatt::slice::infill::{toolpaths, InfillSettings, Pattern};
 use morphwatt::slice::shells::ShellSettings;
 use morphwatt::slice::{slice, SliceSettings};
@@ -347,11 +348,13 @@ fn solid_box_deposits_its_volume_and_the_lines_add_up() {
     assert!(share < 0.05, "{share}");
 }
 
-/// `s` with one speed `v`, no shells, skirt, retraction or slowdown: the
-/// toolpath of `infill::toolpaths` at the bead's spacing, nothing else.
+/// `s` with one speed `v`, no shells, joints, skirt, retraction or
+/// slowdown: the toolpath of `infill::toolpaths` at the bead's spacing,
+/// nothing else.
 fn plain(mut s: PrintSettings, v: f64) -> PrintSettings {
     s.speeds = Speeds::uniform(v);
     s.shells = ShellSettings::none();
+    s.anchors = Anchors::none();
     s.skirt = Skirt::none();
     s.retraction = Retraction::none();
     s.cooling = Cooling {
@@ -419,7 +422,12 @@ fn without_acceleration_limits_the_time_is_eq28_from_the_toolpath() {
     slow.cooling.slowdown_below_s = 60.0;
     let slowed = estimate(&mesh, &pla, &p, &slow).unwrap();
     for (a, b) in slowed.layers.iter().zip(&e.layers) {
-        assert!(rel(a.time_s, b.time_s.max(60.0), 1e-6), "{} {}", a.time_s, b.time_s);
+        assert!(
+            rel(a.time_s, b.time_s.max(60.0), 1e-6),
+            "{} {}",
+            a.time_s,
+            b.time_s
+        );
     }
     // A minimum speed at V_F leaves nothing to slow.
     slow.cooling.min_speed_mm_s = 40.0;
@@ -498,8 +506,24 @@ fn invariants_translation_gradient_and_supports() {
     // the lines (x by 40 = 100 x 0.4, y by -112 = -56 x 2) changes nothing.
     let moved = generate::cuboid([20.0, 20.0, 10.0], [140.0, -12.0, 5.0]);
     let b = estimate(&moved, &tpu, &p, &s).unwrap();
-    assert!(rel(a.energy.total_j(), b.energy.total_j(), 1e-6));
-    assert!(rel(a.time_s, b.time_s, 1e-6));
+    assert!(
+        rel(a.energy.total_j(), b.energy.total_j(), 1e-6),
+        "{} vs {}",
+        a.energy.total_j(),
+        b.energy.total_j()
+    );
+    assert!(
+        rel(a.time_s, b.time_s, 1e-6),
+        "{} vs {}",
+        a.time_s,
+        b.time_s
+    );
+    assert!(
+        rel(a.volume_mm3, b.volume_mm3, 1e-9),
+        "{} vs {}",
+        a.volume_mm3,
+        b.volume_mm3
+    );
     // A positive gradient raises the nozzle layer by layer and costs more.
     let mut g = s;
     g.temp_gradient_k_mm = 1.0;
