@@ -50,13 +50,20 @@ mod tests {
     #[test]
     fn lines_at_their_spacing_fill_a_layer_exactly() {
         // A / s = d: the solid fill deposits the layer's volume.
-        for (w, d) in [(0.4, 0.2), (0.45, 0.1), (0.8, 0.3), (0.42, 0.42)] {
+        for (w, d) in [(0.4, 0.2), (0.45, 0.1), (0.8, 0.3)] {
             let b = Bead {
                 width_mm: w,
                 height_mm: d,
             };
-            assert!((b.area_mm2() / b.spacing_mm() - d).abs() < 1e-12 || w <= d);
+            assert!((b.area_mm2() / b.spacing_mm() - d).abs() < 1e-12);
         }
+        // A line no wider than high is round: pi w^2 / 4 at spacing w.
+        let round = Bead {
+            width_mm: 0.3,
+            height_mm: 0.3,
+        };
+        assert!((round.area_mm2() - std::f64::consts::PI * 0.0225).abs() < 1e-15);
+        assert_eq!(round.spacing_mm(), 0.3);
         // PrusaSlicer's figures for a 0.45 mm line at 0.2 mm: spacing
         // 0.45 - 0.2 (1 - pi/4) = 0.40708 mm.
         let b = Bead {

@@ -294,6 +294,9 @@ pub(crate) struct MoveSettings<'a> {
     pub filament_mm2: f64,
 }
 
+/// Paths of one feature, their speed (mm/s) and whether they are walls.
+type Group<'a> = (&'a [Vec<[f64; 2]>], f64, bool);
+
 /// Adds each finished block's time to its layer.
 struct PerLayer(Vec<f64>);
 
@@ -340,7 +343,7 @@ pub(crate) fn layer_times(layers: &[LayerMoves], s: &MoveSettings) -> Vec<f64> {
         let speed = |v: f64| if first { sp.first_layer_mm_s } else { v };
         let p = l.paths;
         let ext = p.external_perimeters.min(p.perimeters.len());
-        let groups: [(&[Vec<[f64; 2]>], f64, bool); 6] = [
+        let groups: [Group; 6] = [
             (l.skirt, speed(sp.skirt_mm_s), false),
             (
                 &p.perimeters[..ext],
@@ -587,6 +590,65 @@ mod tests {
         assert!((m[0].feed - 10.0).abs() < 1e-9);
         // Already slower than the floor: kept.
         assert_eq!(m[1].feed, 8.0);
+    }
+
+    /// Two 10 mm lines 20 mm apart, on an printer without acceleration or
+    /// jerk limits: the time is length over speed, move by move.
+    fn two_lines(r: Retraction) -> f64 {
+        let mut printer = crate::energy::printer::lookup("mk3s").unwrap();
+        let l = &mut printer.limits;
+        l.max_feedrate_mm_s = [1e9; 4];
+        l.max_accel_mm_s2 = [1e15; 4];
+        l.accel_print_mm_s2 = 1e15;
+        l.accel_retract_mm_s2 = 1e15;
+        l.accel_travel_mm_s2 = 1e15;
+        l.jerk_mm_s = [1e9; 4];
+        let paths = LayerPaths {
+            infill: vec![
+                vec![[0.0, 0.0], [10.0, 0.0]],
+                vec![[30.0, 0.0], [40.0, 0.0]],
+            ],
+            ..Default::default()
+        };
+        let layer = LayerMoves {
+            paths: &paths,
+            skirt: &[],
+            thickness: 0.2,
+            bead_mm2: 0.0714,
+        };
+        let s = MoveSettings {
+            printer: &printer,
+            speeds: Speeds::uniform(40.0),
+            travel_mm_s: 100.0,
+            retraction: r,
+            cooling: Cooling {
+                slowdown_below_s: 0.0,
+                min_speed_mm_s: 0.0,
+            },
+            filament_mm2: 2.405,
+        };
+        layer_times(&[layer], &s)[0]
+    }
+
+    #[test]
+    fn retraction_and_lift_add_their_moves() {
+        // The layer change (0.2 mm at 100 mm/s), 20 mm of lines at 40 mm/s
+        // and 20 mm of travel at 100 mm/s.
+        let plain = 0.2 / 100.0 + 20.0 / 40.0 + 20.0 / 100.0;
+        assert!((two_lines(Retraction::none()) - plain).abs() < 1e-9);
+        // 2 mm out and back at 40 mm/s.
+        let r = Retraction::prusa();
+        assert!((two_lines(r) - (plain + 2.0 * 2.0 / 40.0)).abs() < 1e-9);
+        // A 0.6 mm lift up and down at the travel speed.
+        let lifted = Retraction { lift_mm: 0.6, ..r };
+        let t = two_lines(lifted);
+        assert!((t - (plain + 0.1 + 1.2 / 100.0)).abs() < 1e-9, "{t}");
+        // A travel shorter than the threshold does not retract.
+        let far = Retraction {
+            min_travel_mm: 25.0,
+            ..r
+        };
+        assert!((two_lines(far) - plain).abs() < 1e-9);
     }
 
     #[test]

@@ -407,7 +407,7 @@ pub unsafe extern "C" fn mw_energy_estimate(
         let s = if settings.is_null() {
             PrintSettings::for_material(&mat)
         } else {
-            unsafe { arg_ref(settings, "settings") }?.to_settings()?
+            unsafe { arg_ref(settings, "settings") }?.settings()?
         };
         let out = unsafe { arg_out(out, "out") }?;
         let estimate = model::estimate(&m.mesh, &mat, &prn, &s)?;

@@ -166,7 +166,7 @@ impl MwPrintSettings {
 
     /// The library's settings (checked later by the estimate); an unknown
     /// infill pattern or a `supports` other than 0 or 1 is an error here.
-    pub(crate) fn to_settings(&self) -> Result<PrintSettings, Error> {
+    pub(crate) fn settings(&self) -> Result<PrintSettings, Error> {
         let c = self;
         let sp = &c.speeds;
         let sh = &c.shells;

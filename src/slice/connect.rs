@@ -376,3 +376,89 @@ fn push(poly: &mut Vec<[f64; 2]>, q: [f64; 2]) {
         poly.push(q);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn square(a: f64) -> Vec<Vec<[f64; 2]>> {
+        vec![vec![[0.0, 0.0], [a, 0.0], [a, a], [0.0, a]]]
+    }
+
+    fn length(p: &[[f64; 2]]) -> f64 {
+        p.windows(2).map(|w| dist(w[0], w[1])).sum()
+    }
+
+    /// Ten lines across a 10 mm square, 1 mm apart.
+    fn lines() -> Vec<[[f64; 2]; 2]> {
+        (0..10)
+            .map(|i| {
+                let y = 0.5 + i as f64;
+                [[0.0, y], [10.0, y]]
+            })
+            .collect()
+    }
+
+    #[test]
+    fn parallel_lines_join_into_one_zigzag() {
+        let a = Anchors {
+            length_mm: 0.0,
+            max_mm: 50.0,
+        };
+        let out = join(&square(10.0), &lines(), &a);
+        // One chain: the ten lines and nine joints of 1 mm along the walls.
+        assert_eq!(out.len(), 1);
+        assert!(
+            (length(&out[0]) - 109.0).abs() < 1e-9,
+            "{}",
+            length(&out[0])
+        );
+        // It starts and ends at the first and the last line.
+        let ys = [out[0][0][1], out[0][out[0].len() - 1][1]];
+        assert!(ys.contains(&0.5) && ys.contains(&9.5), "{ys:?}");
+    }
+
+    #[test]
+    fn joints_longer_than_the_limit_are_not_made() {
+        let a = Anchors {
+            length_mm: 0.0,
+            max_mm: 0.5,
+        };
+        let out = join(&square(10.0), &lines(), &a);
+        assert_eq!(out.len(), 10);
+        assert!(out.iter().all(|p| (length(p) - 10.0).abs() < 1e-12));
+        assert_eq!(join(&square(10.0), &lines(), &Anchors::none()).len(), 10);
+    }
+
+    #[test]
+    fn a_free_end_gets_its_anchor_along_the_wall() {
+        let a = Anchors {
+            length_mm: 1.0,
+            max_mm: 0.0,
+        };
+        let out = join(&square(10.0), &[[[0.0, 5.0], [10.0, 5.0]]], &a);
+        assert_eq!(out.len(), 1);
+        // 10 mm of line and 1 mm of wall at each end.
+        assert!((length(&out[0]) - 12.0).abs() < 1e-9, "{}", length(&out[0]));
+        // The anchors lie on the wall (x = 0 or 10).
+        for q in [out[0][0], out[0][out[0].len() - 1]] {
+            assert!(q[0] == 0.0 || q[0] == 10.0, "{q:?}");
+        }
+    }
+
+    #[test]
+    fn a_joint_across_a_corner_follows_the_wall() {
+        // Two lines ending near the corner (10, 0): one along y = 1 to
+        // x = 10, one along x = 9 down to y = 0; the wall between their ends
+        // runs (10, 1) -> (10, 0) -> (9, 0): 2 mm, the contour's order.
+        let segs = [[[0.0, 1.0], [10.0, 1.0]], [[9.0, 10.0], [9.0, 0.0]]];
+        let a = Anchors {
+            length_mm: 0.0,
+            max_mm: 3.0,
+        };
+        let out = join(&square(10.0), &segs, &a);
+        assert_eq!(out.len(), 1);
+        assert!((length(&out[0]) - 22.0).abs() < 1e-9, "{}", length(&out[0]));
+        assert!(out[0].contains(&[10.0, 0.0]));
+    }
+}

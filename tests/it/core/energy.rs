@@ -466,14 +466,14 @@ fn solid_shells_fill_the_top_and_bottom_and_cost_time() {
     );
     // The solid layers are the first and last three.
     for (k, (a, b)) in shelled.layers.iter().zip(&sparse.layers).enumerate() {
-        let solid = k < 3 || k >= 47;
+        let solid = !(3..47).contains(&k);
         assert_eq!(a.volume_mm3 > b.volume_mm3 * 1.5, solid, "layer {k}");
     }
     // A minimum thickness of 1 mm asks for 5 layers at 0.2 mm.
     s.shells.top_min_thickness_mm = 1.0;
     let thick = estimate(&box_mesh(), &pla, &p, &s).unwrap();
     for (k, (a, b)) in thick.layers.iter().zip(&sparse.layers).enumerate() {
-        let solid = k < 3 || k >= 45;
+        let solid = !(3..45).contains(&k);
         assert_eq!(a.volume_mm3 > b.volume_mm3 * 1.5, solid, "layer {k}");
     }
     // Below 70 mm^2 the whole infill region (15 x 15 mm here) would stay
