@@ -9,7 +9,7 @@
 //! Per layer, as PrusaSlicer writes it:
 //!
 //! 1. the layer change: Z up by the layer thickness at the travel speed;
-//! 2. on the first [`Skirt::layers`] layers, the skirt loops;
+//! 2. on the skirt's first layers ([`crate::energy::model::Skirt`]), its loops;
 //! 3. the walls (external perimeters at their speed, a loop shorter than
 //!    [`SMALL_PERIMETER_MM`] at the small-perimeter speed), the top surface,
 //!    the other solid infill and the sparse infill, each at its speed; on
