@@ -551,7 +551,9 @@ def printer_lookup(name):
 
 def print_settings_default(material=None):
     """The default :class:`PrintSettings` for ``material`` (None: TPU): 0.2 mm
-    layers at 50 mm/s, the material's temperatures (K), 20 % triangles..."""
+    layers, PrusaSlicer 2.5's feature speeds (``speeds``), solid shells
+    (``shells``), skirt, retraction and cooling slowdown, the material's
+    temperatures (K), 20 % triangles..."""
     s = PrintSettings()
     _call("mw_print_settings_default", _cstr(material), ctypes.byref(s))
     return s
