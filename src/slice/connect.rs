@@ -18,8 +18,9 @@
 //!   [`Anchors::length_mm`], or up to half way to the next end if that is
 //!   nearer.
 //!
-//! Ends are found on the boundary through a uniform grid of its edges, so a
-//! layer costs about O((n + m) log n) for n ends and m boundary edges.
+//! Ends are found on the boundary through a uniform grid of its edges (each
+//! edge in the cells along it), so a layer costs about O((n + m) log n) for
+//! n ends and m boundary edges.
 
 use crate::slice::infill::dist;
 
@@ -161,14 +162,22 @@ impl EdgeGrid {
             ny,
             cells: vec![Vec::new(); nx * ny],
         };
+        // Each edge goes into the cells of points half a cell apart along it
+        // (linear in its length, not its bounding box's area); every point
+        // of the edge is then within a quarter cell of one of them, so a
+        // search of a point's cell and its neighbours finds the edge.
         for (ci, c) in contours.iter().enumerate() {
             for e in 0..c.pts.len() {
                 let (a, b) = (c.vertex(e), c.vertex(e + 1));
-                let (x0, y0) = g.index([a[0].min(b[0]), a[1].min(b[1])]);
-                let (x1, y1) = g.index([a[0].max(b[0]), a[1].max(b[1])]);
-                for y in y0..=y1 {
-                    for x in x0..=x1 {
-                        g.cells[y * nx + x].push((ci as u32, e as u32));
+                let steps = (dist(a, b) / (0.5 * cell)).ceil().min(1e7) as usize + 1;
+                let mut last = usize::MAX;
+                for s in 0..=steps {
+                    let t = s as f64 / steps as f64;
+                    let (x, y) = g.index([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]);
+                    let at = y * nx + x;
+                    if at != last {
+                        g.cells[at].push((ci as u32, e as u32));
+                        last = at;
                     }
                 }
             }
@@ -444,6 +453,22 @@ mod tests {
         for q in [out[0][0], out[0][out[0].len() - 1]] {
             assert!(q[0] == 0.0 || q[0] == 10.0, "{q:?}");
         }
+    }
+
+    #[test]
+    fn ends_on_long_diagonal_walls_are_found() {
+        // A diamond: four long diagonal walls; two horizontal lines whose
+        // ends lie on them, 1 mm apart: one joint along the right wall.
+        let diamond = vec![vec![[0.0, -50.0], [50.0, 0.0], [0.0, 50.0], [-50.0, 0.0]]];
+        let segs = [[[-49.0, 1.0], [49.0, 1.0]], [[-48.0, 2.0], [48.0, 2.0]]];
+        let a = Anchors {
+            length_mm: 0.0,
+            max_mm: 5.0,
+        };
+        let out = join(&diamond, &segs, &a);
+        assert_eq!(out.len(), 1);
+        let want = 98.0 + 96.0 + 2f64.sqrt();
+        assert!((length(&out[0]) - want).abs() < 1e-9, "{}", length(&out[0]));
     }
 
     #[test]
