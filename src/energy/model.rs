@@ -431,7 +431,7 @@ pub fn estimate(
             filament_mm2: filament_area,
         },
     );
-    let skirt_length: f64 = skirt.iter().map(|c| polyline_length(c)).sum();
+    let skirt_length: f64 = skirt.iter().map(|c| infill::polyline_length(c)).sum();
     // V_F averaged over the extrusion length (the module doc).
     let sp = &settings.speeds;
     let (mut nominal_s, mut nominal_len) = (0.0, 0.0);
@@ -635,7 +635,7 @@ fn skirt_loops(slices: &Slices, skirt: &Skirt, spacing: f64) -> Vec<Vec<[f64; 2]
         .iter()
         .flat_map(|l| l.points.iter().copied())
         .collect();
-    let hull = convex_hull(pts);
+    let hull = crate::mesh::obb::hull2(pts);
     if hull.len() < 3 {
         return Vec::new();
     }
@@ -648,38 +648,4 @@ fn skirt_loops(slices: &Slices, skirt: &Skirt, spacing: f64) -> Vec<Vec<[f64; 2]
         }
     }
     out
-}
-
-/// Convex hull (counter-clockwise, Andrew's monotone chain).
-fn convex_hull(mut p: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
-    p.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
-    p.dedup();
-    if p.len() < 3 {
-        return p;
-    }
-    let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| {
-        (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-    };
-    let mut h: Vec<[f64; 2]> = Vec::with_capacity(2 * p.len());
-    for pass in 0..2 {
-        let start = h.len();
-        let it: Box<dyn Iterator<Item = &[f64; 2]>> = if pass == 0 {
-            Box::new(p.iter())
-        } else {
-            Box::new(p.iter().rev())
-        };
-        for &q in it {
-            while h.len() >= start + 2 && cross(h[h.len() - 2], h[h.len() - 1], q) <= 0.0 {
-                h.pop();
-            }
-            h.push(q);
-        }
-        h.pop();
-    }
-    h
-}
-
-/// Length of a polyline, mm.
-fn polyline_length(p: &[[f64; 2]]) -> f64 {
-    p.windows(2).map(|w| infill::dist(w[0], w[1])).sum()
 }

@@ -34,7 +34,7 @@
 use super::gcode::planner::{Junction, Limits, Planner, Sink};
 use super::printer::Printer;
 use crate::error::{Error, Result};
-use crate::slice::infill::{dist, LayerPaths};
+use crate::slice::infill::{dist, polyline_length, LayerPaths};
 
 /// A closed wall shorter than this prints at the small-perimeter speed, mm
 /// (PrusaSlicer's: a circle of 6.5 mm radius).
@@ -306,24 +306,9 @@ impl Sink<usize> for PerLayer {
     }
 }
 
-/// The planner's limits from a printer profile.
-pub(crate) fn limits_of(printer: &Printer) -> Limits {
-    let pl = &printer.limits;
-    Limits {
-        max_feedrate: pl.max_feedrate_mm_s,
-        max_accel: pl.max_accel_mm_s2,
-        accel_print: pl.accel_print_mm_s2,
-        accel_retract: pl.accel_retract_mm_s2,
-        accel_travel: pl.accel_travel_mm_s2,
-        jerk: pl.jerk_mm_s,
-        min_extruding: 0.0,
-        min_travel: 0.0,
-    }
-}
-
 /// The time of every layer, s (the module doc), bottom to top.
 pub(crate) fn layer_times(layers: &[LayerMoves], s: &MoveSettings) -> Vec<f64> {
-    let lim = limits_of(s.printer);
+    let lim = Limits::of(&s.printer.limits);
     let mut planner: Planner<usize> = Planner::new(Junction::PerAxis);
     let mut sink = PerLayer(vec![0.0; layers.len()]);
     let mut pos: Option<[f64; 2]> = None;
@@ -361,7 +346,7 @@ pub(crate) fn layer_times(layers: &[LayerMoves], s: &MoveSettings) -> Vec<f64> {
                 if let Some(at) = pos {
                     travel(&mut moves, at, start, s);
                 }
-                let v = if wall && !first && closed_length(path) < SMALL_PERIMETER_MM {
+                let v = if wall && !first && polyline_length(path) < SMALL_PERIMETER_MM {
                     sp.small_perimeter_mm_s
                 } else {
                     v
@@ -434,11 +419,6 @@ fn simplify(path: &[[f64; 2]], tol: f64, out: &mut Vec<[f64; 2]>) {
         }
     }
     out.extend(path.iter().zip(&keep).filter(|(_, k)| **k).map(|(p, _)| *p));
-}
-
-/// Length of a path, mm.
-fn closed_length(path: &[[f64; 2]]) -> f64 {
-    path.windows(2).map(|w| dist(w[0], w[1])).sum()
 }
 
 /// A travel from `a` to `b`, retracted and lifted when it is long enough.

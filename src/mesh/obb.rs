@@ -123,7 +123,7 @@ fn frame(n: V3) -> Matrix3<f64> {
 }
 
 /// 2D convex hull (Andrew's monotone chain), counter-clockwise.
-fn hull2(mut p: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
+pub(crate) fn hull2(mut p: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
     p.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
     p.dedup();
     if p.len() < 3 {

@@ -319,7 +319,7 @@ pub(crate) fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
     (a[0] - b[0]).hypot(a[1] - b[1])
 }
 
-fn polyline_length(p: &[[f64; 2]]) -> f64 {
+pub(crate) fn polyline_length(p: &[[f64; 2]]) -> f64 {
     p.windows(2).map(|w| dist(w[0], w[1])).sum()
 }
 

@@ -283,17 +283,7 @@ pub fn estimate_reader(
 /// The limits the file starts with: the printer profile's, overridden by
 /// the file's configuration comments.
 fn start_limits(printer: &Printer, tail: &TailConfig) -> Limits {
-    let pl = &printer.limits;
-    let mut limits = Limits {
-        max_feedrate: pl.max_feedrate_mm_s,
-        max_accel: pl.max_accel_mm_s2,
-        accel_print: pl.accel_print_mm_s2,
-        accel_retract: pl.accel_retract_mm_s2,
-        accel_travel: pl.accel_travel_mm_s2,
-        jerk: pl.jerk_mm_s,
-        min_extruding: 0.0,
-        min_travel: 0.0,
-    };
+    let mut limits = Limits::of(&printer.limits);
     tail.apply(&mut limits);
     limits
 }

@@ -69,6 +69,22 @@ pub struct Limits {
     pub min_travel: f64,
 }
 
+impl Limits {
+    /// A printer profile's limits, with no lowest feed rates (`M205 S T` 0).
+    pub fn of(pl: &crate::energy::printer::MotionLimits) -> Self {
+        Limits {
+            max_feedrate: pl.max_feedrate_mm_s,
+            max_accel: pl.max_accel_mm_s2,
+            accel_print: pl.accel_print_mm_s2,
+            accel_retract: pl.accel_retract_mm_s2,
+            accel_travel: pl.accel_travel_mm_s2,
+            jerk: pl.jerk_mm_s,
+            min_extruding: 0.0,
+            min_travel: 0.0,
+        }
+    }
+}
+
 /// One planned move.
 #[derive(Debug, Clone)]
 pub(crate) struct Block<P> {
