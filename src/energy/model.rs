@@ -360,7 +360,7 @@ pub fn estimate(
         line_width: bead.spacing_mm(),
         ..settings.infill
     };
-    let paths = shells::toolpaths(&slices, &geometry, &settings.shells, &settings.anchors)?;
+    let paths = shells::toolpaths(&slices, &geometry, w, &settings.shells, &settings.anchors)?;
     let (columns_per_layer, support_columns) = match &settings.supports {
         Some(s) => {
             let sup = support::supports(mesh, s)?;

@@ -2,27 +2,23 @@
 //! solid, and the toolpaths of every layer with them (the walls and sparse
 //! infill of [`crate::slice::infill`], plus solid infill).
 //!
-//! With `R_k` the infill region of layer `k` (inside its innermost wall) and
-//! `A_k` its whole region (the section), PrusaSlicer's rules:
-//!
-//! * **top shells**: `n_t = max(top_layers, ceil(top_min_thickness / d_k))`
-//!   layers under every top surface are solid, so the solid top part of layer
-//!   `k` is `R_k \ (A_{k+1} ∩ ... ∩ A_{k+n_t})` (a layer above the model is
-//!   empty). Its part not covered by the very next layer, `R_k \ A_{k+1}`, is
-//!   the top surface itself, which slicers print at their top-solid speed.
-//! * **bottom shells**: the same downwards with `n_b`, `R_k \ (A_{k-1} ∩ ...
-//!   ∩ A_{k-n_b})` (the first `n_b` layers are solid).
-//! * **small regions**: an island of the sparse remainder with an area under
-//!   `solid_below_area_mm2` is solid too (`solid_infill_below_area`).
+//! What is solid is PrusaSlicer 2.5's rule, stated step by step in
+//! [`toolpaths`]: a layer's top surface (what the next layer does not cover)
+//! and bottom surface (what the layer below does not carry), each grown 3 mm
+//! into the infill beside it (`EXTERNAL_INFILL_MARGIN`), are solid; each is
+//! spread as solid infill over the `n - 1` layers below (top) or above
+//! (bottom) it, widened where it would be a narrow band; sparse islands under
+//! `solid_below_area_mm2` are solid too. On a slope that makes a band of
+//! solid infill along the edge of most layers, as PrusaSlicer prints.
 //!
 //! Solid regions are filled with parallel lines one line spacing apart
 //! (density 1), at `solid_angle_deg` on even layers and 90 degrees more on
 //! odd ones (slicers cross-hatch their solid layers); the sparse remainder
 //! with the settings' pattern. Print order per layer: walls, top surface,
 //! other solid, sparse infill, each ordered greedily as in
-//! [`crate::slice::infill`]. Slicers' finer rules (bridges over air, the
-//! vertical shell thickness, gap fill) are not modelled; `docs/energy.md`
-//! lists them.
+//! [`crate::slice::infill`]. Slicers' finer rules (bridges over air and
+//! over sparse infill, `ensure_vertical_shell_thickness`, gap fill) are not
+//! modelled; `docs/algorithms.md` lists them.
 //!
 //! The set operations are i_overlay's (non-zero fill), as the offsets are.
 
@@ -212,23 +208,145 @@ fn signed_area(c: &[[f64; 2]]) -> f64 {
         / 2.0
 }
 
+/// PrusaSlicer's growth of top and bottom surfaces into the infill beside
+/// them, mm (`EXTERNAL_INFILL_MARGIN`, libslic3r.h, applied in
+/// `LayerRegion::process_external_surfaces`).
+pub const EXTERNAL_INFILL_MARGIN_MM: f64 = 3.0;
+
+/// Whether the bounding boxes of `a` and `b` overlap (touching counts).
+fn boxes_meet(a: &Region, b: &Region) -> bool {
+    let bbox = |r: &Region| {
+        r.iter().flatten().fold(
+            [
+                f64::INFINITY,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                f64::NEG_INFINITY,
+            ],
+            |m, p| {
+                [
+                    m[0].min(p[0]),
+                    m[1].min(p[1]),
+                    m[2].max(p[0]),
+                    m[3].max(p[1]),
+                ]
+            },
+        )
+    };
+    let (p, q) = (bbox(a), bbox(b));
+    p[0] <= q[2] && q[0] <= p[2] && p[1] <= q[3] && q[1] <= p[3]
+}
+
+/// `a ∩ b`, `a \ b` or `a ∪ b`, skipping the boolean when the boxes are apart
+/// (the result is then known: empty, `a`, or both).
+fn meet(a: &Region, b: &Region) -> Region {
+    if a.is_empty() || b.is_empty() || !boxes_meet(a, b) {
+        return Vec::new();
+    }
+    op(a, b, OverlayRule::Intersect)
+}
+
+fn minus(a: &Region, b: &Region) -> Region {
+    if a.is_empty() || b.is_empty() || !boxes_meet(a, b) {
+        return a.clone();
+    }
+    op(a, b, OverlayRule::Difference)
+}
+
+fn plus(a: &Region, b: &Region) -> Region {
+    op(a, b, OverlayRule::Union)
+}
+
+/// Morphological opening: `region` shrunk by `r` and grown back, which
+/// drops every part narrower than `2 r` (Clipper's `opening`).
+fn opening(region: &Region, r: f64) -> Region {
+    if region.is_empty() {
+        return Vec::new();
+    }
+    let shrunk = infill::offset(region, -r);
+    if shrunk.is_empty() {
+        return shrunk;
+    }
+    infill::offset(&shrunk, r)
+}
+
+/// One layer's surfaces as PrusaSlicer types them before the shells are
+/// spread to other layers.
+struct Surfaces {
+    /// The top surface to print on this layer (grown by the margin).
+    top: Region,
+    /// The bottom surface (grown by the margin), printed solid.
+    bottom: Region,
+    /// The rest of the infill region: internal, sparse or solid.
+    internal: Region,
+    /// Part of `internal` already solid: islands under the small-area limit.
+    small: Region,
+    /// What the top surface spreads downwards: the section's top surface
+    /// (walls included) with the grown top surface.
+    top_shadow: Region,
+    /// What the bottom surface spreads upwards.
+    bottom_shadow: Region,
+}
+
 /// Every layer's toolpaths with solid shells: walls, top surface, solid and
-/// sparse infill (the module doc). `infill` gives the walls, line spacing
-/// and sparse pattern; `shells` what is solid; `anchors` how the infill
-/// lines are joined ([`crate::slice::connect`]). In parallel over layers.
+/// sparse infill. `infill` gives the walls, line spacing and sparse pattern;
+/// `width_mm` is the bead's width w (slicers' "extrusion width", of which
+/// `infill.line_width` is the spacing); `shells` what is solid; `anchors`
+/// how the sparse infill lines are joined ([`crate::slice::connect`]; solid
+/// lines are joined to the next when the boundary between them is at most
+/// 3 line spacings, with no anchors, as PrusaSlicer joins them). In parallel
+/// over layers.
+///
+/// What is solid is PrusaSlicer 2.5's rule with its default
+/// `ensure_vertical_shell_thickness = 0` (PrintObject.cpp
+/// `detect_surfaces_type`, LayerRegion.cpp `prepare_fill_surfaces` and
+/// `process_external_surfaces`, PrintObject.cpp `discover_horizontal_shells`).
+/// With `A_k` the section of layer `k`, `R_k` its infill region and
+/// `open(X, r)` the morphological opening (parts narrower than `2 r` go):
+///
+/// 1. *surfaces*: the section's top `S^t_k = open(A_k \ A_{k+1}, w/10)`
+///    (all of `A_k` on the last layer) and bottom `S^b_k = open(A_k \
+///    A_{k-1}, w/10)` (all of `A_0` on the first), the top less the bottom;
+///    none of a kind whose layer count is 0.
+/// 2. *small regions*: each island of `R_k \ (S^t_k ∪ S^b_k)` with an area
+///    of at most `solid_below_area_mm2` is solid (`solid_infill_below_area`).
+/// 3. *the margin*: the bottom surface `B_k = ((S^b_k ∩ R_k) ⊕ 3 mm) ∩ R_k`,
+///    the top surface `T_k = ((S^t_k ∩ R_k) ⊕ 3 mm) ∩ R_k \ B_k`, so a top
+///    or bottom surface reaching into the infill region at all takes 3 mm of
+///    the infill beside it (on a slope, the band along the edge);
+///    `J_k = R_k \ (T_k ∪ B_k)` is left.
+/// 4. *shells*: the top of layer `i` (`S^t_i ∪ T_i`) makes solid its
+///    overlap `X` with `J_k` on each of the `n_t - 1` layers `k` below it,
+///    `n_t = max(top_layers, ceil(top_min_thickness / d))`; the bottom of
+///    layer `i` likewise on the `n_b - 1` layers above. Where `X` is
+///    narrower than `6 w` (`X \ open(X, 3 w)`), that part grown by `3 w`
+///    and clipped to `J_k` is solid too.
+/// 5. The rest of `J_k` is sparse. `T_k` is printed as the top surface,
+///    `B_k` and the shells as solid infill.
+///
+/// Joins of the offsets are mitred (PrusaSlicer squares the 3 mm one off);
+/// bottom surfaces over air are printed as solid infill, not bridges.
 ///
 /// # Errors
 /// As [`infill::toolpaths`]; shell settings out of range
-/// ([`Error::InvalidSetting`] naming the field).
+/// ([`Error::InvalidSetting`] naming the field) or a width that is not
+/// positive and finite (`line_width`).
 pub fn toolpaths(
     slices: &Slices,
     infill: &InfillSettings,
+    width_mm: f64,
     shells: &ShellSettings,
     anchors: &Anchors,
 ) -> Result<Vec<LayerPaths>> {
     infill.validate()?;
     shells.validate()?;
     anchors.validate()?;
+    if !(width_mm.is_finite() && width_mm > 0.0) {
+        return Err(Error::setting(
+            "line_width",
+            format!("line width {width_mm} mm must be positive and finite"),
+        ));
+    }
     let walls: Vec<infill::Walls> = slices
         .layers
         .par_iter()
@@ -247,11 +365,114 @@ pub fn toolpaths(
             &walls[j as usize].region
         }
     };
+    // Layers in a shell: PrusaSlicer spreads a shell only when its count is
+    // not 0, then over at least the minimum thickness.
+    let count = |k: usize, top: bool| -> usize {
+        let d = slices.layers[k].thickness;
+        match top {
+            true if shells.top_layers > 0 => {
+                ShellSettings::layers(shells.top_layers, shells.top_min_thickness_mm, d)
+            }
+            false if shells.bottom_layers > 0 => {
+                ShellSettings::layers(shells.bottom_layers, shells.bottom_min_thickness_mm, d)
+            }
+            _ => 0,
+        }
+    };
+    let sliver = width_mm / 10.0;
+    let surfaces: Vec<Surfaces> = (0..n)
+        .into_par_iter()
+        .map(|k| {
+            let a = &walls[k].region;
+            let r = &walls[k].infill_region;
+            let ki = k as isize;
+            let mut st = if count(k, true) == 0 {
+                Vec::new()
+            } else if k + 1 < n {
+                opening(&minus(a, area(ki + 1)), sliver)
+            } else {
+                a.clone()
+            };
+            let sb = if count(k, false) == 0 {
+                Vec::new()
+            } else if k > 0 {
+                opening(&minus(a, area(ki - 1)), sliver)
+            } else {
+                a.clone()
+            };
+            st = minus(&st, &sb);
+            let mut internal = minus(&minus(r, &st), &sb);
+            let mut small = Vec::new();
+            if shells.solid_below_area_mm2 > 0.0 {
+                let mut keep = Vec::new();
+                for (island, area) in islands(&internal) {
+                    if area <= shells.solid_below_area_mm2 {
+                        small.extend(island);
+                    } else {
+                        keep.extend(island);
+                    }
+                }
+                internal = keep;
+            }
+            let grow = |s: &Region| -> Region {
+                let touch = meet(s, r);
+                if touch.is_empty() {
+                    return touch;
+                }
+                meet(&infill::offset(&touch, EXTERNAL_INFILL_MARGIN_MM), r)
+            };
+            let bottom = grow(&sb);
+            let top = minus(&grow(&st), &bottom);
+            let external = plus(&top, &bottom);
+            internal = minus(&internal, &external);
+            small = minus(&small, &external);
+            let top_shadow = if count(k, true) > 1 {
+                plus(&st, &top)
+            } else {
+                Vec::new()
+            };
+            let bottom_shadow = if count(k, false) > 1 {
+                plus(&sb, &bottom)
+            } else {
+                Vec::new()
+            };
+            Surfaces {
+                top,
+                bottom,
+                internal,
+                small,
+                top_shadow,
+                bottom_shadow,
+            }
+        })
+        .collect();
     let solid_settings = |k: usize| InfillSettings {
         pattern: Pattern::Lines,
         density: 1.0,
         angle_deg: shells.solid_angle_deg + if k % 2 == 1 { 90.0 } else { 0.0 },
         ..*infill
+    };
+    let margin = 3.0 * width_mm;
+    // Solid lines are linked to the next line along the boundary when that
+    // is at most 3 line spacings, and their free ends get no anchor
+    // (PrusaSlicer's Fill.cpp: `link_max_length = 3 * spacing` at a density
+    // over 80 %, anchors only for sparse infill; FillRectilinear.cpp
+    // `traverse_graph_generate_polylines`).
+    let solid_anchors = Anchors {
+        length_mm: 0.0,
+        max_mm: 3.0 * infill.line_width,
+    };
+    // PrusaSlicer's solid lines run to the region shrunk by 0.05 spacings
+    // and are linked along it shrunk by half a spacing, so a linked line
+    // ends half a spacing in (FillRectilinear.cpp `fill_surface_by_lines`,
+    // `INFILL_OVERLAP_OVER_SPACING = 0.45`); the model fills the region
+    // shrunk by half a spacing (an end left free stops 0.45 spacings short).
+    let inset = |r: &Region| -> Region {
+        if r.is_empty() {
+            Vec::new()
+        } else {
+            infill::offset(r, -0.5 * infill.line_width)
+        }
     };
     (0..n)
         .into_par_iter()
@@ -259,61 +480,56 @@ pub fn toolpaths(
             let w = &walls[k];
             let mut out = w.paths.clone();
             let mut pos = w.pos;
-            let r = &w.infill_region;
-            let (mut top, mut solid, mut sparse) = (Vec::new(), Vec::new(), r.clone());
-            if !r.is_empty() && shells.any() {
-                let d = slices.layers[k].thickness;
-                let nt = ShellSettings::layers(shells.top_layers, shells.top_min_thickness_mm, d);
-                let nb =
-                    ShellSettings::layers(shells.bottom_layers, shells.bottom_min_thickness_mm, d);
-                let covered = |dir: isize, count: usize| -> Region {
-                    let mut c = area(k as isize + dir).clone();
-                    for j in 2..=count as isize {
-                        if c.is_empty() {
-                            break;
-                        }
-                        c = op(&c, area(k as isize + dir * j), OverlayRule::Intersect);
-                    }
-                    c
+            let s = &surfaces[k];
+            // Internal and small-region solid: what the shells may claim.
+            let open_k = plus(&s.internal, &s.small);
+            let mut solid = s.small.clone();
+            let shadows = (k + 1..n)
+                .take_while(|&i| i - k < count(i, true))
+                .map(|i| &surfaces[i].top_shadow)
+                .chain(
+                    (0..k)
+                        .rev()
+                        .take_while(|&i| k - i < count(i, false))
+                        .map(|i| &surfaces[i].bottom_shadow),
+                );
+            for shadow in shadows {
+                let x = meet(shadow, &open_k);
+                if x.is_empty() {
+                    continue;
+                }
+                let narrow = minus(&x, &opening(&x, margin));
+                let x = if narrow.is_empty() {
+                    x
+                } else {
+                    plus(&x, &meet(&infill::offset(&narrow, margin), &open_k))
                 };
-                if nt > 0 {
-                    top = op(r, area(k as isize + 1), OverlayRule::Difference);
-                    let below_top = op(r, &covered(1, nt), OverlayRule::Difference);
-                    solid = op(&below_top, &top, OverlayRule::Difference);
-                }
-                if nb > 0 {
-                    let bottom = op(r, &covered(-1, nb), OverlayRule::Difference);
-                    let bottom = op(&bottom, &top, OverlayRule::Difference);
-                    solid = op(&solid, &bottom, OverlayRule::Union);
-                }
-                let solid_all = op(&solid, &top, OverlayRule::Union);
-                sparse = op(r, &solid_all, OverlayRule::Difference);
-                if shells.solid_below_area_mm2 > 0.0 {
-                    let mut keep = Vec::new();
-                    let mut small = Vec::new();
-                    for (island, a) in islands(&sparse) {
-                        if a < shells.solid_below_area_mm2 {
-                            small.extend(island);
-                        } else {
-                            keep.extend(island);
-                        }
-                    }
-                    if !small.is_empty() {
-                        solid = op(&solid, &small, OverlayRule::Union);
-                    }
-                    sparse = keep;
-                }
+                solid = plus(&solid, &x);
             }
+            let sparse = minus(&s.internal, &solid);
+            let solid = plus(&meet(&solid, &open_k), &s.bottom);
             let ss = solid_settings(k);
             let prefix = |e: Error| e.prefixed(&format!("layer {k} (z {}): ", slices.layers[k].z));
-            let (t, lt) = infill::fill(&top, &ss, anchors, &mut pos, &mut out.travel_length)
-                .map_err(prefix)?;
-            let (s, ls) = infill::fill(&solid, &ss, anchors, &mut pos, &mut out.travel_length)
-                .map_err(prefix)?;
+            let (t, lt) = infill::fill(
+                &inset(&s.top),
+                &ss,
+                &solid_anchors,
+                &mut pos,
+                &mut out.travel_length,
+            )
+            .map_err(prefix)?;
+            let (sd, ls) = infill::fill(
+                &inset(&solid),
+                &ss,
+                &solid_anchors,
+                &mut pos,
+                &mut out.travel_length,
+            )
+            .map_err(prefix)?;
             let (f, lf) = infill::fill(&sparse, infill, anchors, &mut pos, &mut out.travel_length)
                 .map_err(prefix)?;
             out.top_solid = t;
-            out.solid = s;
+            out.solid = sd;
             out.infill = f;
             out.solid_length = lt + ls;
             out.infill_length = lf;
