@@ -288,14 +288,23 @@ struct Surfaces {
     bottom_shadow: Region,
 }
 
-/// Every layer's toolpaths with solid shells: walls, top surface, solid and
-/// sparse infill. `infill` gives the walls, line spacing and sparse pattern;
-/// `width_mm` is the bead's width w (slicers' "extrusion width", of which
-/// `infill.line_width` is the spacing); `shells` what is solid; `anchors`
-/// how the sparse infill lines are joined ([`crate::slice::connect`]; solid
-/// lines are joined to the next when the boundary between them is at most
-/// 3 line spacings, with no anchors, as PrusaSlicer joins them). In parallel
-/// over layers.
+/// One layer's infill region split as a slicer fills it: contours (outer
+/// counter-clockwise, holes clockwise), mm.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LayerRegions {
+    /// The top surface, printed at the top-solid speed.
+    pub top: Vec<Vec<[f64; 2]>>,
+    /// Other solid infill: bottom surfaces, the shells, small regions.
+    pub solid: Vec<Vec<[f64; 2]>>,
+    /// Sparse infill.
+    pub sparse: Vec<Vec<[f64; 2]>>,
+}
+
+/// Which part of every layer's infill region is top surface, solid and
+/// sparse. `infill` gives the walls (and so the infill region: inside the
+/// innermost wall, [`crate::slice::infill`]); `width_mm` is the bead's width
+/// w (slicers' "extrusion width", of which `infill.line_width` is the
+/// spacing); `shells` what is solid. In parallel over layers.
 ///
 /// What is solid is PrusaSlicer 2.5's rule with its default
 /// `ensure_vertical_shell_thickness = 0` (PrintObject.cpp
@@ -331,23 +340,31 @@ struct Surfaces {
 /// As [`infill::toolpaths`]; shell settings out of range
 /// ([`Error::InvalidSetting`] naming the field) or a width that is not
 /// positive and finite (`line_width`).
-pub fn toolpaths(
+pub fn regions(
     slices: &Slices,
     infill: &InfillSettings,
     width_mm: f64,
     shells: &ShellSettings,
-    anchors: &Anchors,
-) -> Result<Vec<LayerPaths>> {
+) -> Result<Vec<LayerRegions>> {
+    let walls = checked_walls(slices, infill, width_mm, shells)?;
+    Ok(regions_of(slices, &walls, width_mm, shells))
+}
+
+fn checked_walls(
+    slices: &Slices,
+    infill: &InfillSettings,
+    width_mm: f64,
+    shells: &ShellSettings,
+) -> Result<Vec<infill::Walls>> {
     infill.validate()?;
     shells.validate()?;
-    anchors.validate()?;
     if !(width_mm.is_finite() && width_mm > 0.0) {
         return Err(Error::setting(
             "line_width",
             format!("line width {width_mm} mm must be positive and finite"),
         ));
     }
-    let walls: Vec<infill::Walls> = slices
+    slices
         .layers
         .par_iter()
         .enumerate()
@@ -355,7 +372,16 @@ pub fn toolpaths(
             infill::walls(&l.loops, infill)
                 .map_err(|e| e.prefixed(&format!("layer {k} (z {}): ", l.z)))
         })
-        .collect::<Result<_>>()?;
+        .collect()
+}
+
+/// The module's rule ([`regions`]) on walls already made.
+fn regions_of(
+    slices: &Slices,
+    walls: &[infill::Walls],
+    width_mm: f64,
+    shells: &ShellSettings,
+) -> Vec<LayerRegions> {
     let n = walls.len();
     let empty: Region = Vec::new();
     let area = |j: isize| -> &Region {
@@ -446,40 +472,10 @@ pub fn toolpaths(
             }
         })
         .collect();
-    let solid_settings = |k: usize| InfillSettings {
-        pattern: Pattern::Lines,
-        density: 1.0,
-        angle_deg: shells.solid_angle_deg + if k % 2 == 1 { 90.0 } else { 0.0 },
-        ..*infill
-    };
     let margin = 3.0 * width_mm;
-    // Solid lines are linked to the next line along the boundary when that
-    // is at most 3 line spacings, and their free ends get no anchor
-    // (PrusaSlicer's Fill.cpp: `link_max_length = 3 * spacing` at a density
-    // over 80 %, anchors only for sparse infill; FillRectilinear.cpp
-    // `traverse_graph_generate_polylines`).
-    let solid_anchors = Anchors {
-        length_mm: 0.0,
-        max_mm: 3.0 * infill.line_width,
-    };
-    // PrusaSlicer's solid lines run to the region shrunk by 0.05 spacings
-    // and are linked along it shrunk by half a spacing, so a linked line
-    // ends half a spacing in (FillRectilinear.cpp `fill_surface_by_lines`,
-    // `INFILL_OVERLAP_OVER_SPACING = 0.45`); the model fills the region
-    // shrunk by half a spacing (an end left free stops 0.45 spacings short).
-    let inset = |r: &Region| -> Region {
-        if r.is_empty() {
-            Vec::new()
-        } else {
-            infill::offset(r, -0.5 * infill.line_width)
-        }
-    };
     (0..n)
         .into_par_iter()
         .map(|k| {
-            let w = &walls[k];
-            let mut out = w.paths.clone();
-            let mut pos = w.pos;
             let s = &surfaces[k];
             // Internal and small-region solid: what the shells may claim.
             let open_k = plus(&s.internal, &s.small);
@@ -508,10 +504,74 @@ pub fn toolpaths(
             }
             let sparse = minus(&s.internal, &solid);
             let solid = plus(&meet(&solid, &open_k), &s.bottom);
+            LayerRegions {
+                top: s.top.clone(),
+                solid,
+                sparse,
+            }
+        })
+        .collect()
+}
+
+/// Every layer's toolpaths with solid shells: walls, top surface, solid and
+/// sparse infill. `infill` gives the walls, line spacing and sparse pattern;
+/// `width_mm` is the bead's width w; `shells` what is solid ([`regions`]:
+/// PrusaSlicer 2.5's rule); `anchors` how the sparse infill lines are joined
+/// ([`crate::slice::connect`]; solid lines are joined to the next when the
+/// boundary between them is at most 3 line spacings, with no anchors, as
+/// PrusaSlicer joins them). In parallel over layers.
+///
+/// # Errors
+/// As [`regions`]; anchors out of range.
+pub fn toolpaths(
+    slices: &Slices,
+    infill: &InfillSettings,
+    width_mm: f64,
+    shells: &ShellSettings,
+    anchors: &Anchors,
+) -> Result<Vec<LayerPaths>> {
+    anchors.validate()?;
+    let walls = checked_walls(slices, infill, width_mm, shells)?;
+    let regions = regions_of(slices, &walls, width_mm, shells);
+    let n = walls.len();
+    let solid_settings = |k: usize| InfillSettings {
+        pattern: Pattern::Lines,
+        density: 1.0,
+        angle_deg: shells.solid_angle_deg + if k % 2 == 1 { 90.0 } else { 0.0 },
+        ..*infill
+    };
+    // Solid lines are linked to the next line along the boundary when that
+    // is at most 3 line spacings, and their free ends get no anchor
+    // (PrusaSlicer's Fill.cpp: `link_max_length = 3 * spacing` at a density
+    // over 80 %, anchors only for sparse infill; FillRectilinear.cpp
+    // `traverse_graph_generate_polylines`).
+    let solid_anchors = Anchors {
+        length_mm: 0.0,
+        max_mm: 3.0 * infill.line_width,
+    };
+    // PrusaSlicer's solid lines run to the region shrunk by 0.05 spacings
+    // and are linked along it shrunk by half a spacing, so a linked line
+    // ends half a spacing in (FillRectilinear.cpp `fill_surface_by_lines`,
+    // `INFILL_OVERLAP_OVER_SPACING = 0.45`); the model fills the region
+    // shrunk by half a spacing (an end left free stops 0.45 spacings short).
+    let inset = |r: &Region| -> Region {
+        if r.is_empty() {
+            Vec::new()
+        } else {
+            infill::offset(r, -0.5 * infill.line_width)
+        }
+    };
+    (0..n)
+        .into_par_iter()
+        .map(|k| {
+            let w = &walls[k];
+            let mut out = w.paths.clone();
+            let mut pos = w.pos;
+            let LayerRegions { top, solid, sparse } = &regions[k];
             let ss = solid_settings(k);
             let prefix = |e: Error| e.prefixed(&format!("layer {k} (z {}): ", slices.layers[k].z));
             let (t, lt) = infill::fill(
-                &inset(&s.top),
+                &inset(top),
                 &ss,
                 &solid_anchors,
                 &mut pos,
@@ -519,14 +579,14 @@ pub fn toolpaths(
             )
             .map_err(prefix)?;
             let (sd, ls) = infill::fill(
-                &inset(&solid),
+                &inset(solid),
                 &ss,
                 &solid_anchors,
                 &mut pos,
                 &mut out.travel_length,
             )
             .map_err(prefix)?;
-            let (f, lf) = infill::fill(&sparse, infill, anchors, &mut pos, &mut out.travel_length)
+            let (f, lf) = infill::fill(sparse, infill, anchors, &mut pos, &mut out.travel_length)
                 .map_err(prefix)?;
             out.top_solid = t;
             out.solid = sd;

@@ -13,6 +13,7 @@ pub(crate) mod kinematics;
 mod morph;
 mod real_meshes;
 mod rig;
+mod shells;
 mod slice;
 mod slice_features;
 pub(crate) mod support;
