@@ -23,7 +23,10 @@ fn walls() -> InfillSettings {
 }
 
 fn close(a: f64, b: f64, what: &str) {
-    assert!((a - b).abs() < 1e-3 * b.abs().max(1.0), "{what}: {a} vs {b}");
+    assert!(
+        (a - b).abs() < 1e-3 * b.abs().max(1.0),
+        "{what}: {a} vs {b}"
+    );
 }
 
 #[test]
@@ -52,16 +55,28 @@ fn a_top_surface_takes_3_mm_of_the_infill_beside_it() {
     close(area(&r[9].sparse), hole, "layer 9 sparse");
     for k in [7, 8] {
         close(area(&r[k].top), 0.0, &format!("layer {k} top"));
-        close(area(&r[k].solid), infill - hole, &format!("layer {k} solid"));
+        close(
+            area(&r[k].solid),
+            infill - hole,
+            &format!("layer {k} solid"),
+        );
         close(area(&r[k].sparse), hole, &format!("layer {k} sparse"));
     }
     for k in 3..=6 {
-        close(area(&r[k].solid) + area(&r[k].top), 0.0, &format!("layer {k}"));
+        close(
+            area(&r[k].solid) + area(&r[k].top),
+            0.0,
+            &format!("layer {k}"),
+        );
         close(area(&r[k].sparse), infill, &format!("layer {k} sparse"));
     }
     // The tower: sparse (a 10.4 mm square) up to its own top shells.
     for k in 10..=16 {
-        close(area(&r[k].sparse), 10.4 * 10.4, &format!("layer {k} sparse"));
+        close(
+            area(&r[k].sparse),
+            10.4 * 10.4,
+            &format!("layer {k} sparse"),
+        );
     }
 }
 
@@ -120,7 +135,11 @@ fn a_slope_gets_a_band_of_solid_where_its_shadow_is_narrow() {
             edge * edge - band * band,
             &format!("layer {k} solid"),
         );
-        close(area(&r[k].sparse), band * band, &format!("layer {k} sparse"));
+        close(
+            area(&r[k].sparse),
+            band * band,
+            &format!("layer {k} sparse"),
+        );
     }
     // The first 3 layers are solid (bottom shells), the last is top surface
     // and the two under it solid.
