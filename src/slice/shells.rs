@@ -549,18 +549,6 @@ pub fn toolpaths(
         length_mm: 0.0,
         max_mm: 3.0 * infill.line_width,
     };
-    // PrusaSlicer's solid lines run to the region shrunk by 0.05 spacings
-    // and are linked along it shrunk by half a spacing, so a linked line
-    // ends half a spacing in (FillRectilinear.cpp `fill_surface_by_lines`,
-    // `INFILL_OVERLAP_OVER_SPACING = 0.45`); the model fills the region
-    // shrunk by half a spacing (an end left free stops 0.45 spacings short).
-    let inset = |r: &Region| -> Region {
-        if r.is_empty() {
-            Vec::new()
-        } else {
-            infill::offset(r, -0.5 * infill.line_width)
-        }
-    };
     (0..n)
         .into_par_iter()
         .map(|k| {
@@ -570,22 +558,11 @@ pub fn toolpaths(
             let LayerRegions { top, solid, sparse } = &regions[k];
             let ss = solid_settings(k);
             let prefix = |e: Error| e.prefixed(&format!("layer {k} (z {}): ", slices.layers[k].z));
-            let (t, lt) = infill::fill(
-                &inset(top),
-                &ss,
-                &solid_anchors,
-                &mut pos,
-                &mut out.travel_length,
-            )
-            .map_err(prefix)?;
-            let (sd, ls) = infill::fill(
-                &inset(solid),
-                &ss,
-                &solid_anchors,
-                &mut pos,
-                &mut out.travel_length,
-            )
-            .map_err(prefix)?;
+            let (t, lt) = infill::fill(top, &ss, &solid_anchors, &mut pos, &mut out.travel_length)
+                .map_err(prefix)?;
+            let (sd, ls) =
+                infill::fill(solid, &ss, &solid_anchors, &mut pos, &mut out.travel_length)
+                    .map_err(prefix)?;
             let (f, lf) = infill::fill(sparse, infill, anchors, &mut pos, &mut out.travel_length)
                 .map_err(prefix)?;
             out.top_solid = t;
