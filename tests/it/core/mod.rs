@@ -14,6 +14,7 @@ mod morph;
 mod orient;
 mod real_meshes;
 mod rig;
+mod shells;
 mod slice;
 mod slice_features;
 mod slicer_config;
