@@ -34,7 +34,8 @@
 use super::gcode::planner::{Junction, Limits, Planner, Sink};
 use super::printer::Printer;
 use crate::error::{Error, Result};
-use crate::slice::infill::{dist, polyline_length, LayerPaths};
+use crate::slice::infill::{polyline_length, LayerPaths};
+use crate::slice::simplify;
 
 /// A closed wall shorter than this prints at the small-perimeter speed, mm
 /// (PrusaSlicer's: a circle of 6.5 mm radius).
@@ -351,7 +352,7 @@ pub(crate) fn layer_times(layers: &[LayerMoves], s: &MoveSettings) -> Vec<f64> {
                 } else {
                     v
                 };
-                simplify(path, GCODE_RESOLUTION_MM, &mut simple);
+                simplify::path(path, GCODE_RESOLUTION_MM, &mut simple);
                 for w in simple.windows(2) {
                     let (dx, dy) = (w[1][0] - w[0][0], w[1][1] - w[0][1]);
                     let len = (dx * dx + dy * dy).sqrt();
@@ -376,50 +377,6 @@ pub(crate) fn layer_times(layers: &[LayerMoves], s: &MoveSettings) -> Vec<f64> {
 /// The largest distance a path written as G-code may stray from the
 /// toolpath, mm (PrusaSlicer's `gcode_resolution`).
 pub const GCODE_RESOLUTION_MM: f64 = 0.0125;
-
-/// `path` simplified by Douglas and Peucker's algorithm to within `tol` mm
-/// (its first and last points kept), into `out`: as slicers write their
-/// paths, without the sliver edges where a section grazes a mesh vertex,
-/// whose turns the firmware would slow for.
-fn simplify(path: &[[f64; 2]], tol: f64, out: &mut Vec<[f64; 2]>) {
-    out.clear();
-    let n = path.len();
-    if n <= 2 {
-        out.extend_from_slice(path);
-        return;
-    }
-    let mut keep = vec![false; n];
-    keep[0] = true;
-    keep[n - 1] = true;
-    let mut stack = vec![(0usize, n - 1)];
-    while let Some((a, b)) = stack.pop() {
-        if b <= a + 1 {
-            continue;
-        }
-        let (p, q) = (path[a], path[b]);
-        let (dx, dy) = (q[0] - p[0], q[1] - p[1]);
-        let l2 = dx * dx + dy * dy;
-        let (mut worst, mut at) = (-1.0, a);
-        for (i, r) in path.iter().enumerate().take(b).skip(a + 1) {
-            let d = if l2 > 0.0 {
-                let t = (((r[0] - p[0]) * dx + (r[1] - p[1]) * dy) / l2).clamp(0.0, 1.0);
-                dist(*r, [p[0] + t * dx, p[1] + t * dy])
-            } else {
-                dist(*r, p)
-            };
-            if d > worst {
-                worst = d;
-                at = i;
-            }
-        }
-        if worst > tol {
-            keep[at] = true;
-            stack.push((a, at));
-            stack.push((at, b));
-        }
-    }
-    out.extend(path.iter().zip(&keep).filter(|(_, k)| **k).map(|(p, _)| *p));
-}
 
 /// A travel from `a` to `b`, retracted and lifted when it is long enough.
 fn travel(moves: &mut Vec<Move>, a: [f64; 2], b: [f64; 2], s: &MoveSettings) {

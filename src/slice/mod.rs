@@ -38,6 +38,7 @@ pub mod mask;
 mod scanline;
 pub mod section;
 pub mod shells;
+pub(crate) mod simplify;
 pub mod support;
 
 use crate::mesh::Mesh;

@@ -24,6 +24,7 @@
 
 use crate::slice::connect::Anchors;
 use crate::slice::infill::{self, InfillSettings, LayerPaths, Pattern};
+use crate::slice::simplify;
 use crate::slice::Slices;
 use crate::{Error, Result};
 use i_overlay::core::fill_rule::FillRule;
@@ -169,12 +170,22 @@ fn op(a: &Region, b: &Region, rule: OverlayRule) -> Region {
             _ => a.clone(),
         };
     }
-    a.overlay(b, rule, FillRule::NonZero)
+    tidy(a.overlay(b, rule, FillRule::NonZero).into_iter().flatten())
+}
+
+/// Contours simplified to within [`REGION_TOLERANCE_MM`]
+/// ([`simplify::contour`]), those that vanish dropped.
+fn tidy(contours: impl IntoIterator<Item = Vec<[f64; 2]>>) -> Region {
+    contours
         .into_iter()
-        .flatten()
-        .filter(|c| c.len() >= 3)
+        .filter_map(|c| simplify::contour(&c, REGION_TOLERANCE_MM))
         .collect()
 }
+
+/// How far a shell region's simplified contour may stray from the exact
+/// one, mm: a fortieth of a 0.4 mm line; below PrusaSlicer's own
+/// `gcode_resolution` (0.0125 mm).
+const REGION_TOLERANCE_MM: f64 = 0.01;
 
 /// The islands of `region` (each an outer contour and its holes) with their
 /// areas, mm^2.
@@ -263,11 +274,11 @@ fn opening(region: &Region, r: f64) -> Region {
     if region.is_empty() {
         return Vec::new();
     }
-    let shrunk = infill::offset(region, -r);
+    let shrunk = tidy(infill::offset(region, -r));
     if shrunk.is_empty() {
         return shrunk;
     }
-    infill::offset(&shrunk, r)
+    tidy(infill::offset(&shrunk, r))
 }
 
 /// One layer's surfaces as PrusaSlicer types them before the shells are
@@ -445,7 +456,7 @@ fn regions_of(
                 if touch.is_empty() {
                     return touch;
                 }
-                meet(&infill::offset(&touch, EXTERNAL_INFILL_MARGIN_MM), r)
+                meet(&tidy(infill::offset(&touch, EXTERNAL_INFILL_MARGIN_MM)), r)
             };
             let bottom = grow(&sb);
             let top = minus(&grow(&st), &bottom);
@@ -498,7 +509,7 @@ fn regions_of(
                 let x = if narrow.is_empty() {
                     x
                 } else {
-                    plus(&x, &meet(&infill::offset(&narrow, margin), &open_k))
+                    plus(&x, &meet(&tidy(infill::offset(&narrow, margin)), &open_k))
                 };
                 solid = plus(&solid, &x);
             }
@@ -556,6 +567,18 @@ pub fn toolpaths(
             let mut out = w.paths.clone();
             let mut pos = w.pos;
             let LayerRegions { top, solid, sparse } = &regions[k];
+            // Solid lines end half a spacing inside their region, so the
+            // bead's end meets its edge (PrusaSlicer's FillRectilinear
+            // clips to the surface shrunk by half a spacing).
+            let half = infill.line_width / 2.0;
+            let inset = |r: &Region| {
+                if r.is_empty() {
+                    Vec::new()
+                } else {
+                    tidy(infill::offset(r, -half))
+                }
+            };
+            let (top, solid) = (&inset(top), &inset(solid));
             let ss = solid_settings(k);
             let prefix = |e: Error| e.prefixed(&format!("layer {k} (z {}): ", slices.layers[k].z));
             let (t, lt) = infill::fill(top, &ss, &solid_anchors, &mut pos, &mut out.travel_length)
