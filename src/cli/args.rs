@@ -14,6 +14,7 @@ use morphwatt::energy::material::{self, Material};
 use morphwatt::energy::model::PrintSettings;
 use morphwatt::energy::printer::{self, Printer};
 use morphwatt::energy::slicer_config::SlicerConfig;
+use morphwatt::energy::start::HeatOrder;
 use morphwatt::grasp::kinematics::LimitPolicy;
 use morphwatt::grasp::rig::Rig;
 use morphwatt::grasp::space::MAX_STEPS;
@@ -22,6 +23,28 @@ use morphwatt::slice::infill::Pattern;
 use morphwatt::slice::support::SupportSettings;
 use morphwatt::{Error, Result};
 use std::path::Path;
+
+/// `--heat-order`: the library's [`HeatOrder`].
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum HeatOrderArg {
+    /// The bed heats and is waited for, then the hot end (M190, M104, M109).
+    BedFirst,
+    /// Both heat at once (M104, M140, M190, M109).
+    Together,
+    /// The hot end heats and is waited for, then the bed (M109, M190).
+    HotEndFirst,
+}
+
+impl HeatOrderArg {
+    /// The library's order.
+    pub fn order(self) -> HeatOrder {
+        match self {
+            HeatOrderArg::BedFirst => HeatOrder::BedFirst,
+            HeatOrderArg::Together => HeatOrder::Together,
+            HeatOrderArg::HotEndFirst => HeatOrder::HotEndFirst,
+        }
+    }
+}
 
 // Every print setting of the energy model (Eq 27-28 and the printer power
 // model), as `energy` and `demo` take them. No `///` here: a doc comment on a
@@ -88,6 +111,11 @@ pub struct PrintArgs {
     /// Electricity price per kWh, for the cost line.
     #[arg(long, default_value_t = 0.30)]
     pub price: f64,
+    /// The order the heaters come up in before the first layer [default:
+    /// bed-first, as PrusaSlicer and CuraEngine write it; with --config,
+    /// what its start_gcode gives].
+    #[arg(long, value_enum)]
+    pub heat_order: Option<HeatOrderArg>,
     #[command(flatten)]
     pub features: crate::features::FeatureArgs,
 }
@@ -220,6 +248,9 @@ impl PrintArgs {
             sup.threshold_deg = a;
         }
         s.price_per_kwh = self.price;
+        if let Some(h) = self.heat_order {
+            s.heat_order = h.order();
+        }
         self.features.apply(&mut s);
         print_flagged(s.validate(material))?;
         print_flagged(s.infill.validate())?;

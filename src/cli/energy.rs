@@ -124,6 +124,11 @@ pub fn run_energy(a: &EnergyArgs) -> Result<()> {
             "--keep-gcode and --slicer-path go with --slicer prusa".into(),
         ));
     }
+    if a.slicer != SlicerArg::Model && a.print.heat_order.is_some() {
+        return Err(Error::InvalidArgument(
+            "--heat-order goes with the mesh model: a real slicer heats as its start G-code says (start_gcode in --config)".into(),
+        ));
+    }
     let mesh_error = |e| match e {
         // The file, and where to see the defects one by one.
         Error::InvalidMesh(msg) => Error::InvalidMesh(format!(
@@ -274,10 +279,11 @@ fn energy_text(r: &EnergyReport) -> String {
     );
     ln!(
         t,
-        "time {:.0} s ({:.2} h; heat-up {:.0} s), filament {:.0} mm, {:.2} g",
+        "time {:.0} s ({:.2} h; heat-up {:.0} s, {}), filament {:.0} mm, {:.2} g",
         e.time_s,
         e.time_s / 3600.0,
         e.heat_up_s,
+        e.heat_order.name(),
         e.filament_mm,
         e.mass_g
     );

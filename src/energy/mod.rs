@@ -33,6 +33,7 @@ pub mod printer;
 mod profiles;
 pub mod real_slicer;
 pub mod slicer_config;
+pub mod start;
 
 use crate::error::{Error, Location, Result};
 use serde::Serialize;

@@ -43,6 +43,7 @@ use super::material::Material;
 use super::moves::{self, Cooling, LayerMoves, MoveSettings, Retraction, Speeds};
 use super::orient;
 use super::printer::{Machine, Printer};
+use super::start::HeatOrder;
 use super::{Breakdown, J_PER_KWH};
 use crate::error::{Error, Result};
 use crate::mesh::measure::Aabb;
@@ -92,6 +93,9 @@ pub struct PrintSettings {
     pub supports: Option<SupportSettings>,
     /// Electricity price per kWh (any currency), for the cost line.
     pub price_per_kwh: f64,
+    /// The order in which the bed and the hot end heat before the first
+    /// layer ([`HeatOrder`]).
+    pub heat_order: HeatOrder,
 }
 
 impl PrintSettings {
@@ -101,7 +105,8 @@ impl PrintSettings {
     /// ([`Anchors::prusa`]), skirt ([`Skirt::prusa`]), retraction
     /// ([`Retraction::prusa`]) and cooling slowdown ([`Cooling::prusa`]),
     /// the material's nozzle and bed temperatures, no gradient, 22 C room,
-    /// 1.75 mm filament, the default infill, no supports, 0.30 per kWh.
+    /// 1.75 mm filament, the default infill, no supports, 0.30 per kWh, the
+    /// bed heated before the hot end ([`HeatOrder::BedFirst`]).
     pub fn for_material(material: &Material) -> Self {
         PrintSettings {
             layer_height_mm: 0.2,
@@ -120,6 +125,7 @@ impl PrintSettings {
             cooling: Cooling::prusa(),
             supports: None,
             price_per_kwh: 0.30,
+            heat_order: HeatOrder::BedFirst,
         }
     }
 
@@ -267,6 +273,8 @@ pub struct Estimate {
     pub time_s: f64,
     /// Heat-up before the first layer, s.
     pub heat_up_s: f64,
+    /// The order the heaters came up in.
+    pub heat_order: HeatOrder,
     /// Printing only (sum of the layer times; Eq 28 from the toolpaths), s.
     pub print_time_s: f64,
     /// Eq 28 from volume: `r V_T / (S_A V_F)`, s.
@@ -453,12 +461,10 @@ pub fn estimate(
     };
 
     let mut m = Machine::new(printer, settings.ambient_k);
-    m.set_bed(Some(bed_k));
-    m.set_hot_end(Some(settings.nozzle_temp_k));
     m.set_fan(0.0);
-    m.wait_bed(false)?;
-    m.wait_hot_end(false)?;
-    let heat_up_s = m.time_s;
+    let heat_up_s = settings
+        .heat_order
+        .heat(&mut m, Some(bed_k), Some(settings.nozzle_temp_k))?;
     m.set_fan(1.0);
 
     let mut layers = Vec::with_capacity(slices.layers.len());
@@ -544,6 +550,7 @@ pub fn estimate(
         printer: printer.name.clone(),
         time_s: m.time_s,
         heat_up_s,
+        heat_order: settings.heat_order,
         print_time_s,
         eq28_time_s,
         extrusion_mm,

@@ -37,6 +37,7 @@
 //! The table of the keys read and ignored is in `docs/algorithms.md`.
 
 use super::model::PrintSettings;
+use super::start::HeatOrder;
 use crate::error::{Error, Location, Result};
 use crate::slice::infill::Pattern;
 use crate::slice::support::SupportSettings;
@@ -94,7 +95,7 @@ const ORCA_NAMES: [(&str, &str); 30] = [
 
 /// The PrusaSlicer keys the model reads (after OrcaSlicer's names are
 /// translated).
-pub const READ_KEYS: [&str; 42] = [
+pub const READ_KEYS: [&str; 43] = [
     "layer_height",
     "perimeters",
     "fill_density",
@@ -137,6 +138,7 @@ pub const READ_KEYS: [&str; 42] = [
     "min_print_speed",
     "support_material",
     "support_material_threshold",
+    "start_gcode",
 ];
 
 /// One `key = value` line.
@@ -438,6 +440,13 @@ impl SlicerConfig {
         } else {
             s.supports = None;
         }
+        // The order the heaters come up in: PrusaSlicer's commands around
+        // the start G-code (the whole value: G-code has commas).
+        let start = match self.entries.get("start_gcode") {
+            Some(e) => e.value.as_str(),
+            None => defaults.get("start_gcode").map_or("", |e| e.value.as_str()),
+        };
+        s.heat_order = HeatOrder::of_start_gcode(start);
         // What the model does not read and the file changes.
         let mut ignored: Vec<(&str, usize)> = self
             .entries

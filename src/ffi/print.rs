@@ -10,6 +10,7 @@ use crate::energy::material::Material;
 use crate::energy::model::{PrintSettings, Skirt};
 use crate::energy::moves::{Cooling, Retraction, Speeds};
 use crate::energy::real_slicer::PrusaSlicer;
+use crate::energy::start::HeatOrder;
 use crate::error::Error;
 use crate::slice::connect::Anchors;
 use crate::slice::shells::ShellSettings;
@@ -327,6 +328,9 @@ impl MwPrintSettings {
                 }
             },
             price_per_kwh: c.price_per_kwh,
+            // Not in the C struct (ABI 5): PrusaSlicer's and CuraEngine's
+            // own order, as the mesh model's default.
+            heat_order: HeatOrder::BedFirst,
         })
     }
 }

@@ -18,4 +18,5 @@ mod shells;
 mod slice;
 mod slice_features;
 mod slicer_config;
+mod start;
 pub(crate) mod support;
