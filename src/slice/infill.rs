@@ -324,12 +324,23 @@ pub(crate) fn polyline_length(p: &[[f64; 2]]) -> f64 {
     p.windows(2).map(|w| dist(w[0], w[1])).sum()
 }
 
+/// The integer grid of the offsets and of the shells' booleans
+/// (i_overlay works on integers), points per mm: 1 um, a thousandth of a
+/// line width. i_overlay's own scale (the finest the bounding box allows)
+/// keeps edges a nanometre apart distinct, and unions of nearly equal
+/// sections then take its splitting hundreds of milliseconds (a difference of
+/// a 134-point and a 94-point region on the WebXR hand: 260 ms, 0.3 ms on
+/// this grid). A region too large for it (about 1 km) falls back to that
+/// scale.
+pub(crate) const GRID_PER_MM: f64 = 1000.0;
+
 /// The region offset by `delta` (negative: inward) as contours (outer
 /// counter-clockwise, holes clockwise), empty when it vanishes.
 pub(crate) fn offset(region: &[Vec<[f64; 2]>], delta: f64) -> Vec<Vec<[f64; 2]>> {
     let style = OutlineStyle::new(delta).line_join(LineJoin::Miter(MITER_MIN_ANGLE));
     region
-        .outline(&style)
+        .outline_fixed_scale(&style, GRID_PER_MM)
+        .unwrap_or_else(|_| region.outline(&style))
         .into_iter()
         .flatten()
         .filter(|c| c.len() >= 3)

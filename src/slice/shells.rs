@@ -29,6 +29,7 @@ use crate::slice::Slices;
 use crate::{Error, Result};
 use i_overlay::core::fill_rule::FillRule;
 use i_overlay::core::overlay_rule::OverlayRule;
+use i_overlay::float::scale::FixedScaleFloatOverlay;
 use i_overlay::float::single::SingleFloatOverlay;
 use rayon::prelude::*;
 
@@ -170,7 +171,10 @@ fn op(a: &Region, b: &Region, rule: OverlayRule) -> Region {
             _ => a.clone(),
         };
     }
-    tidy(a.overlay(b, rule, FillRule::NonZero).into_iter().flatten())
+    let shapes = a
+        .overlay_with_fixed_scale(b, rule, FillRule::NonZero, infill::GRID_PER_MM)
+        .unwrap_or_else(|_| a.overlay(b, rule, FillRule::NonZero));
+    tidy(shapes.into_iter().flatten())
 }
 
 /// Contours simplified to within [`REGION_TOLERANCE_MM`]
