@@ -1,12 +1,8 @@
-//! A real slicer instead of the mesh model: PrusaSlicer's command line slices
-//! the mesh with the print settings, and the G-code estimate
-//! ([`super::gcode`]: the firmware-style planner and the printer's power model)
-//! times and prices the G-code it wrote. The number is that of the exact
-//! G-code a user would print.
+//! PrusaSlicer's command line as the real slicer ([`super`]).
 //!
 //! What PrusaSlicer is given ([`prusa_ini`], loaded after the user's own
 //! configuration file when there is one, so it wins for these keys):
-//! every setting the mesh model reads ([`super::slicer_config::READ_KEYS`],
+//! every setting the mesh model reads ([`crate::energy::slicer_config::READ_KEYS`],
 //! as PrusaSlicer names them: layer height, perimeters, infill pattern,
 //! density and angle, one extrusion width for every feature, the feature
 //! speeds, solid layers, anchors, skirt, retraction, cooling slowdown,
@@ -16,18 +12,18 @@
 //! marlin2`; and the first layer's temperatures equal to the others unless
 //! the user's file sets them. Everything else (first layer, seams, bridges, gap fill, ...)
 //! comes from the user's file or PrusaSlicer's defaults, as PrusaSlicer would
-//! print it. The part is centred on the bed.
+//! print it. The part is centred on the bed (`--center`).
 
-use super::gcode::{estimate_file, GcodeEstimate, GcodeOptions};
-use super::material::{Material, ZERO_CELSIUS_K};
-use super::model::PrintSettings;
-use super::printer::Printer;
-use super::slicer_config::SlicerConfig;
+use super::{bed_k, run_slicer, save_stl, scratch_dir, tail, whole_celsius, RealSlicer};
+use crate::energy::gcode::GcodeEstimate;
+use crate::energy::material::Material;
+use crate::energy::model::PrintSettings;
+use crate::energy::printer::Printer;
+use crate::energy::slicer_config::SlicerConfig;
 use crate::error::{Error, Result};
-use crate::mesh::{Format, Mesh};
+use crate::mesh::Mesh;
 use crate::slice::infill::Pattern;
 use std::fmt::Write as _;
-use std::io;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -185,45 +181,9 @@ pub fn prusa_ini(s: &PrintSettings, material: &Material, printer: &Printer) -> S
     t
 }
 
-/// A set-point (K) as PrusaSlicer takes temperatures: whole degrees C.
-fn whole_celsius(k: f64) -> String {
-    format!("{}", (k - ZERO_CELSIUS_K).round() as i64)
-}
-
-/// The bed set-point of `s`, K (the material's when `s` gives none).
-fn bed_k(s: &PrintSettings, material: &Material) -> f64 {
-    s.bed_temp_k.unwrap_or(material.bed_temp_k)
-}
-
-/// Whether `exe` names a file: a path (it has a directory part) that is a
-/// file, or a bare name found as a file in a directory of `PATH`, as
-/// `execvp` looks it up.
-fn on_path_or_file(exe: &Path) -> bool {
-    if exe.components().count() != 1 || exe.is_absolute() {
-        return exe.is_file();
-    }
-    std::env::var_os("PATH").is_some_and(|paths| {
-        std::env::split_paths(&paths).any(|d| {
-            // An empty entry is the current directory, as for execvp.
-            let d = if d.as_os_str().is_empty() {
-                PathBuf::from(".")
-            } else {
-                d
-            };
-            d.join(exe).is_file()
-        })
-    })
-}
-
-/// The last `n` lines of a program's output, for an error message.
-fn tail(bytes: &[u8], n: usize) -> String {
-    let text = String::from_utf8_lossy(bytes);
-    let lines: Vec<&str> = text.lines().filter(|l| !l.trim().is_empty()).collect();
-    if lines.is_empty() {
-        return "(it printed nothing)".into();
-    }
-    lines[lines.len().saturating_sub(n)..].join("\n")
-}
+/// How to install PrusaSlicer, for the error of a missing executable.
+const INSTALL: &str =
+    "install PrusaSlicer (Debian: `apt-get install prusa-slicer`) or name its executable";
 
 /// Slice `mesh` (mm, as it lies) with PrusaSlicer at `settings` on
 /// `printer`, centred on the bed, into the G-code file `gcode`.
@@ -231,7 +191,8 @@ fn tail(bytes: &[u8], n: usize) -> String {
 /// # Errors
 /// [`Error::Io`] naming the executable when it cannot be run (with how to
 /// install it), when it fails (its exit status and the end of its output)
-/// or writes no G-code; [`Error::Io`] for the scratch files.
+/// or writes no G-code; [`Error::Io`] or [`Error::Parse`] for the user's
+/// configuration file; [`Error::Io`] for the scratch files.
 pub fn slice_prusa(
     mesh: &Mesh,
     settings: &PrintSettings,
@@ -240,12 +201,8 @@ pub fn slice_prusa(
     slicer: &PrusaSlicer,
     gcode: &Path,
 ) -> Result<()> {
-    let work = tempfile::tempdir().map_err(|source| Error::Io {
-        path: std::env::temp_dir(),
-        source,
-    })?;
-    let stl = work.path().join("part.stl");
-    mesh.save(&stl, Some(Format::Stl))?;
+    let work = scratch_dir()?;
+    let stl = save_stl(mesh, work.path())?;
     let ini = work.path().join("morphwatt.ini");
     let mut text = prusa_ini(settings, material, printer);
     // The first layer as hot as the rest (as the model prints it), unless
@@ -267,10 +224,6 @@ pub fn slice_prusa(
         source,
     })?;
     let exe = &slicer.executable;
-    let tool_error = |message: String| Error::Io {
-        path: exe.clone(),
-        source: io::Error::other(message),
-    };
     let mut cmd = Command::new(exe);
     cmd.arg("--export-gcode");
     if let Some(cfg) = &slicer.config {
@@ -284,54 +237,15 @@ pub fn slice_prusa(
         .arg("-o")
         .arg(gcode)
         .arg(&stl);
-    let not_found = || {
-        tool_error(
-            "not found: install PrusaSlicer (Debian: `apt-get install prusa-slicer`) or name its executable"
-                .into(),
-        )
-    };
-    // Looked up first: where spawning cannot report a failed exec (under
-    // valgrind, posix_spawn's child just exits 127), a missing program would
-    // otherwise read as a slicer that failed and printed nothing.
-    if !on_path_or_file(exe) {
-        return Err(not_found());
-    }
-    let out = cmd.output().map_err(|e| {
-        if e.kind() == io::ErrorKind::NotFound {
-            not_found()
-        } else {
-            tool_error(format!("cannot be run: {e}"))
-        }
-    })?;
-    if !out.status.success() {
-        let mut both = out.stdout.clone();
-        both.extend_from_slice(&out.stderr);
-        return Err(tool_error(format!(
-            "failed ({}) slicing the part:\n{}",
-            out.status,
-            tail(&both, 20)
-        )));
-    }
-    if !gcode.is_file() {
-        let mut both = out.stdout.clone();
-        both.extend_from_slice(&out.stderr);
-        return Err(tool_error(format!(
-            "wrote no G-code to {}:\n{}",
-            gcode.display(),
-            tail(&both, 20)
-        )));
-    }
+    run_slicer(cmd, exe, INSTALL, gcode, |out| tail(out, 20))?;
     Ok(())
 }
 
-/// Slice `mesh` with PrusaSlicer ([`slice_prusa`]) and estimate the G-code
-/// ([`estimate_file`] with `printer`, `material` and `settings.ambient_k`).
-/// The G-code is kept at `keep` when given, else written to a scratch file
-/// and removed.
+/// Slice `mesh` with PrusaSlicer and estimate the G-code:
+/// [`super::estimate`] with [`RealSlicer::Prusa`].
 ///
 /// # Errors
-/// As [`slice_prusa`] and [`estimate_file`]; the settings are checked first
-/// ([`PrintSettings::validate`]).
+/// As [`super::estimate`].
 pub fn estimate_prusa(
     mesh: &Mesh,
     material: &Material,
@@ -340,37 +254,6 @@ pub fn estimate_prusa(
     slicer: &PrusaSlicer,
     keep: Option<&Path>,
 ) -> Result<GcodeEstimate> {
-    settings.validate(material)?;
-    settings.infill.validate()?;
-    // The build volume, as the model checks it: a part that fits in no
-    // orientation is refused before PrusaSlicer runs.
-    crate::energy::orient::check(mesh, printer)?;
-    let scratch = tempfile::tempdir().map_err(|source| Error::Io {
-        path: std::env::temp_dir(),
-        source,
-    })?;
-    let gcode = match keep {
-        Some(p) => p.to_path_buf(),
-        None => scratch.path().join("part.gcode"),
-    };
-    slice_prusa(mesh, settings, material, printer, slicer, &gcode)?;
-    let opts = GcodeOptions::new(printer.clone(), material.clone(), settings.ambient_k);
-    estimate_file(&gcode, &opts)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn executables_are_looked_up_as_execvp_does() {
-        // `sh` is on every PATH a test runs with.
-        assert!(on_path_or_file(Path::new("sh")));
-        assert!(on_path_or_file(Path::new("/bin/sh")));
-        assert!(!on_path_or_file(Path::new("no-such-program-morphwatt")));
-        assert!(!on_path_or_file(Path::new("/nonexistent/prusa-slicer")));
-        // A directory is not a program.
-        assert!(!on_path_or_file(Path::new("/tmp")));
-        assert!(!on_path_or_file(Path::new("")));
-    }
+    let slicer = RealSlicer::Prusa(slicer.clone());
+    super::estimate(mesh, material, printer, settings, &slicer, keep)
 }
