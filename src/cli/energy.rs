@@ -12,7 +12,8 @@ use morphwatt::energy::gcode::save::{
 use morphwatt::energy::gcode::{estimate_file, GcodeEstimate, GcodeOptions, Junction};
 use morphwatt::energy::model::{self, Estimate};
 use morphwatt::energy::orient::{self, Orient, Placement};
-use morphwatt::energy::real_slicer::{estimate_prusa, PrusaSlicer};
+use morphwatt::energy::real_slicer::cura::FDMPRINTER;
+use morphwatt::energy::real_slicer::{self, CuraEngine, PrusaSlicer, RealSlicer};
 use morphwatt::energy::{BreakdownKj, J_PER_KWH};
 use morphwatt::mesh::Mesh;
 use morphwatt::{Error, Result};
@@ -32,16 +33,22 @@ pub struct EnergyArgs {
     print: PrintArgs,
     #[command(flatten)]
     scale: ScaleArgs,
-    /// Who slices: the mesh model (`model`), or PrusaSlicer's command line
-    /// (`prusa`: the G-code estimate of the G-code it writes, with these
-    /// print settings over --config's file; `gcode`'s report).
+    /// Who slices: the mesh model (`model`), PrusaSlicer's command line
+    /// (`prusa`: these print settings over --config's file) or CuraEngine's
+    /// (`cura`: these print settings over --definition's Cura definition);
+    /// with a slicer, the report is `gcode`'s of the G-code it writes.
     #[arg(long, value_enum, default_value = "model")]
     slicer: SlicerArg,
-    /// With --slicer prusa: the slicer's executable [default: prusa-slicer
-    /// on the PATH].
-    #[arg(long, value_name = "EXE", requires = "slicer")]
+    /// With --slicer prusa or cura: the slicer's executable [default:
+    /// prusa-slicer, CuraEngine on the PATH].
+    #[arg(long, value_name = "EXE")]
     slicer_path: Option<PathBuf>,
-    /// With --slicer prusa: keep the G-code in this file.
+    /// With --slicer cura: the Cura printer definition the settings are
+    /// passed over [default: fdmprinter.def.json in Cura's definitions
+    /// directory, $MORPHWATT_CURA_DEFS or /usr/share/cura/resources/definitions].
+    #[arg(long, value_name = "FILE.def.json")]
+    definition: Option<PathBuf>,
+    /// With --slicer prusa or cura: keep the G-code in this file.
     #[arg(long, value_name = "FILE.gcode")]
     keep_gcode: Option<PathBuf>,
     /// How the part is placed in the printer's build volume: `none` (as it
@@ -90,10 +97,12 @@ enum SlicerArg {
     Model,
     /// PrusaSlicer's command line, then the G-code estimate.
     Prusa,
+    /// CuraEngine's command line, then the G-code estimate.
+    Cura,
 }
 
-/// What `energy --slicer prusa` reports: `gcode`'s report of the G-code
-/// PrusaSlicer wrote for the mesh.
+/// What `energy --slicer prusa|cura` reports: `gcode`'s report of the
+/// G-code the slicer wrote for the mesh.
 #[derive(Serialize)]
 struct RealSliceReport {
     mesh: String,
@@ -121,7 +130,12 @@ pub fn run_energy(a: &EnergyArgs) -> Result<()> {
     let (m, scale) = a.scale.load(&a.mesh)?;
     if a.slicer == SlicerArg::Model && (a.keep_gcode.is_some() || a.slicer_path.is_some()) {
         return Err(Error::InvalidArgument(
-            "--keep-gcode and --slicer-path go with --slicer prusa".into(),
+            "--keep-gcode and --slicer-path go with --slicer prusa or --slicer cura".into(),
+        ));
+    }
+    if a.slicer != SlicerArg::Cura && a.definition.is_some() {
+        return Err(Error::InvalidArgument(
+            "--definition (a Cura definition) goes with --slicer cura".into(),
         ));
     }
     let mesh_error = |e| match e {
@@ -144,8 +158,25 @@ pub fn run_energy(a: &EnergyArgs) -> Result<()> {
     if placement.moved {
         eprintln!("{}", placed_text(&a.mesh, &placement));
     }
-    if a.slicer == SlicerArg::Prusa {
-        return run_energy_prusa(a, &m, placement, &mat, &prn, &s);
+    let slicer = match a.slicer {
+        SlicerArg::Model => None,
+        SlicerArg::Prusa => Some(RealSlicer::Prusa(PrusaSlicer {
+            config: a.print.config.clone(),
+            ..PrusaSlicer::default()
+        })),
+        SlicerArg::Cura => Some(RealSlicer::Cura(CuraEngine {
+            definition: a.definition.clone(),
+            ..CuraEngine::default()
+        })),
+    };
+    if let Some(mut slicer) = slicer {
+        if let Some(p) = &a.slicer_path {
+            match &mut slicer {
+                RealSlicer::Prusa(x) => x.executable = p.clone(),
+                RealSlicer::Cura(x) => x.executable = p.clone(),
+            }
+        }
+        return run_energy_slicer(a, &m, placement, &mat, &prn, &s, &slicer);
     }
     let e = print_flagged(model::estimate(&m, &mat, &prn, &s)).map_err(mesh_error)?;
     warn_all(&a.mesh, &e.warnings, scale);
@@ -157,40 +188,49 @@ pub fn run_energy(a: &EnergyArgs) -> Result<()> {
     emit(a.json, &r, || energy_text(&r))
 }
 
-/// `energy --slicer prusa`: PrusaSlicer slices, the G-code estimate prices.
-fn run_energy_prusa(
+/// `energy --slicer prusa|cura`: the slicer slices, the G-code estimate
+/// prices.
+fn run_energy_slicer(
     a: &EnergyArgs,
     m: &morphwatt::mesh::Mesh,
     placement: Placement,
     mat: &morphwatt::energy::material::Material,
     prn: &morphwatt::energy::printer::Printer,
     s: &morphwatt::energy::model::PrintSettings,
+    slicer: &RealSlicer,
 ) -> Result<()> {
-    let mut slicer = PrusaSlicer {
-        config: a.print.config.clone(),
-        ..PrusaSlicer::default()
-    };
-    if let Some(p) = &a.slicer_path {
-        slicer.executable = p.clone();
-    }
     let t0 = std::time::Instant::now();
-    let e = print_flagged(estimate_prusa(
+    let exe = slicer.executable();
+    let e = print_flagged(real_slicer::estimate(
         m,
         mat,
         prn,
         s,
-        &slicer,
+        slicer,
         a.keep_gcode.as_deref(),
     ))
     .map_err(|e| match e {
-        // The slicer itself: say which flag names it.
-        Error::Io { path, source } if path == slicer.executable => Error::Io {
+        // The slicer itself, or Cura's definitions: say which flag names it.
+        Error::Io { path, source } if path == exe => Error::Io {
             path,
             source: std::io::Error::new(
                 source.kind(),
                 format!("{source} (--slicer-path EXE names the executable)"),
             ),
         },
+        Error::Io { path, source }
+            if a.slicer == SlicerArg::Cura
+                && source.kind() == std::io::ErrorKind::NotFound
+                && path.file_name().is_some_and(|n| n == FDMPRINTER) =>
+        {
+            Error::Io {
+                path,
+                source: std::io::Error::new(
+                    source.kind(),
+                    format!("{source} (--definition FILE.def.json names a printer definition)"),
+                ),
+            }
+        }
         other => other,
     })?;
     let elapsed = t0.elapsed().as_secs_f64();
@@ -200,15 +240,11 @@ fn run_energy_prusa(
     let opts = GcodeOptions::new(prn.clone(), mat.clone(), s.ambient_k);
     let file = match &a.keep_gcode {
         Some(p) => p.display().to_string(),
-        None => format!(
-            "{} (sliced by {})",
-            a.mesh.display(),
-            slicer.executable.display()
-        ),
+        None => format!("{} (sliced by {})", a.mesh.display(), exe.display()),
     };
     let r = RealSliceReport {
         mesh: a.mesh.display().to_string(),
-        backend: "prusa",
+        backend: slicer.name(),
         gcode: a.keep_gcode.as_ref().map(|p| p.display().to_string()),
         placement,
         report: gcode_report(file, &opts, &e, s.price_per_kwh, elapsed, None),
