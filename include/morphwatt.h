@@ -64,7 +64,11 @@
 // solid shells (`MwShellSettings`), skirt, retraction and the slowdown's
 // minimum speed instead of one `speed_mm_s`. Version 5: `MwPrintSettings`
 // names its backend (`backend`, an `MwBackend`: the mesh model or
-// PrusaSlicer) and the slicer's `slicer_executable` and `slicer_config`.
+// PrusaSlicer) and the slicer's `slicer_executable` and `slicer_config`;
+// `MW_BACKEND_CURAENGINE` (2) was added to it later without a new version:
+// an added enum value changes no layout and no existing meaning, and a
+// library without it refuses it as any unknown `MwBackend`
+// (`MW_ERR_INVALID_ARGUMENT` naming the field).
 #define MW_ABI_VERSION 5
 
 // `MwEnergySummary.warnings` bit: the part's largest extent is under 5 mm,
@@ -371,6 +375,12 @@ enum MwBackend
   // the G-code estimate (`mw_gcode_estimate`'s) times and prices the
   // G-code it wrote: the figures of the exact G-code a user would print.
   MW_BACKEND_PRUSASLICER = 1,
+  // CuraEngine's command line slices the mesh with these settings over a
+  // Cura definition (`slicer_config`; NULL: `fdmprinter.def.json` of
+  // Cura's definitions directory, `$MORPHWATT_CURA_DEFS` or
+  // `/usr/share/cura/resources/definitions`), and the G-code estimate
+  // times and prices the G-code it wrote.
+  MW_BACKEND_CURAENGINE = 2,
 };
 #ifndef __cplusplus
 #if __STDC_VERSION__ >= 202311L
@@ -608,17 +618,20 @@ typedef struct MwPrintSettings {
   // An `MwBackend` value: who slices (`MW_BACKEND_MODEL` by default).
   // Unknown values are `MW_ERR_INVALID_ARGUMENT` naming the field.
   uint32_t backend;
-  // With `MW_BACKEND_PRUSASLICER`: PrusaSlicer's executable, a path or a
-  // name looked up on the PATH; NULL: `prusa-slicer` on the PATH. UTF-8,
-  // NUL-terminated, read during the call only (not kept). Must be NULL
-  // with `MW_BACKEND_MODEL`.
+  // The slicer's executable, a path or a name looked up on the PATH:
+  // with `MW_BACKEND_PRUSASLICER` PrusaSlicer's (NULL: `prusa-slicer` on
+  // the PATH), with `MW_BACKEND_CURAENGINE` CuraEngine's (NULL:
+  // `CuraEngine` on the PATH). UTF-8, NUL-terminated, read during the
+  // call only (not kept). Must be NULL with `MW_BACKEND_MODEL`.
   const char *slicer_executable;
   // With `MW_BACKEND_PRUSASLICER`: a PrusaSlicer configuration file
   // (.ini) loaded before these settings, which win for the keys they
   // set (layer height, speeds, shells, temperatures, ...); its other keys
   // (first layer, seams, ...) are printed as PrusaSlicer would. NULL:
-  // PrusaSlicer's defaults. UTF-8, NUL-terminated, read during the call
-  // only. Must be NULL with `MW_BACKEND_MODEL`.
+  // PrusaSlicer's defaults. With `MW_BACKEND_CURAENGINE`: a Cura printer
+  // definition (.def.json) these settings are passed over, the same way;
+  // NULL: Cura's `fdmprinter.def.json`. UTF-8, NUL-terminated, read
+  // during the call only. Must be NULL with `MW_BACKEND_MODEL`.
   const char *slicer_config;
 } MwPrintSettings;
 
@@ -643,22 +656,23 @@ typedef struct MwBreakdown {
   double total;
 } MwBreakdown;
 
-// Totals of an `MwEnergyEstimate`. With `MW_BACKEND_PRUSASLICER` they are
-// the G-code estimate's (`mw_gcode_summary` of the G-code PrusaSlicer
-// wrote): the fields the G-code does not give are NaN or 0, as said below.
+// Totals of an `MwEnergyEstimate`. With a slicer (`MW_BACKEND_PRUSASLICER`,
+// `MW_BACKEND_CURAENGINE`) they are the G-code estimate's
+// (`mw_gcode_summary` of the G-code the slicer wrote): the fields the
+// G-code does not give are NaN or 0, as said below ("A slicer:").
 typedef struct MwEnergySummary {
   // Whole job, heat-up included (s): `heat_up_s + print_time_s`.
   double time_s;
-  // Heat-up before the first layer (s). PrusaSlicer: the time waiting
+  // Heat-up before the first layer (s). A slicer: the time waiting
   // for heaters (`M109`, `M190`; `MwGcodeSummary.heat_wait_s`).
   double heat_up_s;
-  // Printing: the sum of the layer times (s). PrusaSlicer: the G-code's
+  // Printing: the sum of the layer times (s). A slicer: the G-code's
   // time without heater waits (`MwGcodeSummary.time_s`, `morphwatt
-  // energy --slicer prusa`'s `time_s`).
+  // energy --slicer prusa|cura`'s `time_s`).
   double print_time_s;
-  // Eq 28 from volume (s). PrusaSlicer: NaN.
+  // Eq 28 from volume (s). A slicer: NaN.
   double eq28_time_s;
-  // Extrusion length L_T (mm). PrusaSlicer: NaN.
+  // Extrusion length L_T (mm). A slicer: NaN.
   double extrusion_mm;
   // Filament fed (mm).
   double filament_mm;
@@ -676,7 +690,7 @@ typedef struct MwEnergySummary {
   double mean_power_w;
   // Layers.
   size_t layers;
-  // Support columns. PrusaSlicer: 0 (its supports are no columns).
+  // Support columns. A slicer: 0 (its supports are no columns).
   size_t support_columns;
   // Energy by line (J, wall).
   struct MwBreakdown energy;
@@ -687,26 +701,26 @@ typedef struct MwEnergySummary {
   uint32_t warnings;
 } MwEnergySummary;
 
-// One layer of an `MwEnergyEstimate`. With `MW_BACKEND_PRUSASLICER`, a
-// layer of the G-code (`mw_gcode_layer`), in file order.
+// One layer of an `MwEnergyEstimate`. With a slicer backend, a layer of
+// the G-code (`mw_gcode_layer`), in file order.
 typedef struct MwEnergyLayer {
-  // Cutting-plane height (mm). PrusaSlicer: the layer's Z.
+  // Cutting-plane height (mm). A slicer: the layer's Z.
   double z;
-  // Thickness (mm). PrusaSlicer: Z above the previous layer's.
+  // Thickness (mm). A slicer: Z above the previous layer's.
   double thickness;
-  // Nozzle set-point (K). PrusaSlicer: NaN.
+  // Nozzle set-point (K). A slicer: NaN.
   double nozzle_temp_k;
-  // Extrusion length (mm). PrusaSlicer: NaN.
+  // Extrusion length (mm). A slicer: NaN.
   double extrusion_mm;
-  // Travel length (mm). PrusaSlicer: NaN.
+  // Travel length (mm). A slicer: NaN.
   double travel_mm;
-  // Deposited volume (mm^3). PrusaSlicer: the filament's volume.
+  // Deposited volume (mm^3). A slicer: the filament's volume.
   double volume_mm3;
   // Filament fed (mm).
   double filament_mm;
-  // Layer time (s). PrusaSlicer: from this layer's start to the next's.
+  // Layer time (s). A slicer: from this layer's start to the next's.
   double time_s;
-  // Turning points. PrusaSlicer: 0.
+  // Turning points. A slicer: 0.
   size_t turning_points;
   // Energy of the layer by line (J, wall).
   struct MwBreakdown energy;
@@ -1213,6 +1227,12 @@ MW_MUST_USE MwStatus mw_print_settings_default(const char *material, struct MwPr
 // fields the G-code does not give: NaN or 0). The G-code goes to a scratch
 // directory and is removed; `morphwatt energy --slicer prusa --keep-gcode`
 // keeps it. This call then takes seconds, not milliseconds.
+// `MW_BACKEND_CURAENGINE`: the same with CuraEngine's command line
+// (`slicer_executable`, NULL: `CuraEngine` on the PATH) over the Cura
+// definition `slicer_config` (NULL: `fdmprinter.def.json` of Cura's
+// definitions directory, `$MORPHWATT_CURA_DEFS` or
+// `/usr/share/cura/resources/definitions`); `morphwatt energy --slicer cura`
+// gives the same figures.
 //
 // Errors: `MW_ERR_NULL_POINTER`; `MW_ERR_INVALID_ARGUMENT` (a setting out
 // of range, named with its unit; an unknown material or printer; a
@@ -1224,6 +1244,12 @@ MW_MUST_USE MwStatus mw_print_settings_default(const char *material, struct MwPr
 // PrusaSlicer (Debian: `apt-get install prusa-slicer`)"), fails (its exit
 // status and the end of its output) or writes no G-code; `MW_ERR_IO` or
 // `MW_ERR_PARSE` for an unreadable or malformed `slicer_config` (the line).
+// With `MW_BACKEND_CURAENGINE`: the same `MW_ERR_IO` for the executable (a
+// missing one: "not found: install CuraEngine (Debian: `apt-get install
+// cura-engine`)"), also when it prints an `[ERROR]` line; `MW_ERR_IO`
+// naming a missing `slicer_config`, or the missing `fdmprinter.def.json`
+// when Cura's definitions are not found (with how to get them: Debian's
+// `cura` package).
 //
 // # Safety
 // `mesh` a live handle; the names NULL or NUL-terminated strings;

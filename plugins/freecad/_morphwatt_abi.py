@@ -46,7 +46,11 @@ def _plain(v):
 #: solid shells (`MwShellSettings`), skirt, retraction and the slowdown's
 #: minimum speed instead of one `speed_mm_s`. Version 5: `MwPrintSettings`
 #: names its backend (`backend`, an `MwBackend`: the mesh model or
-#: PrusaSlicer) and the slicer's `slicer_executable` and `slicer_config`.
+#: PrusaSlicer) and the slicer's `slicer_executable` and `slicer_config`;
+#: `MW_BACKEND_CURAENGINE` (2) was added to it later without a new version:
+#: an added enum value changes no layout and no existing meaning, and a
+#: library without it refuses it as any unknown `MwBackend`
+#: (`MW_ERR_INVALID_ARGUMENT` naming the field).
 MW_ABI_VERSION = 5
 #: `MwEnergySummary.warnings` bit: the part's largest extent is under 5 mm,
 #: most often a file in metres or inches read as mm (`mw_energy_warnings`
@@ -213,6 +217,12 @@ MW_BACKEND_MODEL = 0
 #: the G-code estimate (`mw_gcode_estimate`'s) times and prices the
 #: G-code it wrote: the figures of the exact G-code a user would print.
 MW_BACKEND_PRUSASLICER = 1
+#: CuraEngine's command line slices the mesh with these settings over a
+#: Cura definition (`slicer_config`; NULL: `fdmprinter.def.json` of
+#: Cura's definitions directory, `$MORPHWATT_CURA_DEFS` or
+#: `/usr/share/cura/resources/definitions`), and the G-code estimate
+#: times and prices the G-code it wrote.
+MW_BACKEND_CURAENGINE = 2
 
 #: Every enum's members, by enum name and member name.
 ENUMS = {
@@ -284,6 +294,7 @@ ENUMS = {
     "MwBackend": {
         "MW_BACKEND_MODEL": MW_BACKEND_MODEL,
         "MW_BACKEND_PRUSASLICER": MW_BACKEND_PRUSASLICER,
+        "MW_BACKEND_CURAENGINE": MW_BACKEND_CURAENGINE,
     },
 }
 
@@ -559,15 +570,18 @@ class MwPrintSettings(Struct):
     - ``support_angle_deg`` (double): Overhang threshold for supports (degrees from vertical).
     - ``backend`` (uint32_t): An `MwBackend` value: who slices (`MW_BACKEND_MODEL` by default).
       Unknown values are `MW_ERR_INVALID_ARGUMENT` naming the field.
-    - ``slicer_executable`` (const char *): With `MW_BACKEND_PRUSASLICER`: PrusaSlicer's
-      executable, a path or a name looked up on the PATH; NULL: `prusa-slicer` on the PATH.
-      UTF-8, NUL-terminated, read during the call only (not kept). Must be NULL with
+    - ``slicer_executable`` (const char *): The slicer's executable, a path or a name looked up
+      on the PATH: with `MW_BACKEND_PRUSASLICER` PrusaSlicer's (NULL: `prusa-slicer` on the
+      PATH), with `MW_BACKEND_CURAENGINE` CuraEngine's (NULL: `CuraEngine` on the PATH). UTF-8,
+      NUL-terminated, read during the call only (not kept). Must be NULL with
       `MW_BACKEND_MODEL`.
     - ``slicer_config`` (const char *): With `MW_BACKEND_PRUSASLICER`: a PrusaSlicer
       configuration file (.ini) loaded before these settings, which win for the keys they set
       (layer height, speeds, shells, temperatures, ...); its other keys (first layer, seams,
-      ...) are printed as PrusaSlicer would. NULL: PrusaSlicer's defaults. UTF-8,
-      NUL-terminated, read during the call only. Must be NULL with `MW_BACKEND_MODEL`.
+      ...) are printed as PrusaSlicer would. NULL: PrusaSlicer's defaults. With
+      `MW_BACKEND_CURAENGINE`: a Cura printer definition (.def.json) these settings are passed
+      over, the same way; NULL: Cura's `fdmprinter.def.json`. UTF-8, NUL-terminated, read
+      during the call only. Must be NULL with `MW_BACKEND_MODEL`.
     """
     _fields_ = [
         ("layer_height_mm", ctypes.c_double),
@@ -629,20 +643,21 @@ class MwBreakdown(Struct):
 
 
 class MwEnergySummary(Struct):
-    """Totals of an `MwEnergyEstimate`. With `MW_BACKEND_PRUSASLICER` they are
-    the G-code estimate's (`mw_gcode_summary` of the G-code PrusaSlicer
-    wrote): the fields the G-code does not give are NaN or 0, as said below.
+    """Totals of an `MwEnergyEstimate`. With a slicer (`MW_BACKEND_PRUSASLICER`,
+    `MW_BACKEND_CURAENGINE`) they are the G-code estimate's
+    (`mw_gcode_summary` of the G-code the slicer wrote): the fields the
+    G-code does not give are NaN or 0, as said below ("A slicer:").
 
     Fields:
 
     - ``time_s`` (double): Whole job, heat-up included (s): `heat_up_s + print_time_s`.
-    - ``heat_up_s`` (double): Heat-up before the first layer (s). PrusaSlicer: the time waiting
+    - ``heat_up_s`` (double): Heat-up before the first layer (s). A slicer: the time waiting
       for heaters (`M109`, `M190`; `MwGcodeSummary.heat_wait_s`).
-    - ``print_time_s`` (double): Printing: the sum of the layer times (s). PrusaSlicer: the
+    - ``print_time_s`` (double): Printing: the sum of the layer times (s). A slicer: the
       G-code's time without heater waits (`MwGcodeSummary.time_s`, `morphwatt energy --slicer
-      prusa`'s `time_s`).
-    - ``eq28_time_s`` (double): Eq 28 from volume (s). PrusaSlicer: NaN.
-    - ``extrusion_mm`` (double): Extrusion length L_T (mm). PrusaSlicer: NaN.
+      prusa|cura`'s `time_s`).
+    - ``eq28_time_s`` (double): Eq 28 from volume (s). A slicer: NaN.
+    - ``extrusion_mm`` (double): Extrusion length L_T (mm). A slicer: NaN.
     - ``filament_mm`` (double): Filament fed (mm).
     - ``volume_mm3`` (double): Deposited volume (mm^3).
     - ``mass_g`` (double): Filament mass (g).
@@ -651,8 +666,7 @@ class MwEnergySummary(Struct):
     - ``cost`` (double): Cost at the settings' price.
     - ``mean_power_w`` (double): Mean wall power (W).
     - ``layers`` (size_t): Layers.
-    - ``support_columns`` (size_t): Support columns. PrusaSlicer: 0 (its supports are no
-      columns).
+    - ``support_columns`` (size_t): Support columns. A slicer: 0 (its supports are no columns).
     - ``energy`` (struct MwBreakdown): Energy by line (J, wall).
     - ``size_mm`` (double[3]): Bounding-box extent of the mesh as estimated (x, y, z), mm.
     - ``warnings`` (uint32_t): `MW_WARNING_*` bits: what is implausible about the part's size.
@@ -680,20 +694,20 @@ class MwEnergySummary(Struct):
 
 
 class MwEnergyLayer(Struct):
-    """One layer of an `MwEnergyEstimate`. With `MW_BACKEND_PRUSASLICER`, a
-    layer of the G-code (`mw_gcode_layer`), in file order.
+    """One layer of an `MwEnergyEstimate`. With a slicer backend, a layer of
+    the G-code (`mw_gcode_layer`), in file order.
 
     Fields:
 
-    - ``z`` (double): Cutting-plane height (mm). PrusaSlicer: the layer's Z.
-    - ``thickness`` (double): Thickness (mm). PrusaSlicer: Z above the previous layer's.
-    - ``nozzle_temp_k`` (double): Nozzle set-point (K). PrusaSlicer: NaN.
-    - ``extrusion_mm`` (double): Extrusion length (mm). PrusaSlicer: NaN.
-    - ``travel_mm`` (double): Travel length (mm). PrusaSlicer: NaN.
-    - ``volume_mm3`` (double): Deposited volume (mm^3). PrusaSlicer: the filament's volume.
+    - ``z`` (double): Cutting-plane height (mm). A slicer: the layer's Z.
+    - ``thickness`` (double): Thickness (mm). A slicer: Z above the previous layer's.
+    - ``nozzle_temp_k`` (double): Nozzle set-point (K). A slicer: NaN.
+    - ``extrusion_mm`` (double): Extrusion length (mm). A slicer: NaN.
+    - ``travel_mm`` (double): Travel length (mm). A slicer: NaN.
+    - ``volume_mm3`` (double): Deposited volume (mm^3). A slicer: the filament's volume.
     - ``filament_mm`` (double): Filament fed (mm).
-    - ``time_s`` (double): Layer time (s). PrusaSlicer: from this layer's start to the next's.
-    - ``turning_points`` (size_t): Turning points. PrusaSlicer: 0.
+    - ``time_s`` (double): Layer time (s). A slicer: from this layer's start to the next's.
+    - ``turning_points`` (size_t): Turning points. A slicer: 0.
     - ``energy`` (struct MwBreakdown): Energy of the layer by line (J, wall).
     """
     _fields_ = [

@@ -13,7 +13,7 @@ use crate::energy::material::{self, Material};
 use crate::energy::model::{self, Estimate, PrintSettings};
 use crate::energy::orient;
 use crate::energy::printer::{self, Printer};
-use crate::energy::real_slicer::{estimate_prusa, PrusaSlicer};
+use crate::energy::real_slicer::{self, RealSlicer};
 use crate::energy::{Breakdown, J_PER_KWH};
 use crate::error::Error;
 use crate::mesh::units::{self, SizeWarning};
@@ -168,24 +168,25 @@ pub const MW_WARNING_TOO_SMALL: u32 = 1;
 /// than the build height (ABI 3).
 pub const MW_WARNING_LARGER_THAN_BED: u32 = 2;
 
-/// Totals of an `MwEnergyEstimate`. With `MW_BACKEND_PRUSASLICER` they are
-/// the G-code estimate's (`mw_gcode_summary` of the G-code PrusaSlicer
-/// wrote): the fields the G-code does not give are NaN or 0, as said below.
+/// Totals of an `MwEnergyEstimate`. With a slicer (`MW_BACKEND_PRUSASLICER`,
+/// `MW_BACKEND_CURAENGINE`) they are the G-code estimate's
+/// (`mw_gcode_summary` of the G-code the slicer wrote): the fields the
+/// G-code does not give are NaN or 0, as said below ("A slicer:").
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Default)]
 pub struct MwEnergySummary {
     /// Whole job, heat-up included (s): `heat_up_s + print_time_s`.
     pub time_s: f64,
-    /// Heat-up before the first layer (s). PrusaSlicer: the time waiting
+    /// Heat-up before the first layer (s). A slicer: the time waiting
     /// for heaters (`M109`, `M190`; `MwGcodeSummary.heat_wait_s`).
     pub heat_up_s: f64,
-    /// Printing: the sum of the layer times (s). PrusaSlicer: the G-code's
+    /// Printing: the sum of the layer times (s). A slicer: the G-code's
     /// time without heater waits (`MwGcodeSummary.time_s`, `morphwatt
-    /// energy --slicer prusa`'s `time_s`).
+    /// energy --slicer prusa|cura`'s `time_s`).
     pub print_time_s: f64,
-    /// Eq 28 from volume (s). PrusaSlicer: NaN.
+    /// Eq 28 from volume (s). A slicer: NaN.
     pub eq28_time_s: f64,
-    /// Extrusion length L_T (mm). PrusaSlicer: NaN.
+    /// Extrusion length L_T (mm). A slicer: NaN.
     pub extrusion_mm: f64,
     /// Filament fed (mm).
     pub filament_mm: f64,
@@ -203,7 +204,7 @@ pub struct MwEnergySummary {
     pub mean_power_w: f64,
     /// Layers.
     pub layers: usize,
-    /// Support columns. PrusaSlicer: 0 (its supports are no columns).
+    /// Support columns. A slicer: 0 (its supports are no columns).
     pub support_columns: usize,
     /// Energy by line (J, wall).
     pub energy: MwBreakdown,
@@ -214,28 +215,28 @@ pub struct MwEnergySummary {
     pub warnings: u32,
 }
 
-/// One layer of an `MwEnergyEstimate`. With `MW_BACKEND_PRUSASLICER`, a
-/// layer of the G-code (`mw_gcode_layer`), in file order.
+/// One layer of an `MwEnergyEstimate`. With a slicer backend, a layer of
+/// the G-code (`mw_gcode_layer`), in file order.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Default)]
 pub struct MwEnergyLayer {
-    /// Cutting-plane height (mm). PrusaSlicer: the layer's Z.
+    /// Cutting-plane height (mm). A slicer: the layer's Z.
     pub z: f64,
-    /// Thickness (mm). PrusaSlicer: Z above the previous layer's.
+    /// Thickness (mm). A slicer: Z above the previous layer's.
     pub thickness: f64,
-    /// Nozzle set-point (K). PrusaSlicer: NaN.
+    /// Nozzle set-point (K). A slicer: NaN.
     pub nozzle_temp_k: f64,
-    /// Extrusion length (mm). PrusaSlicer: NaN.
+    /// Extrusion length (mm). A slicer: NaN.
     pub extrusion_mm: f64,
-    /// Travel length (mm). PrusaSlicer: NaN.
+    /// Travel length (mm). A slicer: NaN.
     pub travel_mm: f64,
-    /// Deposited volume (mm^3). PrusaSlicer: the filament's volume.
+    /// Deposited volume (mm^3). A slicer: the filament's volume.
     pub volume_mm3: f64,
     /// Filament fed (mm).
     pub filament_mm: f64,
-    /// Layer time (s). PrusaSlicer: from this layer's start to the next's.
+    /// Layer time (s). A slicer: from this layer's start to the next's.
     pub time_s: f64,
-    /// Turning points. PrusaSlicer: 0.
+    /// Turning points. A slicer: 0.
     pub turning_points: usize,
     /// Energy of the layer by line (J, wall).
     pub energy: MwBreakdown,
@@ -413,6 +414,12 @@ pub unsafe extern "C" fn mw_print_settings_default(
 /// fields the G-code does not give: NaN or 0). The G-code goes to a scratch
 /// directory and is removed; `morphwatt energy --slicer prusa --keep-gcode`
 /// keeps it. This call then takes seconds, not milliseconds.
+/// `MW_BACKEND_CURAENGINE`: the same with CuraEngine's command line
+/// (`slicer_executable`, NULL: `CuraEngine` on the PATH) over the Cura
+/// definition `slicer_config` (NULL: `fdmprinter.def.json` of Cura's
+/// definitions directory, `$MORPHWATT_CURA_DEFS` or
+/// `/usr/share/cura/resources/definitions`); `morphwatt energy --slicer cura`
+/// gives the same figures.
 ///
 /// Errors: `MW_ERR_NULL_POINTER`; `MW_ERR_INVALID_ARGUMENT` (a setting out
 /// of range, named with its unit; an unknown material or printer; a
@@ -424,6 +431,12 @@ pub unsafe extern "C" fn mw_print_settings_default(
 /// PrusaSlicer (Debian: `apt-get install prusa-slicer`)"), fails (its exit
 /// status and the end of its output) or writes no G-code; `MW_ERR_IO` or
 /// `MW_ERR_PARSE` for an unreadable or malformed `slicer_config` (the line).
+/// With `MW_BACKEND_CURAENGINE`: the same `MW_ERR_IO` for the executable (a
+/// missing one: "not found: install CuraEngine (Debian: `apt-get install
+/// cura-engine`)"), also when it prints an `[ERROR]` line; `MW_ERR_IO`
+/// naming a missing `slicer_config`, or the missing `fdmprinter.def.json`
+/// when Cura's definitions are not found (with how to get them: Debian's
+/// `cura` package).
 ///
 /// # Safety
 /// `mesh` a live handle; the names NULL or NUL-terminated strings;
@@ -453,7 +466,7 @@ pub unsafe extern "C" fn mw_energy_estimate(
         let out = unsafe { arg_out(out, "out") }?;
         let estimate = match backend {
             Backend::Model => model_estimate(model::estimate(&m.mesh, &mat, &prn, &s)?)?,
-            Backend::Prusa(slicer) => prusa_estimate(&m.mesh, &mat, &prn, &s, &slicer)?,
+            Backend::Slicer(slicer) => slicer_estimate(&m.mesh, &mat, &prn, &s, &slicer)?,
         };
         estimate.give(out);
         Ok(())
@@ -511,29 +524,31 @@ fn model_estimate(e: Estimate) -> Result<MwEnergyEstimate, Error> {
     })
 }
 
-/// PrusaSlicer slices `mesh`, the G-code estimate prices it: the handle of
-/// the real slice (see `MwEnergySummary` for the fields it leaves NaN or 0).
-/// An error naming the executable says which field names it.
-fn prusa_estimate(
+/// A real slicer slices `mesh`, the G-code estimate prices it: the handle
+/// of the real slice (see `MwEnergySummary` for the fields it leaves NaN or
+/// 0). An error naming the executable says which field names it.
+fn slicer_estimate(
     mesh: &Mesh,
     material: &Material,
     printer: &Printer,
     s: &PrintSettings,
-    slicer: &PrusaSlicer,
+    slicer: &RealSlicer,
 ) -> Result<MwEnergyEstimate, Error> {
     // The build volume (as the model's estimate checks it): refused when the
     // part fits in no orientation, a warning when it fits only turned.
     let outside = orient::check(mesh, printer)?;
-    let g = estimate_prusa(mesh, material, printer, s, slicer, None).map_err(|e| match e {
-        Error::Io { path, source } if path == slicer.executable => Error::Io {
-            path,
-            source: std::io::Error::new(
-                source.kind(),
-                format!("{source} (MwPrintSettings.slicer_executable names it)"),
-            ),
-        },
-        other => other,
-    })?;
+    let exe = slicer.executable();
+    let g =
+        real_slicer::estimate(mesh, material, printer, s, slicer, None).map_err(|e| match e {
+            Error::Io { path, source } if path == exe => Error::Io {
+                path,
+                source: std::io::Error::new(
+                    source.kind(),
+                    format!("{source} (MwPrintSettings.slicer_executable names it)"),
+                ),
+            },
+            other => other,
+        })?;
     let size_mm = Aabb::of(mesh.positions()).map_or([0.0; 3], |b| b.extent());
     let warnings: Vec<SizeWarning> = units::check_size(size_mm)
         .into_iter()

@@ -69,7 +69,11 @@ use std::ffi::{c_char, CStr};
 /// solid shells (`MwShellSettings`), skirt, retraction and the slowdown's
 /// minimum speed instead of one `speed_mm_s`. Version 5: `MwPrintSettings`
 /// names its backend (`backend`, an `MwBackend`: the mesh model or
-/// PrusaSlicer) and the slicer's `slicer_executable` and `slicer_config`.
+/// PrusaSlicer) and the slicer's `slicer_executable` and `slicer_config`;
+/// `MW_BACKEND_CURAENGINE` (2) was added to it later without a new version:
+/// an added enum value changes no layout and no existing meaning, and a
+/// library without it refuses it as any unknown `MwBackend`
+/// (`MW_ERR_INVALID_ARGUMENT` naming the field).
 pub const MW_ABI_VERSION: u32 = 5;
 
 /// The library version, e.g. `"0.1.0"` (a static string; do not free).

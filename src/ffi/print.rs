@@ -1,7 +1,8 @@
 //! C form of the energy model's print settings (`MwPrintSettings` and the
 //! structs it holds), and its conversions to and from
 //! [`crate::energy::model::PrintSettings`]: the one place the two meet; and
-//! the backend that slices (`MwBackend`, the mesh model or PrusaSlicer).
+//! the backend that slices (`MwBackend`, the mesh model, PrusaSlicer or
+//! CuraEngine).
 
 use super::args::{arg_enum, arg_optional_str};
 use super::cenum::c_enum;
@@ -9,7 +10,7 @@ use super::slice::{infill_of, infill_to_c, MwInfillSettings};
 use crate::energy::material::Material;
 use crate::energy::model::{PrintSettings, Skirt};
 use crate::energy::moves::{Cooling, Retraction, Speeds};
-use crate::energy::real_slicer::PrusaSlicer;
+use crate::energy::real_slicer::{CuraEngine, PrusaSlicer, RealSlicer};
 use crate::error::Error;
 use crate::slice::connect::Anchors;
 use crate::slice::shells::ShellSettings;
@@ -29,10 +30,17 @@ pub enum MwBackend {
     /// the G-code estimate (`mw_gcode_estimate`'s) times and prices the
     /// G-code it wrote: the figures of the exact G-code a user would print.
     MW_BACKEND_PRUSASLICER = 1,
+    /// CuraEngine's command line slices the mesh with these settings over a
+    /// Cura definition (`slicer_config`; NULL: `fdmprinter.def.json` of
+    /// Cura's definitions directory, `$MORPHWATT_CURA_DEFS` or
+    /// `/usr/share/cura/resources/definitions`), and the G-code estimate
+    /// times and prices the G-code it wrote.
+    MW_BACKEND_CURAENGINE = 2,
 }
 c_enum!(MwBackend {
     MW_BACKEND_MODEL,
-    MW_BACKEND_PRUSASLICER
+    MW_BACKEND_PRUSASLICER,
+    MW_BACKEND_CURAENGINE
 });
 
 /// Print speed per feature (mm/s), PrusaSlicer's features.
@@ -134,17 +142,20 @@ pub struct MwPrintSettings {
     /// An `MwBackend` value: who slices (`MW_BACKEND_MODEL` by default).
     /// Unknown values are `MW_ERR_INVALID_ARGUMENT` naming the field.
     pub backend: u32,
-    /// With `MW_BACKEND_PRUSASLICER`: PrusaSlicer's executable, a path or a
-    /// name looked up on the PATH; NULL: `prusa-slicer` on the PATH. UTF-8,
-    /// NUL-terminated, read during the call only (not kept). Must be NULL
-    /// with `MW_BACKEND_MODEL`.
+    /// The slicer's executable, a path or a name looked up on the PATH:
+    /// with `MW_BACKEND_PRUSASLICER` PrusaSlicer's (NULL: `prusa-slicer` on
+    /// the PATH), with `MW_BACKEND_CURAENGINE` CuraEngine's (NULL:
+    /// `CuraEngine` on the PATH). UTF-8, NUL-terminated, read during the
+    /// call only (not kept). Must be NULL with `MW_BACKEND_MODEL`.
     pub slicer_executable: *const c_char,
     /// With `MW_BACKEND_PRUSASLICER`: a PrusaSlicer configuration file
     /// (.ini) loaded before these settings, which win for the keys they
     /// set (layer height, speeds, shells, temperatures, ...); its other keys
     /// (first layer, seams, ...) are printed as PrusaSlicer would. NULL:
-    /// PrusaSlicer's defaults. UTF-8, NUL-terminated, read during the call
-    /// only. Must be NULL with `MW_BACKEND_MODEL`.
+    /// PrusaSlicer's defaults. With `MW_BACKEND_CURAENGINE`: a Cura printer
+    /// definition (.def.json) these settings are passed over, the same way;
+    /// NULL: Cura's `fdmprinter.def.json`. UTF-8, NUL-terminated, read
+    /// during the call only. Must be NULL with `MW_BACKEND_MODEL`.
     pub slicer_config: *const c_char,
 }
 
@@ -153,8 +164,8 @@ pub struct MwPrintSettings {
 pub(crate) enum Backend {
     /// The mesh model.
     Model,
-    /// PrusaSlicer's command line, then the G-code estimate.
-    Prusa(PrusaSlicer),
+    /// A slicer's command line, then the G-code estimate.
+    Slicer(RealSlicer),
 }
 
 impl MwPrintSettings {
@@ -238,7 +249,7 @@ impl MwPrintSettings {
                         return Err(Error::InvalidArgument(format!(
                             "{field} is set but settings.backend is MW_BACKEND_MODEL, which \
                              does not run a slicer: set it to NULL, or the backend to \
-                             MW_BACKEND_PRUSASLICER"
+                             MW_BACKEND_PRUSASLICER or MW_BACKEND_CURAENGINE"
                         )));
                     }
                 }
@@ -252,7 +263,17 @@ impl MwPrintSettings {
                 if let Some(e) = exe {
                     slicer.executable = PathBuf::from(e);
                 }
-                Ok(Backend::Prusa(slicer))
+                Ok(Backend::Slicer(RealSlicer::Prusa(slicer)))
+            }
+            MwBackend::MW_BACKEND_CURAENGINE => {
+                let mut slicer = CuraEngine {
+                    definition: config.map(PathBuf::from),
+                    ..CuraEngine::default()
+                };
+                if let Some(e) = exe {
+                    slicer.executable = PathBuf::from(e);
+                }
+                Ok(Backend::Slicer(RealSlicer::Cura(slicer)))
             }
         }
     }
