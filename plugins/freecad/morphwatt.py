@@ -560,16 +560,20 @@ def print_settings_default(material=None):
 
 
 #: The backends of ``MwPrintSettings.backend`` by name: the mesh model
-#: (in-process, the default) and PrusaSlicer's command line (the G-code
-#: estimate of the G-code it writes).
-BACKENDS = {"model": abi.MW_BACKEND_MODEL, "prusaslicer": abi.MW_BACKEND_PRUSASLICER}
+#: (in-process, the default), PrusaSlicer's and CuraEngine's command lines
+#: (the G-code estimate of the G-code each writes).
+BACKENDS = {"model": abi.MW_BACKEND_MODEL, "prusaslicer": abi.MW_BACKEND_PRUSASLICER,
+            "curaengine": abi.MW_BACKEND_CURAENGINE}
 
 
 def set_backend(settings, backend="model", executable=None, config=None):
     """Set who slices in ``settings`` (a :class:`PrintSettings`): ``backend``
-    "model" or "prusaslicer" (see :data:`BACKENDS`), with PrusaSlicer's
-    ``executable`` (None: ``prusa-slicer`` on the PATH) and a PrusaSlicer
-    ``config`` .ini loaded before the settings (None: none). The strings are
+    "model", "prusaslicer" or "curaengine" (see :data:`BACKENDS`), with the
+    slicer's ``executable`` (None: ``prusa-slicer`` or ``CuraEngine`` on the
+    PATH) and its ``config``: a PrusaSlicer .ini loaded before the settings,
+    or the Cura printer definition (.def.json) they are passed over (None:
+    none; Cura's fdmprinter.def.json, from $MORPHWATT_CURA_DEFS or
+    /usr/share/cura/resources/definitions). The strings are
     kept by ``settings`` (ctypes holds the bytes), so they live as long as it
     does. With "model" both must be None (the library refuses them).
     Returns ``settings``."""

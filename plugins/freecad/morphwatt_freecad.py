@@ -369,7 +369,8 @@ def format_mask(mask, info):
 BACKEND_FIELDS = ("backend", "slicer_executable", "slicer_config")
 
 #: How the reports name the backends.
-BACKEND_LABELS = {"model": "morphwatt model", "prusaslicer": "PrusaSlicer"}
+BACKEND_LABELS = {"model": "morphwatt model", "prusaslicer": "PrusaSlicer",
+                  "curaengine": "CuraEngine"}
 
 
 def apply_overrides(settings, overrides):
@@ -411,11 +412,14 @@ def estimate_energy(obj_or_mesh, material="tpu", printer="mk3s", scale=1.0, over
     mm; closed) in ``material`` on ``printer`` with the material's default print
     settings changed by ``overrides`` (see :func:`apply_overrides`).
 
-    ``backend`` says who slices: "model" (the mesh model, in-process) or
+    ``backend`` says who slices: "model" (the mesh model, in-process),
     "prusaslicer" (PrusaSlicer's command line, ``slicer_executable`` or
     ``prusa-slicer`` on the PATH, over the ``slicer_config`` .ini when given:
     the figures of the G-code it writes, as ``morphwatt energy --slicer
-    prusa``; ``eq28_time_s`` and ``extrusion_mm`` are then NaN). With "model"
+    prusa``; ``eq28_time_s`` and ``extrusion_mm`` are then NaN) or
+    "curaengine" (the same with CuraEngine, ``CuraEngine`` on the PATH, over
+    the Cura definition ``slicer_config``, default Cura's fdmprinter.def.json;
+    as ``morphwatt energy --slicer cura``). With "model"
     the slicer's arguments are ignored. A missing executable raises
     :class:`morphwatt.MorphwattError` naming it and how to install it.
 

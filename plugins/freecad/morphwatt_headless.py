@@ -14,7 +14,7 @@ import morphwatt_freecad as mwfc
 
 USAGE = """MorphWatt macro usage (headless; arguments are key=value, no dashes):
   freecadcmd MorphWatt.FCMacro energy MESH [scale=F] [material=tpu] [printer=mk3s] [SETTING=VALUE...]
-      [backend=model|prusaslicer] [slicer_executable=EXE] [slicer_config=FILE.ini]
+      [backend=model|prusaslicer|curaengine] [slicer_executable=EXE] [slicer_config=FILE]
   freecadcmd MorphWatt.FCMacro pose MESH rig=RIG.json (preset=NAME | angles=a,b,...) [t=1] [scale=F] out=OUT.stl
   freecadcmd MorphWatt.FCMacro grasp MESH rig=RIG.json [preset=NAME] [steps=4] [scale=F] [out=HULL.stl]
   freecadcmd MorphWatt.FCMacro slice MESH layer_height_mm=D [scale=F] [out=LAYERS.brep]
@@ -24,7 +24,9 @@ scale: object coordinates times scale = the library's units (the rig's for pose 
 mm for slice and energy; 1000 for a mesh in metres). SETTING: a print setting such as
 layer_height_mm=0.3, speed_mm_s=40, nozzle_temp_k=503.15 (see morphwatt.PrintSettings).
 backend=prusaslicer: PrusaSlicer slices (slicer_executable, default prusa-slicer on the PATH;
-slicer_config, a PrusaSlicer .ini under the settings) and the figures are its G-code's."""
+slicer_config, a PrusaSlicer .ini under the settings) and the figures are its G-code's.
+backend=curaengine: the same with CuraEngine (default CuraEngine on the PATH; slicer_config,
+a Cura printer definition .def.json, default Cura's fdmprinter.def.json)."""
 
 
 def _msg(text):
@@ -130,7 +132,7 @@ def _energy(doc, obj, opts, scale, out):
     backend = opts.pop("backend", "model")
     slicer = {k: opts.pop(k, None) for k in ("slicer_executable", "slicer_config")}
     if backend == "model" and any(slicer.values()):
-        raise ValueError("%s go with backend=prusaslicer"
+        raise ValueError("%s go with backend=prusaslicer or backend=curaengine"
                          % " and ".join("%s=" % k for k, v in slicer.items() if v))
     overrides = {}
     for k, v in opts.items():

@@ -45,7 +45,8 @@ def show(macro_dir=None):
 class TaskPanel:
     """The macro's task panel on Mesh object ``obj``: rig, preset, t, scales,
     layer height, material, printer, who slices for the estimate (the
-    morphwatt model or PrusaSlicer, with its executable and an optional .ini),
+    morphwatt model, PrusaSlicer or CuraEngine, with its executable and an
+    optional .ini or Cura definition),
     mask layer and resolution, joint sliders;
     buttons Pose, Grasp space, Slice, Layer mask, Estimate energy; a read-only
     output box. FreeCADGui.Control.showDialog takes it (``form``, ``accept``,
@@ -96,18 +97,17 @@ class TaskPanel:
         for key, label in mwfc.BACKEND_LABELS.items():
             self.backend.addItem(label, key)
         self.backend.setToolTip("who slices for Estimate energy: the morphwatt model (fast), "
-                                "or PrusaSlicer's command line (the exact G-code you would "
-                                "print, seconds per estimate)")
+                                "or PrusaSlicer's or CuraEngine's command line (the exact "
+                                "G-code you would print, seconds per estimate)")
         lay.addRow("Slicer", self.backend)
         self.slicer_exe = QtGui.QLineEdit("")
-        self.slicer_exe.setPlaceholderText("prusa-slicer (on the PATH)")
-        self.slicer_exe.setToolTip("PrusaSlicer's executable: a path, or a name on the PATH")
+        self.slicer_exe.setToolTip("the slicer's executable: a path, or a name on the PATH")
         lay.addRow("Slicer executable", self.slicer_exe)
         self.slicer_ini = QtGui.QLineEdit("")
-        self.slicer_ini.setPlaceholderText("(none: PrusaSlicer's defaults)")
-        self.slicer_ini.setToolTip("a PrusaSlicer .ini loaded first; the panel's layer height, "
+        self.slicer_ini.setToolTip("PrusaSlicer: a .ini loaded first; CuraEngine: a printer "
+                                   "definition (.def.json); the panel's layer height, "
                                    "material and printer win over it")
-        lay.addRow("Slicer config (.ini)", self.slicer_ini)
+        lay.addRow("Slicer config", self.slicer_ini)
         self.backend.currentIndexChanged.connect(self._backend_changed)
         self._backend_changed()
         self.mask_layer = QtGui.QSpinBox()
@@ -183,10 +183,20 @@ class TaskPanel:
         """The chosen backend's name for :func:`morphwatt_freecad.estimate_energy`."""
         return self.backend.itemData(self.backend.currentIndex()) or "model"
 
+    #: Placeholders of the slicer fields per backend: (executable, config).
+    SLICER_HINTS = {
+        "prusaslicer": ("prusa-slicer (on the PATH)", "(none: PrusaSlicer's defaults)"),
+        "curaengine": ("CuraEngine (on the PATH)", "(none: Cura's fdmprinter.def.json)"),
+    }
+
     def _backend_changed(self, _index=None):
-        real = self.backend_key() != "model"
+        key = self.backend_key()
+        real = key != "model"
         self.slicer_exe.setEnabled(real)
         self.slicer_ini.setEnabled(real)
+        exe, config = self.SLICER_HINTS.get(key, ("", ""))
+        self.slicer_exe.setPlaceholderText(exe)
+        self.slicer_ini.setPlaceholderText(config)
 
     def _default_rig(self):
         for d in (mwfc.default_rig_dir(), self.macro_dir):

@@ -10,7 +10,7 @@ selection and a Part box give the friendly warning and no panel; on the hand
 mesh the panel opens with the rig's presets and 20 joint sliders, and Pose,
 Grasp space, Slice, Layer mask and Estimate energy add the expected objects or
 report; with PrusaSlicer as the slicer, a missing executable is a message naming
-it and the real one gives its G-code's report; a rig without joint limits loads
+it and the real one gives its G-code's report, and so does CuraEngine; a rig without joint limits loads
 with sliders of +-180 degrees; a second run remembers the fields of the first.
 Prints "MORPHWATT_FREECAD_TEST PASS" last when every check passed.
 """
@@ -176,6 +176,19 @@ def main():
     check("(PrusaSlicer)" in text and "kWh" in text and not _boxes,
           "Estimate energy with PrusaSlicer shows its G-code's report (%r, %r)"
           % (text[:120], _boxes))
+    # CuraEngine, the Slicer choice's third entry: its own placeholders, and
+    # the real one's report (Cura's definitions from $MORPHWATT_CURA_DEFS).
+    panel.backend.setCurrentIndex(panel.backend.findData("curaengine"))
+    check(panel.backend_key() == "curaengine" and panel.slicer_exe.isEnabled()
+          and "CuraEngine" in panel.slicer_exe.placeholderText()
+          and ".def.json" in panel.slicer_ini.placeholderText(),
+          "choosing CuraEngine names it in the slicer fields")
+    button(panel, "Estimate energy").click()
+    text = panel.out.toPlainText()
+    check("(CuraEngine)" in text and "kWh" in text and not _boxes,
+          "Estimate energy with CuraEngine shows its G-code's report (%r, %r)"
+          % (text[:120], _boxes))
+    panel.backend.setCurrentIndex(panel.backend.findData("prusaslicer"))
     panel.backend.setCurrentIndex(panel.backend.findData("model"))
 
     panel.print_scale.setText("1")  # a 0.2 mm hand cannot take 0.3 mm layers

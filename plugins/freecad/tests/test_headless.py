@@ -479,8 +479,38 @@ def run(tmp):
                                                slicer_executable=missing),
                   [missing, "not found", "apt-get install prusa-slicer", "MW_ERR_IO"],
                   "PrusaSlicer backend: a missing executable")
+
+    # ---------------- energy with CuraEngine as the backend ----------------
+    # The same through MW_BACKEND_CURAENGINE, over Cura's fdmprinter.def.json
+    # ($MORPHWATT_CURA_DEFS, which tests/run sets, else the cura package's).
+    cura_def = os.path.join(os.environ.get("MORPHWATT_CURA_DEFS")
+                            or "/usr/share/cura/resources/definitions", "fdmprinter.def.json")
+    check(os.path.isfile(cura_def), "Cura's definition is there (%s)" % cura_def)
+    ref_c = cli("energy", box_stl, "--material", "pla", "--slicer", "cura", "--definition",
+                cura_def, "--json")
+    rep_c = mwfc.estimate_energy(box, material="pla", per_layer=True, backend="curaengine",
+                                 slicer_config=cura_def)
+    check(rep_c["backend"] == "curaengine"
+          and rep_c["layers"] == len(ref_c["layers"]) == len(rep_c["layer_details"]) > 40,
+          "CuraEngine backend: %d layers, the G-code's" % rep_c["layers"])
+    close(rep_c["print_time_s"], ref_c["time_s"], 1e-9, "CuraEngine backend: print time = CLI's")
+    for key in ("filament_mm", "mass_g", "energy_kwh", "cost"):
+        close(rep_c[key], ref_c[key], 1e-9, "CuraEngine backend: %s" % key)
+    check(rep_c["settings"]["backend"] == mw.MW_BACKEND_CURAENGINE
+          and rep_c["settings"]["slicer_config"] == cura_def,
+          "CuraEngine backend: the settings name it and its definition")
+    print("20 mm PLA cube: CuraEngine's G-code %.0f s, %.1f kJ" % (
+        rep_c["time_s"], rep_c["energy_j"]["total"] / 1e3))
+    check("(CuraEngine)" in mwfc.format_energy_report(rep_c),
+          "CuraEngine backend: the report says so")
+    missing_cura = os.path.join(tmp, "no-such-CuraEngine")
+    expect_raises(mw.MorphwattError,
+                  lambda: mwfc.estimate_energy(hand, scale=1000.0, backend="curaengine",
+                                               slicer_executable=missing_cura),
+                  [missing_cura, "not found", "apt-get install cura-engine", "MW_ERR_IO"],
+                  "CuraEngine backend: a missing executable")
     expect_raises(ValueError, lambda: mwfc.estimate_energy(hand, scale=1000.0, backend="cura"),
-                  ["cura", "model", "prusaslicer"], "energy: unknown backend")
+                  ["cura", "model", "prusaslicer", "curaengine"], "energy: unknown backend")
     expect_raises(ValueError,
                   lambda: mwfc.estimate_energy(hand, overrides={"slicer_executable": "x"}),
                   ["slicer_executable", "estimate_energy"], "energy: backend as an override")
