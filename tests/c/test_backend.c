@@ -2,11 +2,14 @@
  * test_backend.c: MwPrintSettings.backend (ABI 5). The defaults are the mesh
  * model with no slicer strings; an unknown backend and slicer strings with
  * the model are refused naming the field, nothing written; a missing
- * PrusaSlicer is MW_ERR_IO naming the executable and `apt-get install
- * prusa-slicer`; and the real prusa-slicer through mw_energy_estimate gives
- * the figures of `morphwatt energy --slicer prusa --json` (MW_CLI, the CLI of
- * the same build, run here on the same box), whose kept G-code read by
- * mw_gcode_estimate has the same layers.
+ * PrusaSlicer or CuraEngine is MW_ERR_IO naming the executable and `apt-get
+ * install prusa-slicer` / `cura-engine`; and the real prusa-slicer and
+ * CuraEngine through mw_energy_estimate give the figures of `morphwatt
+ * energy --slicer prusa|cura --json` (MW_CLI, the CLI of the same build, run
+ * here on the same box), whose kept G-code read by mw_gcode_estimate has the
+ * same layers. CuraEngine's definition is fdmprinter.def.json of
+ * $MORPHWATT_CURA_DEFS (tests/run sets it), else of
+ * /usr/share/cura/resources/definitions.
  */
 #include "common.h"
 
@@ -70,17 +73,76 @@ static char *run_capture(const char *cmd)
     return buf;
 }
 
-static void test_backend(const char *dir)
+/* `ps` (a slicer backend) through mw_energy_estimate on `m` against the
+   CLI's `json` for the same box, whose G-code the CLI kept in `gcode`: the
+   same figures, `layers` layers, and the layers of mw_gcode_estimate of
+   `gcode`. */
+static void check_real_slice(const char *name, const MwMesh *m, const MwPrintSettings *ps, const char *json,
+                             const char *gcode, size_t layers)
 {
-    MwPrintSettings ps, bad;
-    MwEnergyEstimate *e = NULL, *untouched = (MwEnergyEstimate *)(void *)&g_sentinel_storage;
+    MwEnergyEstimate *e = NULL;
     MwGcodeEstimate *g = NULL;
     MwEnergySummary sum;
     MwGcodeSummary gs;
     MwEnergyLayer layer;
     MwGcodeLayer gl;
-    double xyz[24], t_cli, layer_time = 0.0;
-    char stl[4200], gcode[4200], missing[4200], cmd[13000];
+    double t_cli, layer_time = 0.0;
+    size_t i;
+
+    if (EXPECT_OK(mw_energy_estimate(m, "pla", "mk3s", ps, &e)) && EXPECT_OK(mw_energy_summary(e, &sum))) {
+        t_cli = json_number(json, "time_s");
+        printf("real slice (%s): %.3f s printing + %.3f s heat-up (CLI time_s %.3f s), %.2f mm filament, "
+               "%.5f kWh, %zu layers\n",
+               name, sum.print_time_s, sum.heat_up_s, t_cli, sum.filament_mm, sum.energy_kwh, sum.layers);
+        CHECK_REL(sum.print_time_s, t_cli, 1e-9);
+        CHECK_REL(sum.heat_up_s, json_number(json, "heat_wait_s"), 1e-9);
+        CHECK_REL(sum.time_s, sum.print_time_s + sum.heat_up_s, 1e-12);
+        CHECK_REL(sum.filament_mm, json_number(json, "filament_mm"), 1e-9);
+        CHECK_REL(sum.mass_g, json_number(json, "mass_g"), 1e-9);
+        CHECK_REL(sum.energy_kwh, json_number(json, "energy_kwh"), 1e-9);
+        CHECK_REL(sum.cost, json_number(json, "cost"), 1e-9);
+        CHECK_REL(sum.energy.total, sum.energy_kwh * 3.6e6, 1e-12);
+        CHECK(isnan(sum.eq28_time_s) && isnan(sum.extrusion_mm) && sum.support_columns == 0);
+        CHECK_NEAR(sum.size_mm[0], 20.0, 1e-12);
+        CHECK(sum.warnings == 0);
+        CHECK_SIZE(sum.layers, count(json, "\"index\":"));
+        CHECK_SIZE(sum.layers, layers);
+        if (EXPECT_OK(mw_gcode_estimate(gcode, "mk3s", "pla", &g)) && EXPECT_OK(mw_gcode_summary(g, &gs))) {
+            CHECK_SIZE(gs.layers, sum.layers);
+            CHECK_REL(gs.time_s, sum.print_time_s, 1e-12);
+            for (i = 0; i < sum.layers && i < gs.layers; ++i) {
+                if (!EXPECT_OK(mw_energy_layer(e, i, &layer)) || !EXPECT_OK(mw_gcode_layer(g, i, &gl)))
+                    break;
+                CHECK(layer.z == gl.z && layer.filament_mm == gl.filament_mm);
+                CHECK_REL(layer.time_s, gl.time_s, 1e-12);
+                CHECK_REL(layer.energy.total, gl.energy.total, 1e-12);
+                CHECK(isnan(layer.nozzle_temp_k));
+                layer_time += layer.time_s;
+            }
+            CHECK(layer_time > 0.0 && layer_time <= sum.time_s);
+        }
+        mw_gcode_free(g);
+    }
+    mw_energy_free(e);
+}
+
+/* The Cura definition the test gives CuraEngine, in `out`; 0 when none is
+   found. */
+static int cura_definition(char *out, size_t cap)
+{
+    const char *defs = getenv("MORPHWATT_CURA_DEFS");
+    join(out, cap, defs != NULL && *defs != '\0' ? defs : "/usr/share/cura/resources/definitions",
+         "fdmprinter.def.json");
+    return file_exists(out);
+}
+
+static void test_backend(const char *dir)
+{
+    MwPrintSettings ps, bad;
+    MwEnergyEstimate *e = NULL, *untouched = (MwEnergyEstimate *)(void *)&g_sentinel_storage;
+    MwEnergySummary sum;
+    double xyz[24];
+    char stl[4200], gcode[4200], missing[4200], cura_gcode[4200], cura_missing[4200], def[4200], cmd[13000];
     char *json;
     size_t i;
     MwMesh *m;
@@ -93,7 +155,9 @@ static void test_backend(const char *dir)
         return;
     join(stl, sizeof stl, dir, "box.stl");
     join(gcode, sizeof gcode, dir, "box.gcode");
+    join(cura_gcode, sizeof cura_gcode, dir, "box_cura.gcode");
     join(missing, sizeof missing, dir, "no-such-prusa-slicer");
+    join(cura_missing, sizeof cura_missing, dir, "no-such-CuraEngine");
     if (!EXPECT_OK(mw_mesh_save(m, stl, MW_FORMAT_STL)) || !EXPECT_OK(mw_print_settings_default("pla", &ps))) {
         mw_mesh_free(m);
         return;
@@ -113,7 +177,8 @@ static void test_backend(const char *dir)
     bad = ps;
     bad.backend = 9;
     EXPECT_ERR(mw_energy_estimate(m, "pla", "mk3s", &bad, &e), MW_ERR_INVALID_ARGUMENT,
-               "settings.backend = 9 is not an MwBackend: MW_BACKEND_MODEL (0), MW_BACKEND_PRUSASLICER (1)");
+               "settings.backend = 9 is not an MwBackend: MW_BACKEND_MODEL (0), MW_BACKEND_PRUSASLICER (1), "
+               "MW_BACKEND_CURAENGINE (2)");
     bad = ps;
     bad.slicer_executable = "prusa-slicer";
     EXPECT_ERR(mw_energy_estimate(m, "pla", "mk3s", &bad, &e), MW_ERR_INVALID_ARGUMENT,
@@ -133,55 +198,41 @@ static void test_backend(const char *dir)
     bad.slicer_executable = missing;
     if (EXPECT_ERR(mw_energy_estimate(m, "pla", "mk3s", &bad, &e), MW_ERR_IO, "apt-get install prusa-slicer"))
         CHECK(strstr(mw_last_error(), missing) != NULL && strstr(mw_last_error(), "not found") != NULL);
+    bad.backend = MW_BACKEND_CURAENGINE;
+    bad.slicer_executable = cura_missing;
+    if (EXPECT_ERR(mw_energy_estimate(m, "pla", "mk3s", &bad, &e), MW_ERR_IO, "apt-get install cura-engine"))
+        CHECK(strstr(mw_last_error(), cura_missing) != NULL && strstr(mw_last_error(), "not found") != NULL);
     CHECK(e == untouched);
 
-    /* The real PrusaSlicer: the CLI's figures for the same box. */
+    /* The real PrusaSlicer: the CLI's figures for the same box; the G-code's
+       layers: PrusaSlicer's 0.35 mm first layer, then 0.2 mm to 10 mm. */
     snprintf(cmd, sizeof cmd, "'%s' energy '%s' --material pla --slicer prusa --json --keep-gcode '%s'", MW_CLI,
              stl, gcode);
     json = run_capture(cmd);
-    if (!CHECK(json != NULL)) {
-        mw_mesh_free(m);
-        return;
+    if (CHECK(json != NULL)) {
+        bad = ps;
+        bad.backend = MW_BACKEND_PRUSASLICER; /* the one field changed; prusa-slicer on the PATH */
+        check_real_slice("prusa", m, &bad, json, gcode, 49);
     }
-    ps.backend = MW_BACKEND_PRUSASLICER; /* the one field changed; prusa-slicer on the PATH */
-    e = NULL;
-    if (EXPECT_OK(mw_energy_estimate(m, "pla", "mk3s", &ps, &e)) && EXPECT_OK(mw_energy_summary(e, &sum))) {
-        t_cli = json_number(json, "time_s");
-        printf("real slice: %.3f s printing + %.3f s heat-up (CLI time_s %.3f s), %.2f mm filament, "
-               "%.5f kWh, %zu layers\n",
-               sum.print_time_s, sum.heat_up_s, t_cli, sum.filament_mm, sum.energy_kwh, sum.layers);
-        CHECK_REL(sum.print_time_s, t_cli, 1e-9);
-        CHECK_REL(sum.heat_up_s, json_number(json, "heat_wait_s"), 1e-9);
-        CHECK_REL(sum.time_s, sum.print_time_s + sum.heat_up_s, 1e-12);
-        CHECK_REL(sum.filament_mm, json_number(json, "filament_mm"), 1e-9);
-        CHECK_REL(sum.mass_g, json_number(json, "mass_g"), 1e-9);
-        CHECK_REL(sum.energy_kwh, json_number(json, "energy_kwh"), 1e-9);
-        CHECK_REL(sum.cost, json_number(json, "cost"), 1e-9);
-        CHECK_REL(sum.energy.total, sum.energy_kwh * 3.6e6, 1e-12);
-        CHECK(isnan(sum.eq28_time_s) && isnan(sum.extrusion_mm) && sum.support_columns == 0);
-        CHECK_NEAR(sum.size_mm[0], 20.0, 1e-12);
-        CHECK(sum.warnings == 0);
-        /* The G-code's layers: PrusaSlicer's 0.35 mm first layer, then 0.2 mm to 10 mm. */
-        CHECK_SIZE(sum.layers, count(json, "\"index\":"));
-        CHECK_SIZE(sum.layers, 49);
-        if (EXPECT_OK(mw_gcode_estimate(gcode, "mk3s", "pla", &g)) && EXPECT_OK(mw_gcode_summary(g, &gs))) {
-            CHECK_SIZE(gs.layers, sum.layers);
-            CHECK_REL(gs.time_s, sum.print_time_s, 1e-12);
-            for (i = 0; i < sum.layers && i < gs.layers; ++i) {
-                if (!EXPECT_OK(mw_energy_layer(e, i, &layer)) || !EXPECT_OK(mw_gcode_layer(g, i, &gl)))
-                    break;
-                CHECK(layer.z == gl.z && layer.filament_mm == gl.filament_mm);
-                CHECK_REL(layer.time_s, gl.time_s, 1e-12);
-                CHECK_REL(layer.energy.total, gl.energy.total, 1e-12);
-                CHECK(isnan(layer.nozzle_temp_k));
-                layer_time += layer.time_s;
-            }
-            CHECK(layer_time > 0.0 && layer_time <= sum.time_s);
-        }
-        mw_gcode_free(g);
-    }
-    mw_energy_free(e);
     free(json);
+
+    /* The real CuraEngine over fdmprinter: Cura's 0.3 mm first layer, then
+       0.2 mm to 10 mm. */
+    if (!CHECK(cura_definition(def, sizeof def))) {
+        fprintf(stderr, "Cura's fdmprinter.def.json not found (%s): set MORPHWATT_CURA_DEFS\n", def);
+    } else {
+        snprintf(cmd, sizeof cmd,
+                 "'%s' energy '%s' --material pla --slicer cura --definition '%s' --json --keep-gcode '%s'",
+                 MW_CLI, stl, def, cura_gcode);
+        json = run_capture(cmd);
+        if (CHECK(json != NULL)) {
+            bad = ps;
+            bad.backend = MW_BACKEND_CURAENGINE; /* CuraEngine on the PATH */
+            bad.slicer_config = def;
+            check_real_slice("cura", m, &bad, json, cura_gcode, 50);
+        }
+        free(json);
+    }
     mw_mesh_free(m);
 }
 

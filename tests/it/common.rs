@@ -2,7 +2,8 @@
 //! a CLI test (run, check the status, parse the JSON; a generated box, sliced),
 //! a relative comparison with its tolerance as an argument, an absolute one,
 //! the line of a parse error, a triangle's normal, a seeded random number
-//! generator, and (in [`data`]) where the test inputs are.
+//! generator, Cura's definitions directory, and (in [`data`]) where the test
+//! inputs are.
 
 pub mod data;
 
@@ -12,6 +13,31 @@ use std::process::{Command, Output};
 /// The `morphwatt` binary cargo built for these tests.
 pub fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_morphwatt"))
+}
+
+/// Cura's definitions directory (the folder with `fdmprinter.def.json`,
+/// which CuraEngine needs and its Debian package lacks):
+/// `$MORPHWATT_CURA_DEFS` (tests/run sets it), the `cura` package's
+/// `/usr/share/cura/resources/definitions`, or tests/run's unpacked copy in
+/// `~/.cache/morphwatt`. Panics with how to get it when none has it.
+#[track_caller]
+pub fn cura_defs() -> PathBuf {
+    let mut c: Vec<PathBuf> = Vec::new();
+    if let Some(d) = std::env::var_os("MORPHWATT_CURA_DEFS") {
+        c.push(d.into());
+    }
+    c.push("/usr/share/cura/resources/definitions".into());
+    if let Some(h) = std::env::var_os("HOME") {
+        c.push(Path::new(&h).join(".cache/morphwatt/cura/usr/share/cura/resources/definitions"));
+    }
+    c.into_iter()
+        .find(|d| d.join("fdmprinter.def.json").is_file())
+        .unwrap_or_else(|| {
+            panic!(
+                "Cura's fdmprinter.def.json not found: set MORPHWATT_CURA_DEFS to the definitions \
+                 folder of the `cura` package (tests/run does: apt-get download cura; dpkg-deb -x)"
+            )
+        })
 }
 
 /// Running a command the way the CLI tests do: every failure names the

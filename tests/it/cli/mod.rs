@@ -12,6 +12,7 @@ mod integrate;
 mod kinematics;
 mod meter;
 mod real_slicer;
+mod real_slicer_cura;
 mod save_energy;
 mod scad;
 mod support;

@@ -9,12 +9,12 @@
 //! `cura` package; tests/run unpacks them and sets MORPHWATT_CURA_DEFS).
 //! MORPHWATT_SKIP_SLICERS=1 skips it.
 
-use crate::common::{data, parse_error_line, rel};
+use crate::common::{cura_defs, data, parse_error_line, rel};
 use morphwatt::energy::gcode::{estimate_file, estimate_reader, GcodeOptions, Junction, Slicer};
 use morphwatt::energy::material::celsius;
 use morphwatt::energy::printer::DEFAULT_AMBIENT_K;
 use morphwatt::Error;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
 pub(crate) fn opts() -> GcodeOptions {
@@ -410,19 +410,6 @@ fn have(bin: &str) -> bool {
     Command::new(bin).arg("--help").output().is_ok()
 }
 
-fn cura_defs() -> Option<PathBuf> {
-    let mut c: Vec<PathBuf> = Vec::new();
-    if let Some(d) = std::env::var_os("MORPHWATT_CURA_DEFS") {
-        c.push(d.into());
-    }
-    c.push("/usr/share/cura/resources/definitions".into());
-    if let Some(h) = std::env::var_os("HOME") {
-        c.push(Path::new(&h).join(".cache/morphwatt/cura/usr/share/cura/resources/definitions"));
-    }
-    c.into_iter()
-        .find(|d| d.join("fdmprinter.def.json").is_file())
-}
-
 fn run(cmd: &mut Command) -> (String, String) {
     let out = cmd.output().unwrap_or_else(|e| panic!("{cmd:?}: {e}"));
     let err = String::from_utf8_lossy(&out.stderr).into_owned();
@@ -472,12 +459,7 @@ fn real_slicers_time_and_filament_match() {
         have("CuraEngine"),
         "CuraEngine not found: apt-get install cura-engine"
     );
-    let defs = cura_defs().unwrap_or_else(|| {
-        panic!(
-            "Cura's fdmprinter.def.json not found: set MORPHWATT_CURA_DEFS to the definitions \
-             folder of the `cura` package (tests/run does: apt-get download cura; dpkg-deb -x)"
-        )
-    });
+    let defs = cura_defs();
     let extruders = defs.join("../extruders");
     let dir = tempfile::tempdir().unwrap();
     // (mesh, scale, through Cura too): prints of 25-50 minutes. The two hands

@@ -13,6 +13,7 @@ pub(crate) mod kinematics;
 mod morph;
 mod orient;
 mod real_meshes;
+mod real_slicer;
 mod rig;
 mod slice;
 mod slice_features;

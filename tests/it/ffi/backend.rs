@@ -1,16 +1,17 @@
 //! `MwPrintSettings.backend` (ABI 5): the defaults are the mesh model with no
 //! slicer strings; unknown backends, bad strings and slicer strings with the
 //! model are refused naming the field, the output untouched; a missing
-//! PrusaSlicer is `MW_ERR_IO` naming the executable and how to install it;
-//! and the real PrusaSlicer through `mw_energy_estimate` gives the figures
-//! of `morphwatt energy --slicer prusa --json` on the same mesh, and its
-//! layers are `mw_gcode_estimate`'s of the G-code the CLI kept. The real
-//! slice is of a box: PrusaSlicer slices in parallel and is not bit for bit
-//! the same from run to run on every mesh (the hand's time varies by about
-//! 6e-7 between two runs), a box's G-code is.
-//! `MORPHWATT_SKIP_SLICERS=1` skips the real slice.
+//! PrusaSlicer or CuraEngine is `MW_ERR_IO` naming the executable and how to
+//! install it (a missing Cura definition, naming it); and the real
+//! PrusaSlicer and CuraEngine through `mw_energy_estimate` give the figures
+//! of `morphwatt energy --slicer prusa|cura --json` on the same mesh, and
+//! their layers are `mw_gcode_estimate`'s of the G-code the CLI kept. The
+//! real slice is of a box: the slicers slice in parallel and are not bit for
+//! bit the same from run to run on every mesh (the hand's time varies by
+//! about 6e-7 between two PrusaSlicer runs), a box's G-code is.
+//! `MORPHWATT_SKIP_SLICERS=1` skips the real slices.
 
-use crate::common::{bin, data, generated_box, Run};
+use crate::common::{bin, cura_defs, data, generated_box, Run};
 use morphwatt::ffi::{
     mw_energy_estimate, mw_energy_free, mw_energy_layer, mw_energy_summary, mw_gcode_estimate,
     mw_gcode_free, mw_gcode_layer, mw_gcode_summary, mw_last_error, mw_mesh_free, mw_mesh_load,
@@ -116,6 +117,7 @@ fn defaults_are_the_model_and_bad_backends_are_refused_naming_the_field() {
             "settings.backend = 7",
             "MW_BACKEND_MODEL (0)",
             "MW_BACKEND_PRUSASLICER (1)",
+            "MW_BACKEND_CURAENGINE (2)",
         ],
     );
     let not_utf8: &[u8] = b"prusa-\xff-slicer\0";
@@ -181,27 +183,34 @@ fn a_missing_slicer_is_an_io_error_naming_it_and_how_to_install_it() {
     unsafe { mw_mesh_free(mesh) };
 }
 
-#[test]
-fn prusaslicer_backend_gives_the_clis_real_slice() {
-    if std::env::var("MORPHWATT_SKIP_SLICERS").as_deref() == Ok("1") {
-        eprintln!(
-            "prusaslicer_backend_gives_the_clis_real_slice: skipped (MORPHWATT_SKIP_SLICERS=1)"
-        );
-        return;
-    }
+/// `energy BOX --material pla --slicer SLICER ARGS --json --keep-gcode`
+/// against `mw_energy_estimate` with `backend` (and `config` as
+/// `slicer_config`) on the same box: the same figures, and the layers of
+/// `mw_gcode_estimate` of the G-code the CLI kept.
+fn real_slice_matches_the_cli(
+    slicer: &str,
+    args: &[&str],
+    backend: MwBackend,
+    config: Option<&str>,
+) {
     let dir = tempfile::tempdir().unwrap();
     let path = generated_box(dir.path(), "box.stl", "20,30,10");
     let kept = dir.path().join("kept.gcode");
     let v = bin()
         .arg("energy")
         .arg(&path)
-        .args(["--material", "pla", "--slicer", "prusa", "--json"])
+        .args(["--material", "pla", "--slicer", slicer, "--json"])
+        .args(args)
         .arg("--keep-gcode")
         .arg(&kept)
         .json();
     let mesh = load_path(&path);
     let mut s = defaults("pla");
-    s.backend = MwBackend::MW_BACKEND_PRUSASLICER as u32;
+    s.backend = backend as u32;
+    let config_c = config.map(c);
+    if let Some(cfg) = &config_c {
+        s.slicer_config = cfg.as_ptr();
+    }
     let (st, e) = estimate(mesh, &s);
     assert_eq!(st, MwStatus::MW_OK, "{}", last());
     let sum = summary(e);
@@ -213,9 +222,10 @@ fn prusaslicer_backend_gives_the_clis_real_slice() {
         );
     };
     eprintln!(
-        "real slice: print {:.3} s + heat-up {:.3} s, {:.3} mm filament, {:.4} kWh, {} layers",
+        "real slice ({slicer}): print {:.3} s + heat-up {:.3} s, {:.3} mm filament, {:.4} kWh, {} layers",
         sum.print_time_s, sum.heat_up_s, sum.filament_mm, sum.energy_kwh, sum.layers
     );
+    assert_eq!(v["backend"].as_str(), Some(slicer));
     near(sum.print_time_s, f("time_s"), "print_time_s");
     near(sum.heat_up_s, f("heat_wait_s"), "heat_up_s");
     near(sum.time_s, f("time_s") + f("heat_wait_s"), "time_s");
@@ -239,7 +249,7 @@ fn prusaslicer_backend_gives_the_clis_real_slice() {
         "mean power",
     );
 
-    // The layers are those of the G-code PrusaSlicer wrote, as
+    // The layers are those of the G-code the slicer wrote, as
     // mw_gcode_estimate reads the CLI's copy.
     let kept_c = c(kept.to_str().unwrap());
     let mut g: *mut MwGcodeEstimate = null_mut();
@@ -278,4 +288,69 @@ fn prusaslicer_backend_gives_the_clis_real_slice() {
         mw_energy_free(e);
         mw_mesh_free(mesh);
     }
+}
+
+#[test]
+fn prusaslicer_backend_gives_the_clis_real_slice() {
+    if std::env::var("MORPHWATT_SKIP_SLICERS").as_deref() == Ok("1") {
+        eprintln!(
+            "prusaslicer_backend_gives_the_clis_real_slice: skipped (MORPHWATT_SKIP_SLICERS=1)"
+        );
+        return;
+    }
+    real_slice_matches_the_cli("prusa", &[], MwBackend::MW_BACKEND_PRUSASLICER, None);
+}
+
+#[test]
+fn curaengine_backend_gives_the_clis_real_slice() {
+    if std::env::var("MORPHWATT_SKIP_SLICERS").as_deref() == Ok("1") {
+        eprintln!(
+            "curaengine_backend_gives_the_clis_real_slice: skipped (MORPHWATT_SKIP_SLICERS=1)"
+        );
+        return;
+    }
+    // The definition named in both (slicer_config and --definition), so
+    // that neither needs MORPHWATT_CURA_DEFS in this process.
+    let def = cura_defs().join("fdmprinter.def.json");
+    let def = def.to_str().unwrap();
+    real_slice_matches_the_cli(
+        "cura",
+        &["--definition", def],
+        MwBackend::MW_BACKEND_CURAENGINE,
+        Some(def),
+    );
+}
+
+#[test]
+fn a_missing_cura_engine_or_definition_is_an_io_error_naming_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = load("softfinger_cable.stl");
+    let mut s = defaults("pla");
+    s.backend = MwBackend::MW_BACKEND_CURAENGINE as u32;
+    let exe = dir.path().join("no-such-CuraEngine");
+    let exe_c = c(exe.to_str().unwrap());
+    s.slicer_executable = exe_c.as_ptr();
+    let (st, _) = estimate(mesh, &s);
+    assert_eq!(st, MwStatus::MW_ERR_IO, "{}", last());
+    let msg = last();
+    for n in [
+        exe.to_str().unwrap(),
+        "not found",
+        "apt-get install cura-engine",
+        "slicer_executable",
+    ] {
+        assert!(msg.contains(n), "{n:?} not in {msg:?}");
+    }
+    // An executable that is there (`sh`, never run) and a definition that
+    // is not.
+    let sh = c("sh");
+    s.slicer_executable = sh.as_ptr();
+    let def = dir.path().join("missing.def.json");
+    let def_c = c(def.to_str().unwrap());
+    s.slicer_config = def_c.as_ptr();
+    let (st, _) = estimate(mesh, &s);
+    assert_eq!(st, MwStatus::MW_ERR_IO, "{}", last());
+    assert!(last().contains(def.to_str().unwrap()), "{}", last());
+    // SAFETY: a handle not yet freed.
+    unsafe { mw_mesh_free(mesh) };
 }
