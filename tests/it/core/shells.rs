@@ -62,21 +62,13 @@ fn a_top_surface_takes_3_mm_of_the_infill_beside_it() {
         );
         close(area(&r[k].sparse), hole, &format!("layer {k} sparse"));
     }
-    for k in 3..=6 {
-        close(
-            area(&r[k].solid) + area(&r[k].top),
-            0.0,
-            &format!("layer {k}"),
-        );
-        close(area(&r[k].sparse), infill, &format!("layer {k} sparse"));
+    for (k, l) in r.iter().enumerate().take(7).skip(3) {
+        close(area(&l.solid) + area(&l.top), 0.0, &format!("layer {k}"));
+        close(area(&l.sparse), infill, &format!("layer {k} sparse"));
     }
     // The tower: sparse (a 10.4 mm square) up to its own top shells.
-    for k in 10..=16 {
-        close(
-            area(&r[k].sparse),
-            10.4 * 10.4,
-            &format!("layer {k} sparse"),
-        );
+    for (k, l) in r.iter().enumerate().take(17).skip(10) {
+        close(area(&l.sparse), 10.4 * 10.4, &format!("layer {k} sparse"));
     }
 }
 
@@ -126,20 +118,16 @@ fn a_slope_gets_a_band_of_solid_where_its_shadow_is_narrow() {
         ..ShellSettings::prusa()
     };
     let r = regions(&slices, &walls(), 0.4, &shells).unwrap();
-    for k in 3..=16 {
+    for (k, l) in r.iter().enumerate().take(17).skip(3) {
         let h = 15.0 - 2.5 * slices.layers[k].z;
         let (edge, band) = (2.0 * (h - 0.8), 2.0 * (h - 2.7));
-        close(area(&r[k].top), 0.0, &format!("layer {k} top"));
+        close(area(&l.top), 0.0, &format!("layer {k} top"));
         close(
-            area(&r[k].solid),
+            area(&l.solid),
             edge * edge - band * band,
             &format!("layer {k} solid"),
         );
-        close(
-            area(&r[k].sparse),
-            band * band,
-            &format!("layer {k} sparse"),
-        );
+        close(area(&l.sparse), band * band, &format!("layer {k} sparse"));
     }
     // The first 3 layers are solid (bottom shells), the last is top surface
     // and the two under it solid.
