@@ -3,7 +3,7 @@
 //! infill of [`crate::slice::infill`], plus solid infill).
 //!
 //! What is solid is PrusaSlicer 2.5's rule, stated step by step in
-//! [`toolpaths`]: a layer's top surface (what the next layer does not cover)
+//! [`regions`]: a layer's top surface (what the next layer does not cover)
 //! and bottom surface (what the layer below does not carry), each grown 3 mm
 //! into the infill beside it (`EXTERNAL_INFILL_MARGIN`), are solid; each is
 //! spread as solid infill over the `n - 1` layers below (top) or above
@@ -12,7 +12,9 @@
 //! solid infill along the edge of most layers, as PrusaSlicer prints.
 //!
 //! Solid regions are filled with parallel lines one line spacing apart
-//! (density 1), at `solid_angle_deg` on even layers and 90 degrees more on
+//! (density 1), clipped to the region shrunk by half a spacing (so the
+//! bead's end meets its edge, as PrusaSlicer's fill clips), at
+//! `solid_angle_deg` on even layers and 90 degrees more on
 //! odd ones (slicers cross-hatch their solid layers); the sparse remainder
 //! with the settings' pattern. Print order per layer: walls, top surface,
 //! other solid, sparse infill, each ordered greedily as in
@@ -20,7 +22,11 @@
 //! over sparse infill, `ensure_vertical_shell_thickness`, gap fill) are not
 //! modelled; `docs/algorithms.md` lists them.
 //!
-//! The set operations are i_overlay's (non-zero fill), as the offsets are.
+//! The set operations are i_overlay's (non-zero fill) on its integer grid of
+//! `infill::GRID_PER_MM`, as the offsets are, and every result is
+//! simplified to within 0.01 mm (`slice::simplify`): unions of the
+//! nearly equal sections of a wall's layers otherwise pile up sliver edges
+//! that make each later operation slower.
 
 use crate::slice::connect::Anchors;
 use crate::slice::infill::{self, InfillSettings, LayerPaths, Pattern};
@@ -531,7 +537,8 @@ fn regions_of(
 /// Every layer's toolpaths with solid shells: walls, top surface, solid and
 /// sparse infill. `infill` gives the walls, line spacing and sparse pattern;
 /// `width_mm` is the bead's width w; `shells` what is solid ([`regions`]:
-/// PrusaSlicer 2.5's rule); `anchors` how the sparse infill lines are joined
+/// PrusaSlicer 2.5's rule; solid and top lines clipped half a spacing inside
+/// their region); `anchors` how the sparse infill lines are joined
 /// ([`crate::slice::connect`]; solid lines are joined to the next when the
 /// boundary between them is at most 3 line spacings, with no anchors, as
 /// PrusaSlicer joins them). In parallel over layers.
