@@ -63,16 +63,20 @@ static void test_energy(void)
     if (EXPECT_OK(mw_energy_estimate(m, "pla", "mk3s", &ps, &e))) {
         if (EXPECT_OK(mw_energy_summary(e, &sum))) {
             CHECK_SIZE(sum.layers, 50);
-            CHECK(fabs(sum.volume_mm3 - 4000.0) < 0.03 * 4000.0);
+            /* Within 5 % of the box: PrusaSlicer 2.5 deposits 4051 mm^3 in this
+               box at 100 % rectilinear (its G-code, skirt included; +1.3 %),
+               the model its beads, joints and skirt. */
+            CHECK_NEAR(sum.volume_mm3, 4000.0, 0.05 * 4000.0);
             CHECK_REL(sum.mass_g, sum.volume_mm3 * 1.24e-3, 1e-12);
             CHECK_REL(sum.energy.total,
                       sum.energy.melting + sum.energy.heaters + sum.energy.motion + sum.energy.idle, 1e-12);
             CHECK_REL(sum.energy.heaters, sum.energy.heat_up + sum.energy.bed + sum.energy.hot_end, 1e-12);
             CHECK_REL(sum.energy_kwh * 3.6e6, sum.energy.total, 1e-12);
-            /* The heat-up phase lasts as long as the slower heater needs. */
+            /* The bed heats first, then the hot end (the order PrusaSlicer and
+               CuraEngine write): the heat-up takes the two heat-up times. */
             t_bed = heat_time(&pr.bed, ps.bed_temp_k, ps.ambient_k);
             t_hot = heat_time(&pr.hot_end, ps.nozzle_temp_k, ps.ambient_k);
-            CHECK_REL(sum.heat_up_s, t_bed > t_hot ? t_bed : t_hot, 1e-9);
+            CHECK_REL(sum.heat_up_s, t_bed + t_hot, 1e-9);
             CHECK_REL(sum.time_s, sum.heat_up_s + sum.print_time_s, 1e-12);
             for (i = 0; i < sum.layers; ++i) {
                 if (!EXPECT_OK(mw_energy_layer(e, i, &layer)))

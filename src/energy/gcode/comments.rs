@@ -103,7 +103,18 @@ impl TailConfig {
     /// Override the profile's limits `l` with the file's.
     pub fn apply(&self, l: &mut Limits) {
         // Values outside the accepted range are ignored (the profile's stay).
-        let pos = |v: Option<f64>| v.filter(|x| (MIN_LIMIT..=MAX_LIMIT).contains(x));
+        // Each value is taken out first (NaN when absent), then tested, as in
+        // `filament_diameter_mm` (testing inside the Option lets the
+        // optimiser compare an absent value's uninitialised payload before
+        // its tag, which valgrind reports).
+        let pos = |v: Option<f64>| {
+            let x = v.unwrap_or(f64::NAN);
+            (MIN_LIMIT..=MAX_LIMIT).contains(&x).then_some(x)
+        };
+        let nonneg = |v: Option<f64>| {
+            let x = v.unwrap_or(f64::NAN);
+            (x >= 0.0).then_some(x)
+        };
         for a in 0..4 {
             if let Some(v) = pos(self.max_feed[a]) {
                 l.max_feedrate[a] = v;
@@ -111,7 +122,7 @@ impl TailConfig {
             if let Some(v) = pos(self.max_accel[a]) {
                 l.max_accel[a] = v;
             }
-            if let Some(v) = self.jerk[a].filter(|x| *x >= 0.0) {
+            if let Some(v) = nonneg(self.jerk[a]) {
                 l.jerk[a] = v;
             }
         }
@@ -124,10 +135,10 @@ impl TailConfig {
         if let Some(v) = pos(self.accel_travel) {
             l.accel_travel = v;
         }
-        if let Some(v) = self.min_extruding.filter(|x| *x >= 0.0) {
+        if let Some(v) = nonneg(self.min_extruding) {
             l.min_extruding = v;
         }
-        if let Some(v) = self.min_travel.filter(|x| *x >= 0.0) {
+        if let Some(v) = nonneg(self.min_travel) {
             l.min_travel = v;
         }
     }
