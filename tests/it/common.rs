@@ -2,11 +2,12 @@
 //! a CLI test (run, check the status, parse the JSON; a generated box, sliced),
 //! a relative comparison with its tolerance as an argument, an absolute one,
 //! the line of a parse error, a triangle's normal, a seeded random number
-//! generator, Cura's definitions directory, and (in [`data`]) where the test
-//! inputs are.
+//! generator, Cura's definitions directory, PrusaSlicer's command line, and
+//! (in [`data`]) where the test inputs are.
 
 pub mod data;
 
+use std::ffi::OsStr;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -234,4 +235,23 @@ pub fn refused_setting<T>(r: morphwatt::Result<T>) -> &'static str {
     assert!(e.to_string().starts_with("invalid argument: "), "{e}");
     e.setting_name()
         .unwrap_or_else(|| panic!("not about one setting: {e:?}"))
+}
+
+/// Run `prusa-slicer` with `args`; panics when it is not installed or fails
+/// (with its stderr).
+pub fn prusa_slicer<I, S>(args: I) -> Output
+where
+    I: IntoIterator<Item = S>,
+    S: AsRef<OsStr>,
+{
+    let out = Command::new("prusa-slicer")
+        .args(args)
+        .output()
+        .expect("prusa-slicer not found: apt-get install prusa-slicer");
+    assert!(
+        out.status.success(),
+        "prusa-slicer failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
 }

@@ -31,29 +31,23 @@ fn sliced(dir: &Path, name: &str, extra: &[&str]) -> PathBuf {
         std::fs::copy(data::mesh("softfinger_cable.stl"), &stl).unwrap();
     }
     let out = dir.join(name);
-    let run = Command::new("prusa-slicer")
-        .args([
-            "--export-gcode",
-            "--center",
-            "100,100",
-            "--first-layer-bed-temperature",
-            "60",
-            "--temperature",
-            "215",
-            "--first-layer-temperature",
-            "215",
-        ])
-        .args(extra)
-        .arg("-o")
-        .arg(&out)
-        .arg(&stl)
-        .output()
-        .expect("prusa-slicer not found: apt-get install prusa-slicer");
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+    let mut args: Vec<std::ffi::OsString> = [
+        "--export-gcode",
+        "--center",
+        "100,100",
+        "--first-layer-bed-temperature",
+        "60",
+        "--temperature",
+        "215",
+        "--first-layer-temperature",
+        "215",
+    ]
+    .iter()
+    .map(|a| a.into())
+    .collect();
+    args.extend(extra.iter().map(|a| a.into()));
+    args.extend(["-o".into(), out.clone().into(), stl.into()]);
+    crate::common::prusa_slicer(args);
     out
 }
 

@@ -9,7 +9,6 @@ use morphwatt::energy::model::PrintSettings;
 use morphwatt::energy::slicer_config::SlicerConfig;
 use morphwatt::slice::infill::Pattern;
 use morphwatt::Error;
-use std::process::Command;
 
 fn settings(text: &str) -> (PrintSettings, Vec<String>) {
     let m = material::resolve("pla").unwrap();
@@ -31,18 +30,12 @@ fn a_partial_file_maps_as_prusaslicer_resolves_it() {
                 temperature = 210\nbed_temperature = 60\n";
     std::fs::write(&partial, text).unwrap();
     let full = dir.path().join("full.ini");
-    let out = Command::new("prusa-slicer")
-        .arg("--load")
-        .arg(&partial)
-        .arg("--save")
-        .arg(&full)
-        .output()
-        .expect("prusa-slicer not found: apt-get install prusa-slicer");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    crate::common::prusa_slicer([
+        "--load".as_ref(),
+        partial.as_os_str(),
+        "--save".as_ref(),
+        full.as_os_str(),
+    ]);
     let (from_partial, _) = settings(text);
     let (from_full, _) = settings(&std::fs::read_to_string(&full).unwrap());
     assert_eq!(from_partial, from_full);
@@ -51,12 +44,7 @@ fn a_partial_file_maps_as_prusaslicer_resolves_it() {
     // which an empty file leaves to the material: PrusaSlicer's 200 C is no
     // filament's).
     let empty = dir.path().join("empty.ini");
-    let out = Command::new("prusa-slicer")
-        .arg("--save")
-        .arg(&empty)
-        .output()
-        .unwrap();
-    assert!(out.status.success());
+    crate::common::prusa_slicer(["--save".as_ref(), empty.as_os_str()]);
     let (none, _) = settings("");
     let (mut defaults, _) = settings(&std::fs::read_to_string(&empty).unwrap());
     assert!((defaults.nozzle_temp_k - 473.15).abs() < 1e-9);

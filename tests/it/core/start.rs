@@ -12,7 +12,6 @@ use morphwatt::energy::printer::{self, Machine};
 use morphwatt::energy::slicer_config::SlicerConfig;
 use morphwatt::energy::start::HeatOrder;
 use morphwatt::mesh::generate::cuboid;
-use std::process::Command;
 
 /// Start G-codes and the order PrusaSlicer's commands around them make
 /// (GCode.cpp: `M190` before the start G-code unless it sets the bed, `M104`
@@ -69,20 +68,15 @@ fn the_heat_order_of_a_start_gcode_is_what_prusaslicer_writes() {
         let cfg = dir.path().join(format!("c{i}.ini"));
         std::fs::write(&cfg, &ini).unwrap();
         let gcode = dir.path().join(format!("b{i}.gcode"));
-        let out = Command::new("prusa-slicer")
-            .arg("--export-gcode")
-            .arg("--load")
-            .arg(&cfg)
-            .args(["--dont-arrange", "-o"])
-            .arg(&gcode)
-            .arg(&stl)
-            .output()
-            .expect("prusa-slicer not found: apt-get install prusa-slicer");
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        crate::common::prusa_slicer([
+            "--export-gcode".as_ref(),
+            "--load".as_ref(),
+            cfg.as_os_str(),
+            "--dont-arrange".as_ref(),
+            "-o".as_ref(),
+            gcode.as_os_str(),
+            stl.as_os_str(),
+        ]);
         let g = estimate_file(
             &gcode,
             &GcodeOptions::new(mk3s.clone(), pla.clone(), s.ambient_k),
