@@ -654,7 +654,7 @@ fn skirt_loops(slices: &Slices, skirt: &Skirt, spacing: f64) -> Vec<Vec<[f64; 2]
     let mut out = Vec::new();
     for i in 0..skirt.loops {
         let delta = skirt.distance_mm + (i as f64 + 0.5) * spacing;
-        for mut c in infill::offset(std::slice::from_ref(&hull), delta) {
+        for mut c in crate::slice::polygon::offset(std::slice::from_ref(&hull), delta) {
             c.push(c[0]);
             out.push(c);
         }

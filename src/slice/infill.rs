@@ -64,18 +64,17 @@
 //! segment's two ends count where the travel move turns.
 //!
 //! # Precision and cost
-//! Offsets are i_overlay's, on an integer grid of about 2^30 steps across the
-//! layer, so points are exact to about 1e-9 of the layer's size; the pattern
-//! lines are clipped in floating point, their crossings with the edges exact
-//! to rounding. The offsets dominate the cost (about 2 ms per 1000-vertex contour
-//! and shell); clipping and ordering are small beside them.
+//! Offsets are Clipper2's (mitred, miter limit 3) on a 1 um integer grid, so
+//! the walls and the infill region are exact to 0.5 um; the pattern lines
+//! are clipped in floating point, their crossings with the edges exact to
+//! rounding. The offsets dominate the cost (about 80 us for a 78-vertex
+//! layer of the WebXR hand); clipping and ordering are small beside them.
 
 use crate::slice::connect::{self, Anchors};
+use crate::slice::polygon;
 use crate::slice::scanline;
 use crate::slice::{Loop, Slices};
 use crate::{Error, Result};
-use i_overlay::mesh::float::outline::offset::OutlineOffset;
-use i_overlay::mesh::float::style::{LineJoin, OutlineStyle};
 use rayon::prelude::*;
 use std::f64::consts::PI;
 use std::fmt;
@@ -92,10 +91,6 @@ const TURN_EPS: f64 = 1e-6;
 
 /// Points closer than this (mm) are one point of the toolpath.
 const MERGE_EPS: f64 = 1e-9;
-
-/// Miter joins are cut off below this interior angle (rad): a miter limit of
-/// 3 (the join reaches at most 3 offsets from the corner), 2 asin(1/3).
-const MITER_MIN_ANGLE: f64 = 0.679_673_818_908_244_6;
 
 /// An infill pattern.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -324,29 +319,6 @@ pub(crate) fn polyline_length(p: &[[f64; 2]]) -> f64 {
     p.windows(2).map(|w| dist(w[0], w[1])).sum()
 }
 
-/// The integer grid of the offsets and of the shells' booleans
-/// (i_overlay works on integers), points per mm: 1 um, a thousandth of a
-/// line width. i_overlay's own scale (the finest the bounding box allows)
-/// keeps edges a nanometre apart distinct, and unions of nearly equal
-/// sections then take its splitting hundreds of milliseconds (a difference of
-/// a 134-point and a 94-point region on the WebXR hand: 260 ms, 0.3 ms on
-/// this grid). A region too large for it (about 1 km) falls back to that
-/// scale.
-pub(crate) const GRID_PER_MM: f64 = 1000.0;
-
-/// The region offset by `delta` (negative: inward) as contours (outer
-/// counter-clockwise, holes clockwise), empty when it vanishes.
-pub(crate) fn offset(region: &[Vec<[f64; 2]>], delta: f64) -> Vec<Vec<[f64; 2]>> {
-    let style = OutlineStyle::new(delta).line_join(LineJoin::Miter(MITER_MIN_ANGLE));
-    region
-        .outline_fixed_scale(&style, GRID_PER_MM)
-        .unwrap_or_else(|_| region.outline(&style))
-        .into_iter()
-        .flatten()
-        .filter(|c| c.len() >= 3)
-        .collect()
-}
-
 /// A layer's walls: its perimeters (in `paths`), its region (the loops as
 /// one polygon set) and its infill region (inside the innermost wall; empty
 /// when the shells vanish), and where the head is after the walls.
@@ -389,7 +361,7 @@ pub(crate) fn walls(loops: &[Loop], s: &InfillSettings) -> Result<Walls> {
     let w = s.line_width;
     let mut vanished = false;
     for k in 0..s.perimeters {
-        let shell = offset(&region, -(k as f64 + 0.5) * w);
+        let shell = polygon::offset(&region, -(k as f64 + 0.5) * w);
         if shell.is_empty() {
             vanished = true;
             break;
@@ -419,7 +391,7 @@ pub(crate) fn walls(loops: &[Loop], s: &InfillSettings) -> Result<Walls> {
     } else if s.perimeters == 0 {
         region.clone()
     } else {
-        offset(&region, -(s.perimeters as f64) * w)
+        polygon::offset(&region, -(s.perimeters as f64) * w)
     };
     Ok(Walls {
         paths: out,

@@ -35,6 +35,7 @@ pub mod deviation;
 pub mod features;
 pub mod infill;
 pub mod mask;
+pub(crate) mod polygon;
 mod scanline;
 pub mod section;
 pub mod shells;

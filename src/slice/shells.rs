@@ -22,21 +22,18 @@
 //! over sparse infill, `ensure_vertical_shell_thickness`, gap fill) are not
 //! modelled; `docs/algorithms.md` lists them.
 //!
-//! The set operations are i_overlay's (non-zero fill) on its integer grid of
-//! `infill::GRID_PER_MM`, as the offsets are, and every result is
+//! The set operations and offsets are Clipper2's (non-zero fill, mitred
+//! joins) on a 1 um integer grid (`slice::polygon`), and every result is
 //! simplified to within 0.01 mm (`slice::simplify`): unions of the
 //! nearly equal sections of a wall's layers otherwise pile up sliver edges
 //! that make each later operation slower.
 
 use crate::slice::connect::Anchors;
 use crate::slice::infill::{self, InfillSettings, LayerPaths, Pattern};
+use crate::slice::polygon;
 use crate::slice::simplify;
 use crate::slice::Slices;
 use crate::{Error, Result};
-use i_overlay::core::fill_rule::FillRule;
-use i_overlay::core::overlay_rule::OverlayRule;
-use i_overlay::float::scale::FixedScaleFloatOverlay;
-use i_overlay::float::single::SingleFloatOverlay;
 use rayon::prelude::*;
 
 /// Most solid layers a shell may ask for (top or bottom).
@@ -160,27 +157,30 @@ impl ShellSettings {
     }
 }
 
-type Region = Vec<Vec<[f64; 2]>>;
+use crate::slice::polygon::Region;
 
-/// `a ∘ b` under `rule`, as contours (outer counter-clockwise, holes
-/// clockwise).
-fn op(a: &Region, b: &Region, rule: OverlayRule) -> Region {
-    if a.is_empty() {
-        return match rule {
-            OverlayRule::Union => b.clone(),
-            _ => Vec::new(),
-        };
+/// `a ∩ b`, `a \ b` or `a ∪ b` as `op` is [`polygon::intersection`],
+/// [`polygon::difference`] or [`polygon::union`], simplified ([`tidy`]); an
+/// empty operand gives the known result without a boolean.
+fn op(a: &Region, b: &Region, op: Op) -> Region {
+    match (a.is_empty(), b.is_empty(), op) {
+        (true, _, Op::Union) => return b.clone(),
+        (true, _, _) | (_, true, Op::Intersection) => return Vec::new(),
+        (false, true, _) => return a.clone(),
+        _ => {}
     }
-    if b.is_empty() {
-        return match rule {
-            OverlayRule::Intersect => Vec::new(),
-            _ => a.clone(),
-        };
-    }
-    let shapes = a
-        .overlay_with_fixed_scale(b, rule, FillRule::NonZero, infill::GRID_PER_MM)
-        .unwrap_or_else(|_| a.overlay(b, rule, FillRule::NonZero));
-    tidy(shapes.into_iter().flatten())
+    tidy(match op {
+        Op::Intersection => polygon::intersection(a, b),
+        Op::Difference => polygon::difference(a, b),
+        Op::Union => polygon::union(a, b),
+    })
+}
+
+#[derive(Clone, Copy)]
+enum Op {
+    Intersection,
+    Difference,
+    Union,
 }
 
 /// Contours simplified to within [`REGION_TOLERANCE_MM`]
@@ -196,38 +196,6 @@ fn tidy(contours: impl IntoIterator<Item = Vec<[f64; 2]>>) -> Region {
 /// one, mm: a fortieth of a 0.4 mm line; below PrusaSlicer's own
 /// `gcode_resolution` (0.0125 mm).
 const REGION_TOLERANCE_MM: f64 = 0.01;
-
-/// The islands of `region` (each an outer contour and its holes) with their
-/// areas, mm^2.
-fn islands(region: &Region) -> Vec<(Region, f64)> {
-    if region.is_empty() {
-        return Vec::new();
-    }
-    // A union with nothing groups the contours into shapes.
-    region
-        .overlay(
-            &Vec::<Vec<[f64; 2]>>::new(),
-            OverlayRule::Subject,
-            FillRule::NonZero,
-        )
-        .into_iter()
-        .map(|shape| {
-            let area = shape.iter().map(|c| signed_area(c)).sum::<f64>().abs();
-            (shape, area)
-        })
-        .collect()
-}
-
-fn signed_area(c: &[[f64; 2]]) -> f64 {
-    let n = c.len();
-    (0..n)
-        .map(|i| {
-            let (p, q) = (c[i], c[(i + 1) % n]);
-            p[0] * q[1] - q[0] * p[1]
-        })
-        .sum::<f64>()
-        / 2.0
-}
 
 /// PrusaSlicer's growth of top and bottom surfaces into the infill beside
 /// them, mm (`EXTERNAL_INFILL_MARGIN`, libslic3r.h, applied in
@@ -264,18 +232,18 @@ fn meet(a: &Region, b: &Region) -> Region {
     if a.is_empty() || b.is_empty() || !boxes_meet(a, b) {
         return Vec::new();
     }
-    op(a, b, OverlayRule::Intersect)
+    op(a, b, Op::Intersection)
 }
 
 fn minus(a: &Region, b: &Region) -> Region {
     if a.is_empty() || b.is_empty() || !boxes_meet(a, b) {
         return a.clone();
     }
-    op(a, b, OverlayRule::Difference)
+    op(a, b, Op::Difference)
 }
 
 fn plus(a: &Region, b: &Region) -> Region {
-    op(a, b, OverlayRule::Union)
+    op(a, b, Op::Union)
 }
 
 /// Morphological opening: `region` shrunk by `r` and grown back, which
@@ -284,11 +252,11 @@ fn opening(region: &Region, r: f64) -> Region {
     if region.is_empty() {
         return Vec::new();
     }
-    let shrunk = tidy(infill::offset(region, -r));
+    let shrunk = tidy(polygon::offset(region, -r));
     if shrunk.is_empty() {
         return shrunk;
     }
-    tidy(infill::offset(&shrunk, r))
+    tidy(polygon::offset(&shrunk, r))
 }
 
 /// One layer's surfaces as PrusaSlicer types them before the shells are
@@ -452,7 +420,7 @@ fn regions_of(
             let mut small = Vec::new();
             if shells.solid_below_area_mm2 > 0.0 {
                 let mut keep = Vec::new();
-                for (island, area) in islands(&internal) {
+                for (island, area) in polygon::islands(&internal) {
                     if area <= shells.solid_below_area_mm2 {
                         small.extend(island);
                     } else {
@@ -466,7 +434,7 @@ fn regions_of(
                 if touch.is_empty() {
                     return touch;
                 }
-                meet(&tidy(infill::offset(&touch, EXTERNAL_INFILL_MARGIN_MM)), r)
+                meet(&tidy(polygon::offset(&touch, EXTERNAL_INFILL_MARGIN_MM)), r)
             };
             let bottom = grow(&sb);
             let top = minus(&grow(&st), &bottom);
@@ -519,7 +487,7 @@ fn regions_of(
                 let x = if narrow.is_empty() {
                     x
                 } else {
-                    plus(&x, &meet(&tidy(infill::offset(&narrow, margin)), &open_k))
+                    plus(&x, &meet(&tidy(polygon::offset(&narrow, margin)), &open_k))
                 };
                 solid = plus(&solid, &x);
             }
@@ -586,7 +554,7 @@ pub fn toolpaths(
                 if r.is_empty() {
                     Vec::new()
                 } else {
-                    tidy(infill::offset(r, -half))
+                    tidy(polygon::offset(r, -half))
                 }
             };
             let (top, solid) = (&inset(top), &inset(solid));

@@ -247,8 +247,9 @@ static void test_toolpaths(void)
     /* A 20.6 x 20.6 x 2 box in layers of 0.5: one perimeter 0.2 inside (length
        4 (a - w)), lines at 25 % spaced w / 0.25 = 1.6 on the global grid
        y = 1.6 i: i = 1..12 fall inside the infill region [w, a - w], each
-       a - 2w long. Offsets and clipping run on i_overlay's integer grid (about
-       1e-9 of the layer's extent), hence the 1e-7 mm tolerances. */
+       a - 2w long. Offsets run on a 1 um integer grid, on which the box's
+       corners and its walls lie, and the lines are clipped in floating
+       point, hence the 1e-7 mm tolerances. */
     const double a = 20.6, w = 0.4;
     double xyz[24], xy[64];
     size_t i, k, needed;
