@@ -8,6 +8,7 @@ mod args;
 mod demo;
 mod energy;
 mod features;
+mod gcode;
 mod grasp;
 mod mesh;
 mod morph;
@@ -45,7 +46,7 @@ enum Cmd {
     GraspSpace(grasp::GraspSpaceArgs),
     Slice(slice::SliceArgs),
     LayerError(slice::LayerErrorArgs),
-    Gcode(energy::GcodeArgs),
+    Gcode(gcode::GcodeArgs),
     Energy(energy::EnergyArgs),
     Meter(power::MeterArgs),
     Integrate(power::IntegrateArgs),
@@ -76,7 +77,7 @@ fn run(cmd: Cmd) -> morphwatt::Result<()> {
         Cmd::GraspSpace(a) => grasp::run_grasp_space(&a),
         Cmd::Slice(a) => slice::run_slice(&a),
         Cmd::LayerError(a) => slice::run_layer_error(&a),
-        Cmd::Gcode(a) => energy::run_gcode(&a),
+        Cmd::Gcode(a) => gcode::run_gcode(&a),
         Cmd::Energy(a) => energy::run_energy(&a),
         Cmd::Meter(a) => power::run_meter(&a),
         Cmd::Integrate(a) => power::run_integrate(&a),
