@@ -13,6 +13,7 @@ use morphwatt::energy::real_slicer::{self, CuraEngine, PrusaSlicer, RealSlicer};
 use morphwatt::mesh::Mesh;
 use morphwatt::{Error, Result};
 use serde::Serialize;
+use std::cell::RefCell;
 use std::path::PathBuf;
 
 /// Predict a print's time, filament and energy from a mesh (mm) and print
@@ -147,8 +148,19 @@ pub fn run_energy(a: &EnergyArgs) -> Result<()> {
         )),
         other => other,
     };
-    let energy_of =
-        |placed: &Mesh| model::estimate(placed, &mat, &prn, &s).map(|e| e.energy.total_j());
+    // `--orient energy` estimates each candidate; the lowest one's estimate
+    // is kept (the same rule as `orient::place`: strictly lower replaces),
+    // so the chosen placement is not estimated a second time.
+    let lowest: RefCell<Option<Estimate>> = RefCell::new(None);
+    let energy_of = |placed: &Mesh| {
+        let e = model::estimate(placed, &mat, &prn, &s)?;
+        let j = e.energy.total_j();
+        let mut low = lowest.borrow_mut();
+        if low.as_ref().is_none_or(|l| j < l.energy.total_j()) {
+            *low = Some(e);
+        }
+        Ok(j)
+    };
     let (m, placement) = orient::place(&m, &prn, a.orient.mode(), &energy_of)
         .map_err(|e| orient_error(e, &a.mesh))
         .map_err(mesh_error)?;
@@ -178,7 +190,10 @@ pub fn run_energy(a: &EnergyArgs) -> Result<()> {
         }
         return run_energy_slicer(a, &m, placement, &mat, &prn, &s, &slicer);
     }
-    let e = print_flagged(model::estimate(&m, &mat, &prn, &s)).map_err(mesh_error)?;
+    let e = match lowest.into_inner() {
+        Some(e) if placement.energy_j.is_some() => e,
+        _ => print_flagged(model::estimate(&m, &mat, &prn, &s)).map_err(mesh_error)?,
+    };
     warn_all(&a.mesh, &e.warnings, scale);
     let r = EnergyReport {
         mesh: a.mesh.display().to_string(),

@@ -155,6 +155,44 @@ fn a_part_larger_than_the_build_volume_is_refused_and_one_that_fits_turned_is_tu
 }
 
 #[test]
+fn orient_energy_reports_the_estimate_of_the_placement_it_chose() {
+    // A 240 x 20 x 6 mm bar that fits only turned; --orient energy estimates
+    // each fitting candidate and keeps the lowest. The report must be that
+    // placement's estimate, as a fresh estimate of the saved mesh gives.
+    let dir = tempfile::tempdir().unwrap();
+    let bar = generated_box(dir.path(), "bar.stl", "20,240,6");
+    let placed = dir.path().join("placed.obj");
+    let out = bin()
+        .arg("energy")
+        .arg(&bar)
+        .args([
+            "--layer-height",
+            "1",
+            "--orient",
+            "energy",
+            "--json",
+            "--save-placed",
+        ])
+        .arg(&placed)
+        .ok();
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["placement"]["moved"], true);
+    let chosen_j = v["placement"]["energy_j"].as_f64().unwrap();
+    let total_kj = v["energy_kj"]["total"].as_f64().unwrap();
+    assert!(
+        rel(total_kj * 1000.0, chosen_j, 1e-12),
+        "{total_kj} kJ vs {chosen_j} J"
+    );
+    let again = bin()
+        .arg("energy")
+        .arg(&placed)
+        .args(["--layer-height", "1", "--orient", "none", "--json"])
+        .json();
+    assert_eq!(again["energy_kj"], v["energy_kj"]);
+    assert_eq!(again["time_s"], v["time_s"]);
+}
+
+#[test]
 fn scale_is_one_option_on_every_command_that_reads_a_mesh() {
     let dir = tempfile::tempdir().unwrap();
     let b = generated_box(dir.path(), "box.stl", "20,30,10");
