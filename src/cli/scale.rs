@@ -72,11 +72,7 @@ impl ScaleArgs {
 
 /// `m` with every coordinate times `s` (`m` itself when `s` is 1).
 pub fn scaled(m: Mesh, s: f64) -> Result<Mesh> {
-    if s == 1.0 {
-        return Ok(m);
-    }
-    let (p, f) = m.into_parts();
-    Mesh::new(p.iter().map(|v| v.map(|c| c * s)).collect(), f)
+    m.scaled(s)
 }
 
 /// A size warning about a mesh already scaled by `current`, with the

@@ -433,13 +433,7 @@ pub fn run_bundled(settings: &DemoSettings, progress: &mut dyn FnMut(Progress)) 
 
 /// `m` with every coordinate multiplied by `s`.
 fn scaled(m: &Mesh, s: f64) -> Result<Mesh> {
-    if s == 1.0 {
-        return Ok(m.clone());
-    }
-    Mesh::new(
-        m.positions().iter().map(|p| p.map(|c| c * s)).collect(),
-        m.faces().to_vec(),
-    )
+    m.clone().scaled(s)
 }
 
 /// Coverage masks of `mask_layers` layers at the middles of equal height

@@ -184,6 +184,30 @@ impl Mesh {
         (self.positions, self.faces)
     }
 
+    /// The mesh with every coordinate multiplied by `s`: a change of units
+    /// (1000 from metres to mm, 25.4 from inches). The mesh itself when `s`
+    /// is 1.
+    ///
+    /// # Errors
+    /// [`Error::InvalidSetting`] naming `scale` unless `s` is positive and
+    /// finite; [`Error::NonFinite`] if a scaled coordinate overflows.
+    pub fn scaled(self, s: f64) -> Result<Mesh> {
+        if !(s.is_finite() && s > 0.0) {
+            return Err(Error::setting(
+                "scale",
+                format!("scale {s} must be a positive finite factor"),
+            ));
+        }
+        if s == 1.0 {
+            return Ok(self);
+        }
+        let (mut p, f) = self.into_parts();
+        for v in &mut p {
+            *v = v.map(|c| c * s);
+        }
+        Mesh::new(p, f)
+    }
+
     /// The topology report (computed once, then cached).
     pub fn validation(&self) -> &Validation {
         self.validation

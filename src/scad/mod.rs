@@ -64,18 +64,12 @@ pub(crate) const SCAD_FORMAT_VERSION: u32 = 1;
 /// finite, or if it takes a coordinate beyond the float32 range of STL;
 /// [`Error::NonFinite`] if a scaled coordinate overflows.
 pub fn scaled(mesh: &Mesh, scale: f64) -> Result<Mesh> {
-    if !(scale.is_finite() && scale > 0.0) {
-        return Err(Error::setting(
-            "scale",
-            format!("scale {scale} must be a positive finite factor"),
-        ));
-    }
-    let largest = mesh
+    let out = mesh.clone().scaled(scale)?;
+    let largest = out
         .positions()
         .iter()
         .flat_map(|p| p.iter())
-        .fold(0.0f64, |m, c| m.max(c.abs()))
-        * scale;
+        .fold(0.0f64, |m, c| m.max(c.abs()));
     if largest > f32::MAX as f64 {
         return Err(Error::setting(
             "scale",
@@ -85,16 +79,7 @@ pub fn scaled(mesh: &Mesh, scale: f64) -> Result<Mesh> {
             ),
         ));
     }
-    if scale == 1.0 {
-        return Ok(mesh.clone());
-    }
-    Mesh::new(
-        mesh.positions()
-            .iter()
-            .map(|p| p.map(|c| c * scale))
-            .collect(),
-        mesh.faces().to_vec(),
-    )
+    Ok(out)
 }
 
 /// What [`module_text`] needs to know about one written mesh file.

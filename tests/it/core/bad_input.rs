@@ -550,3 +550,25 @@ fn a_printer_bed_must_have_positive_finite_sizes() {
         }
     }
 }
+
+#[test]
+fn scaling_a_mesh_scales_its_measures_and_refuses_bad_factors() {
+    // A 1 x 2 x 3 box times 10: volume times 10^3, area times 10^2.
+    let m = generate::cuboid([1.0, 2.0, 3.0], [0.0; 3]);
+    let big = m.clone().scaled(10.0).unwrap();
+    let (v, a) = (big.measures().volume, big.measures().area);
+    assert!((v - 6000.0).abs() < 1e-9, "{v}");
+    assert!((a - 2200.0).abs() < 1e-9, "{a}");
+    assert_eq!(m.clone().scaled(1.0).unwrap(), m);
+    for s in [0.0, -2.0, f64::NAN, f64::INFINITY] {
+        let e = m.clone().scaled(s).unwrap_err();
+        assert!(matches!(e, Error::InvalidSetting { .. }), "{s}: {e}");
+        assert!(e.to_string().contains("scale"), "{e}");
+    }
+    // A factor that overflows a coordinate: refused, not an infinite mesh.
+    let e = m.clone().scaled(1.5e308).unwrap_err();
+    assert!(matches!(e, Error::NonFinite { .. }), "{e}");
+    // OpenSCAD's STL holds float32: a finite f64 beyond it is refused there.
+    let e = morphwatt::scad::scaled(&m, 1e39).unwrap_err();
+    assert!(e.to_string().contains("float32"), "{e}");
+}
