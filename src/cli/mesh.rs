@@ -3,7 +3,7 @@
 
 use crate::args::out_format;
 use crate::output::{emit, ln};
-use crate::scale::{scaled, warn_size, ScaleArgs};
+use crate::scale::{warn_size, ScaleArgs};
 use clap::ValueEnum;
 use morphwatt::mesh::validate::Validation;
 use morphwatt::mesh::{generate, LoadOptions, Measures, Mesh};
@@ -51,7 +51,7 @@ pub fn run_inspect(a: &InspectArgs) -> Result<()> {
         },
     )?;
     let scale = a.scale.factor(None)?;
-    let m = scaled(m, scale)?;
+    let m = m.scaled(scale)?;
     warn_size(&a.mesh, &m, scale);
     // Refused as the C ABI refuses it (mw_mesh_validate, mw_mesh_measure):
     // a mesh too large to measure in f64 has no figures to print.
@@ -161,7 +161,7 @@ pub fn run_convert(a: &ConvertArgs) -> Result<()> {
             weld: !a.keep_vertices,
         },
     )?;
-    let mut m = scaled(m, a.scale.factor(None)?)?;
+    let mut m = m.scaled(a.scale.factor(None)?)?;
     for _ in 0..a.subdivide {
         m = generate::subdivide(&m);
     }

@@ -4,7 +4,7 @@
 
 use crate::args::{flagged, print_flagged, Flags, PoseTarget, PrintArgs};
 use crate::output::{emit, ln};
-use crate::scale::{scaled, warn_all, warn_size, ScaleArgs};
+use crate::scale::{warn_all, warn_size, ScaleArgs};
 use morphwatt::energy::model::{self, Estimate};
 use morphwatt::grasp::pose::{PoseSettings, Poser};
 use morphwatt::grasp::rig::Rig;
@@ -297,7 +297,7 @@ pub fn run_scad(a: &ScadArgs) -> Result<()> {
     };
     if !a.estimate {
         // (--estimate warns with the bed too.)
-        warn_size(&a.mesh, &scaled(part.clone(), scale)?, scale);
+        warn_size(&a.mesh, &part.clone().scaled(scale)?, scale);
     }
     let estimate = if a.estimate {
         let (e, p) = print_estimate(a, &part, scale)?;

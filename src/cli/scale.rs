@@ -57,22 +57,17 @@ impl ScaleArgs {
     /// rig, and the factor.
     pub fn load(&self, path: &Path) -> Result<(Mesh, f64)> {
         let s = self.factor(None)?;
-        Ok((scaled(Mesh::load(path, LoadOptions { weld: true })?, s)?, s))
+        Ok((Mesh::load(path, LoadOptions { weld: true })?.scaled(s)?, s))
     }
 
     /// The mesh at `path` and `rig`, both scaled by the factor (the rig's unit
     /// by default), so that everything downstream is in mm.
     pub fn load_rigged(&self, path: &Path, rig: Rig) -> Result<(Mesh, Rig, f64)> {
         let s = self.factor(Some(&rig))?;
-        let m = scaled(Mesh::load(path, LoadOptions { weld: true })?, s)?;
+        let m = Mesh::load(path, LoadOptions { weld: true })?.scaled(s)?;
         let rig = if s == 1.0 { rig } else { rig.scaled(s) };
         Ok((m, rig, s))
     }
-}
-
-/// `m` with every coordinate times `s` (`m` itself when `s` is 1).
-pub fn scaled(m: Mesh, s: f64) -> Result<Mesh> {
-    m.scaled(s)
 }
 
 /// A size warning about a mesh already scaled by `current`, with the

@@ -332,7 +332,7 @@ pub fn run(
         other => other,
     })?;
     let space = Space {
-        hull: scaled(&gs.hull, s)?,
+        hull: gs.hull.clone().scaled(s)?,
         ellipsoids: gs
             .ellipsoids
             .iter()
@@ -353,7 +353,7 @@ pub fn run(
             &mut done,
             format!("slicing and estimating the pose at t = {t:.2}"),
         );
-        let m = scaled(&p.mesh, s)?;
+        let m = p.mesh.clone().scaled(s)?;
         // Into the build volume: as it is when it fits, else turned
         // (`energy::orient`, mode fit), then set on the bed.
         let (m, placement) = orient::place(&m, &settings.printer, Orient::Fit, &|_| {
@@ -429,11 +429,6 @@ pub fn run(
 pub fn run_bundled(settings: &DemoSettings, progress: &mut dyn FnMut(Progress)) -> Result<Demo> {
     let (mesh, rig) = bundled::hand()?;
     run(&mesh, rig, bundled::HAND_NAME, settings, progress)
-}
-
-/// `m` with every coordinate multiplied by `s`.
-fn scaled(m: &Mesh, s: f64) -> Result<Mesh> {
-    m.clone().scaled(s)
 }
 
 /// Coverage masks of `mask_layers` layers at the middles of equal height

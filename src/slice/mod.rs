@@ -42,6 +42,22 @@ pub mod shells;
 pub(crate) mod simplify;
 pub mod support;
 
+/// The unit tests' random numbers: a seeded linear congruential generator
+/// (Knuth's MMIX constants), uniform in [0, 1).
+#[cfg(test)]
+pub(crate) mod test_rng {
+    pub(crate) struct Lcg(pub(crate) u64);
+    impl Lcg {
+        pub(crate) fn next(&mut self) -> f64 {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (self.0 >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+}
+
 use crate::mesh::Mesh;
 use crate::{Error, Result};
 

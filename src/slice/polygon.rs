@@ -18,6 +18,7 @@
 //! two ends), which every later operation pays for. Offsets and booleans
 //! were almost all of a mesh estimate's time.
 
+use crate::slice::signed_area;
 use clipper2_rust::core::{FillRule, Path64, Paths64, Point};
 use clipper2_rust::engine::ClipType;
 use clipper2_rust::engine_public::{Clipper64, PolyTree64};
@@ -184,27 +185,10 @@ pub(crate) fn islands(region: &[Vec<[f64; 2]>]) -> Vec<(Region, f64)> {
         .collect()
 }
 
-/// The signed area of a closed contour, mm^2 (positive counter-clockwise).
-/// Taken about its first point, so a contour far from the origin keeps its
-/// digits.
-pub(crate) fn signed_area(c: &[[f64; 2]]) -> f64 {
-    let Some(&o) = c.first() else {
-        return 0.0;
-    };
-    let n = c.len();
-    (0..n)
-        .map(|i| {
-            let (p, q) = (c[i], c[(i + 1) % n]);
-            let (p, q) = ([p[0] - o[0], p[1] - o[1]], [q[0] - o[0], q[1] - o[1]]);
-            p[0] * q[1] - q[0] * p[1]
-        })
-        .sum::<f64>()
-        / 2.0
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::slice::test_rng::Lcg;
 
     fn area(r: &Region) -> f64 {
         r.iter().map(|c| signed_area(c)).sum()
@@ -330,17 +314,6 @@ mod tests {
         assert!(close(area(&r), 8e5 * 8e5, 1e-3 * 6.4e11), "{}", area(&r));
         let b = vec![square(1e13 + 5e5, 1e13, 1e6)];
         assert!(close(area(&intersection(&sq, &b)), 5e11, 1e-3 * 5e11));
-    }
-
-    struct Lcg(u64);
-    impl Lcg {
-        fn next(&mut self) -> f64 {
-            self.0 = self
-                .0
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (self.0 >> 11) as f64 / (1u64 << 53) as f64
-        }
     }
 
     /// A star-shaped polygon about (cx, cy) with `m` vertices, its radii

@@ -194,6 +194,7 @@ fn intersect(a: &[(f64, f64)], b: &[(f64, f64)], eps: f64, out: &mut Vec<(f64, f
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::slice::test_rng::Lcg;
 
     fn horizontal(
         region: &[Vec<[f64; 2]>],
@@ -335,17 +336,6 @@ mod tests {
                 x.0 == y.0 && (x.1 - y.1).abs() < 1e-5 && (x.2 - y.2).abs() < 1e-5,
                 "{what}: {x:?} vs peer {y:?}"
             );
-        }
-    }
-
-    struct Lcg(u64);
-    impl Lcg {
-        fn next(&mut self) -> f64 {
-            self.0 = self
-                .0
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (self.0 >> 11) as f64 / (1u64 << 53) as f64
         }
     }
 
