@@ -62,8 +62,9 @@ pub struct FeatureArgs {
     /// [default: 70].
     #[arg(long)]
     pub solid_infill_below_area: Option<f64>,
-    /// Direction of the solid infill lines (degrees; every other layer +90)
-    /// [default: 45].
+    /// Direction of the infill lines, as PrusaSlicer's fill_angle: the
+    /// sparse pattern's first family and the solid lines (degrees; solid
+    /// lines +90 every other layer) [default: 45].
     #[arg(long, allow_hyphen_values = true)]
     pub fill_angle: Option<f64>,
     /// A free infill line end follows the wall this far (mm; 0: no anchors)
@@ -151,6 +152,10 @@ impl FeatureArgs {
             if let Some(v) = flag {
                 *field = v;
             }
+        }
+        // PrusaSlicer's fill_angle turns the sparse and the solid lines.
+        if let Some(a) = self.fill_angle {
+            s.infill.angle_deg = a;
         }
         for (flag, field) in [
             (self.top_solid_layers, &mut s.shells.top_layers),

@@ -265,6 +265,7 @@ pub fn run_slice(a: &SliceArgs) -> Result<()> {
                 angle_deg: a.infill_angle,
                 line_width: a.line_width,
                 perimeters: a.perimeters,
+                origin: [0.0, 0.0],
             };
             s.validate().map_err(flag)?;
             Some(s)

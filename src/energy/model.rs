@@ -56,6 +56,10 @@ use crate::slice::support::{self, SupportSettings};
 use crate::slice::{self, SliceSettings, Slices};
 use serde::Serialize;
 
+/// PrusaSlicer's default `fill_angle` (degrees): its sparse and solid lines
+/// start from this direction.
+const PRUSA_FILL_ANGLE_DEG: f64 = 45.0;
+
 /// Print settings of the model.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PrintSettings {
@@ -105,8 +109,9 @@ impl PrintSettings {
     /// ([`Anchors::prusa`]), skirt ([`Skirt::prusa`]), retraction
     /// ([`Retraction::prusa`]) and cooling slowdown ([`Cooling::prusa`]),
     /// the material's nozzle and bed temperatures, no gradient, 22 C room,
-    /// 1.75 mm filament, the default infill, no supports, 0.30 per kWh, the
-    /// bed heated before the hot end ([`HeatOrder::BedFirst`]).
+    /// 1.75 mm filament, the default infill turned to PrusaSlicer's
+    /// `fill_angle` of 45 degrees (as the solid lines), no supports, 0.30
+    /// per kWh, the bed heated before the hot end ([`HeatOrder::BedFirst`]).
     pub fn for_material(material: &Material) -> Self {
         PrintSettings {
             layer_height_mm: 0.2,
@@ -117,7 +122,10 @@ impl PrintSettings {
             bed_temp_k: None,
             ambient_k: super::printer::DEFAULT_AMBIENT_K,
             filament_diameter_mm: 1.75,
-            infill: InfillSettings::default(),
+            infill: InfillSettings {
+                angle_deg: PRUSA_FILL_ANGLE_DEG,
+                ..InfillSettings::default()
+            },
             shells: ShellSettings::prusa(),
             anchors: Anchors::prusa(),
             skirt: Skirt::prusa(),
@@ -367,9 +375,16 @@ pub fn estimate(
         width_mm: w,
         height_mm: d,
     };
-    // The walls and lines lie at the bead's spacing.
+    // The walls and lines lie at the bead's spacing; the pattern's lines
+    // pass through the centre of the part's bounding box in x and y, as
+    // PrusaSlicer's do (`Fill::_infill_direction`), whatever the origin
+    // given.
+    let origin = Aabb::of(mesh.positions()).map_or([0.0, 0.0], |b| {
+        [0.5 * (b.min[0] + b.max[0]), 0.5 * (b.min[1] + b.max[1])]
+    });
     let geometry = InfillSettings {
         line_width: bead.spacing_mm(),
+        origin,
         ..settings.infill
     };
     let paths = shells::toolpaths(&slices, &geometry, w, &settings.shells, &settings.anchors)?;

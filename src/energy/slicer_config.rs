@@ -324,6 +324,7 @@ impl SlicerConfig {
         }
         s.infill.pattern = pattern;
         s.shells.solid_angle_deg = v.number("fill_angle")?;
+        s.infill.angle_deg = s.shells.solid_angle_deg;
         // Widths: absolute, % of the layer height, or 0 for automatic.
         let nozzle = v.mm("nozzle_diameter")?;
         let width = |key: &str| -> Result<f64> {

@@ -465,7 +465,8 @@ pub struct MwLayerToolpaths {
     pub infill: usize,
 }
 
-/// The core settings of a C `MwInfillSettings` (the pattern code checked).
+/// The core settings of a C `MwInfillSettings` (the pattern code checked;
+/// the lines pass through the origin, as C has no field for it).
 pub(crate) fn infill_of(c: &MwInfillSettings) -> Result<InfillSettings, Error> {
     Ok(InfillSettings {
         pattern: match arg_enum(c.pattern, "settings.pattern")? {
@@ -478,6 +479,7 @@ pub(crate) fn infill_of(c: &MwInfillSettings) -> Result<InfillSettings, Error> {
         angle_deg: c.angle_deg,
         line_width: c.line_width,
         perimeters: c.perimeters,
+        origin: [0.0, 0.0],
     })
 }
 

@@ -32,8 +32,9 @@
 //! Lines are fixed in model coordinates (a global grid, as slicers use, so
 //! layers line up): a family with direction `d = (cos phi, sin phi)` and normal
 //! `n = (-sin phi, cos phi)` has the lines `n . p = c + i s` for every integer
-//! `i`, with phase `c = 0` (`c = s/2` for the trihexagon's first family). For
-//! three families at 60 degrees with `c = 0`, every crossing of two lines lies
+//! `i`, with phase `c = n . o` for the pattern's origin `o`
+//! ([`InfillSettings::origin`]; `s/2` more for the trihexagon's first family). For
+//! three families at 60 degrees with the same origin, every crossing of two lines lies
 //! on a line of the third family (triangles); the trihexagon's shift puts
 //! those crossings half-way between, giving hexagons and triangles. The lines
 //! are clipped to the infill region by their crossings with its edges
@@ -173,10 +174,16 @@ pub struct InfillSettings {
     pub line_width: f64,
     /// Number of perimeter shells (at most [`MAX_PERIMETERS`]).
     pub perimeters: usize,
+    /// The point every family's first line passes through (mm, finite):
+    /// the pattern's frame in model coordinates. PrusaSlicer puts it at the
+    /// centre of the object's bounding box, so where a small section falls
+    /// between the lines depends on it.
+    pub origin: [f64; 2],
 }
 
 impl Default for InfillSettings {
-    /// Triangles at 20 %, angle 0, 0.4 mm lines, 2 perimeters.
+    /// Triangles at 20 %, angle 0, 0.4 mm lines, 2 perimeters, lines
+    /// through the origin.
     fn default() -> Self {
         Self {
             pattern: Pattern::Triangles,
@@ -184,6 +191,7 @@ impl Default for InfillSettings {
             angle_deg: 0.0,
             line_width: 0.4,
             perimeters: 2,
+            origin: [0.0, 0.0],
         }
     }
 }
@@ -194,10 +202,10 @@ impl InfillSettings {
         self.pattern.families().len() as f64 * self.line_width / self.density
     }
 
-    /// Check the settings: a density in (0, 1], a finite angle, a positive
-    /// finite line width, at most [`MAX_PERIMETERS`] perimeters. The error
-    /// is an [`Error::InvalidSetting`] naming the field (`density`,
-    /// `angle_deg`, `line_width`, `perimeters`). [`toolpaths`] and
+    /// Check the settings: a density in (0, 1], a finite angle and origin,
+    /// a positive finite line width, at most [`MAX_PERIMETERS`] perimeters.
+    /// The error is an [`Error::InvalidSetting`] naming the field
+    /// (`density`, `angle_deg`, `origin`, `line_width`, `perimeters`). [`toolpaths`] and
     /// [`layer_paths`] call it first.
     pub fn validate(&self) -> Result<()> {
         let bad = |field: &'static str, m: String| Err(Error::setting(field, m));
@@ -211,6 +219,15 @@ impl InfillSettings {
             return bad(
                 "angle_deg",
                 format!("infill angle_deg {} must be finite", self.angle_deg),
+            );
+        }
+        if !self.origin.iter().all(|c| c.is_finite()) {
+            return bad(
+                "origin",
+                format!(
+                    "infill origin ({}, {}) mm must be finite",
+                    self.origin[0], self.origin[1]
+                ),
             );
         }
         if !(self.line_width.is_finite() && self.line_width > 0.0) {
@@ -401,22 +418,124 @@ pub(crate) fn walls(loops: &[Loop], s: &InfillSettings) -> Result<Walls> {
     })
 }
 
+/// A box: min x, min y, max x, max y (mm).
+type Bbox = [f64; 4];
+
+/// PrusaSlicer's `make_fill_lines` leaves out the lines of a family within
+/// one spacing of the surface's extent across them ("lines which fully
+/// overlap with the infill perimeter"), the extent taken per surface (an
+/// outer contour with its holes). `region` is that surface shrunk by half
+/// a spacing, so the lines within half a spacing of its outer contour's
+/// extent go.
+fn drop_edge_lines(region: &[Vec<[f64; 2]>], s: &InfillSettings, segs: &mut Vec<[[f64; 2]; 2]>) {
+    let outers: Vec<&Vec<[f64; 2]>> = region
+        .iter()
+        .filter(|c| c.len() >= 3 && crate::slice::signed_area(c) > 0.0)
+        .collect();
+    if outers.is_empty() || segs.is_empty() {
+        return;
+    }
+    let margin = 0.5 * s.line_width;
+    let normals: Vec<[f64; 2]> = s
+        .pattern
+        .families()
+        .iter()
+        .map(|&(a, _)| {
+            let (sn, cs) = ((s.angle_deg + a) * PI / 180.0).sin_cos();
+            [-sn, cs]
+        })
+        .collect();
+    let dot = |u: [f64; 2], v: &[f64; 2]| u[0] * v[0] + u[1] * v[1];
+    // Per outer contour: its box, and its extent along each family's normal.
+    let extents: Vec<(Bbox, Vec<(f64, f64)>)> = outers
+        .iter()
+        .map(|o| {
+            let bb = o.iter().fold(
+                [
+                    f64::INFINITY,
+                    f64::INFINITY,
+                    f64::NEG_INFINITY,
+                    f64::NEG_INFINITY,
+                ],
+                |m, p| {
+                    [
+                        m[0].min(p[0]),
+                        m[1].min(p[1]),
+                        m[2].max(p[0]),
+                        m[3].max(p[1]),
+                    ]
+                },
+            );
+            let ext = normals
+                .iter()
+                .map(|n| {
+                    o.iter()
+                        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                            let u = dot(*n, p);
+                            (lo.min(u), hi.max(u))
+                        })
+                })
+                .collect();
+            (bb, ext)
+        })
+        .collect();
+    segs.retain(|g| {
+        let d = [g[1][0] - g[0][0], g[1][1] - g[0][1]];
+        let mid = [0.5 * (g[0][0] + g[1][0]), 0.5 * (g[0][1] + g[1][1])];
+        // The family: the normal most nearly across the segment.
+        let Some(f) = (0..normals.len()).min_by(|&a, &b| {
+            dot(d, &normals[a])
+                .abs()
+                .total_cmp(&dot(d, &normals[b]).abs())
+        }) else {
+            return true;
+        };
+        let inside = |i: usize| {
+            let bb = extents[i].0;
+            outers.len() == 1
+                || (mid[0] >= bb[0]
+                    && mid[0] <= bb[2]
+                    && mid[1] >= bb[1]
+                    && mid[1] <= bb[3]
+                    && crate::slice::contains(outers[i], mid))
+        };
+        // The smallest outer contour around it (an island in a hole).
+        let Some(o) = (0..outers.len()).filter(|&i| inside(i)).min_by(|&a, &b| {
+            let area = |i: usize| {
+                (extents[i].0[2] - extents[i].0[0]) * (extents[i].0[3] - extents[i].0[1])
+            };
+            area(a).total_cmp(&area(b))
+        }) else {
+            return true;
+        };
+        let (lo, hi) = extents[o].1[f];
+        let u = dot(mid, &normals[f]);
+        u >= lo + margin && u <= hi - margin
+    });
+}
 /// `region` filled with the pattern of `s`, its lines joined along the
 /// boundary by `anchors` ([`crate::slice::connect`]), ordered from `pos`
 /// (which moves to the end of the last path), the travel between paths
-/// added to `travel`: the paths and their extruded length (mm).
+/// added to `travel`: the paths and their extruded length (mm). `sparse`:
+/// PrusaSlicer's rules for sparse infill, where `region` is the surface
+/// already shrunk by half a spacing ([`drop_edge_lines`]; the lines cover
+/// the wall beside them, [`connect::join`]).
 pub(crate) fn fill(
     region: &[Vec<[f64; 2]>],
     s: &InfillSettings,
     anchors: &Anchors,
+    sparse: bool,
     pos: &mut Option<[f64; 2]>,
     travel: &mut f64,
 ) -> Result<(Vec<Vec<[f64; 2]>>, f64)> {
     if region.is_empty() {
         return Ok((Vec::new(), 0.0));
     }
-    let segs = clip_pattern(region, s)?;
-    let paths = connect::join(region, &segs, anchors);
+    let mut segs = clip_pattern(region, s)?;
+    if sparse {
+        drop_edge_lines(region, s, &mut segs);
+    }
+    let paths = connect::join(region, &segs, anchors, sparse.then_some(s.line_width));
     let length = paths.iter().map(|p| polyline_length(p)).sum();
     Ok((order_paths(paths, pos, travel), length))
 }
@@ -432,6 +551,7 @@ fn paths_of(loops: &[Loop], s: &InfillSettings) -> Result<LayerPaths> {
         &infill_region,
         s,
         &Anchors::none(),
+        false,
         &mut pos,
         &mut out.travel_length,
     )?;
@@ -452,7 +572,9 @@ fn clip_pattern(region: &[Vec<[f64; 2]>], s: &InfillSettings) -> Result<Vec<[[f6
         .map(|&(a, phase)| {
             let phi = (s.angle_deg + a) * PI / 180.0;
             let (sn, cs) = phi.sin_cos();
-            ([cs, sn], [-sn, cs], phase * spacing)
+            // n . (p - origin) = c + i s
+            let c = phase * spacing + (-sn * s.origin[0] + cs * s.origin[1]);
+            ([cs, sn], [-sn, cs], c)
         })
         .collect();
     let proj = |v: [f64; 2], p: &[f64; 2]| v[0] * p[0] + v[1] * p[1];

@@ -416,7 +416,12 @@ fn regions_of(
                 a.clone()
             };
             st = minus(&st, &sb);
-            let mut internal = minus(&minus(r, &st), &sb);
+            // Only the surfaces' parts inside the infill region count for
+            // it; on a wall they seldom reach it, and then the region is
+            // left as it is without a boolean.
+            let st_in = meet(&st, r);
+            let sb_in = meet(&sb, r);
+            let mut internal = minus(&minus(r, &st_in), &sb_in);
             let mut small = Vec::new();
             if shells.solid_below_area_mm2 > 0.0 {
                 let mut keep = Vec::new();
@@ -429,15 +434,14 @@ fn regions_of(
                 }
                 internal = keep;
             }
-            let grow = |s: &Region| -> Region {
-                let touch = meet(s, r);
+            let grow = |touch: &Region| -> Region {
                 if touch.is_empty() {
-                    return touch;
+                    return Vec::new();
                 }
-                meet(&tidy(polygon::offset(&touch, EXTERNAL_INFILL_MARGIN_MM)), r)
+                meet(&tidy(polygon::offset(touch, EXTERNAL_INFILL_MARGIN_MM)), r)
             };
-            let bottom = grow(&sb);
-            let top = minus(&grow(&st), &bottom);
+            let bottom = grow(&sb_in);
+            let top = minus(&grow(&st_in), &bottom);
             let external = plus(&top, &bottom);
             internal = minus(&internal, &external);
             small = minus(&small, &external);
@@ -558,15 +562,56 @@ pub fn toolpaths(
                 }
             };
             let (top, solid) = (&inset(top), &inset(solid));
+            // Sparse lines end on PrusaSlicer's fill surface shrunk by half
+            // a spacing s: its surface lies w/2 + (n - 3/4) s inside the
+            // section (the outer wall's centre w/2 in, the next walls s
+            // apart, the surface half a spacing past the last wall less
+            // `infill_overlap`, 25 % of a spacing), none with no walls;
+            // this region lies n s in (the section itself with no walls).
+            // A full density is solid infill to PrusaSlicer: clipped and
+            // linked as the solid lines, none of the sparse rules.
+            let full = infill.density >= 1.0;
+            let n_walls = infill.perimeters as f64;
+            let sparse_inset = if full || infill.perimeters == 0 {
+                half
+            } else {
+                0.5 * width_mm + (n_walls - 0.75) * infill.line_width + half
+                    - n_walls * infill.line_width
+            };
+            let sparse = &if sparse.is_empty() {
+                Vec::new()
+            } else {
+                tidy(polygon::offset(sparse, -sparse_inset))
+            };
             let ss = solid_settings(k);
             let prefix = |e: Error| e.prefixed(&format!("layer {k} (z {}): ", slices.layers[k].z));
-            let (t, lt) = infill::fill(top, &ss, &solid_anchors, &mut pos, &mut out.travel_length)
-                .map_err(prefix)?;
-            let (sd, ls) =
-                infill::fill(solid, &ss, &solid_anchors, &mut pos, &mut out.travel_length)
-                    .map_err(prefix)?;
-            let (f, lf) = infill::fill(sparse, infill, anchors, &mut pos, &mut out.travel_length)
-                .map_err(prefix)?;
+            let (t, lt) = infill::fill(
+                top,
+                &ss,
+                &solid_anchors,
+                false,
+                &mut pos,
+                &mut out.travel_length,
+            )
+            .map_err(prefix)?;
+            let (sd, ls) = infill::fill(
+                solid,
+                &ss,
+                &solid_anchors,
+                false,
+                &mut pos,
+                &mut out.travel_length,
+            )
+            .map_err(prefix)?;
+            let (f, lf) = infill::fill(
+                sparse,
+                infill,
+                if full { &solid_anchors } else { anchors },
+                !full,
+                &mut pos,
+                &mut out.travel_length,
+            )
+            .map_err(prefix)?;
             out.top_solid = t;
             out.solid = sd;
             out.infill = f;

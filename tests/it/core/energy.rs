@@ -13,8 +13,8 @@ use morphwatt::energy::moves::{Cooling, Retraction, Speeds};
 use morphwatt::energy::printer::{self, Heater, HeaterState, Machine, Printer};
 use morphwatt::mesh::{generate, Mesh};
 use morphwatt::slice::connect::Anchors;
-use morphwatt::slice::infill::{toolpaths, InfillSettings, Pattern};
-use morphwatt::slice::shells::ShellSettings;
+use morphwatt::slice::infill::{InfillSettings, Pattern};
+use morphwatt::slice::shells::{self, ShellSettings};
 use morphwatt::slice::{slice, SliceSettings};
 use morphwatt::Error;
 
@@ -344,6 +344,7 @@ fn settings_100(material: &Material) -> PrintSettings {
         angle_deg: 0.0,
         line_width: 0.4,
         perimeters: 2,
+        origin: [0.0, 0.0],
     };
     s
 }
@@ -381,7 +382,7 @@ fn solid_box_deposits_its_volume_and_the_lines_add_up() {
 }
 
 /// `s` with one speed `v`, no shells, joints, skirt, retraction or
-/// slowdown: the toolpath of `infill::toolpaths` at the bead's spacing,
+/// slowdown: the toolpath of `shells::toolpaths` at the bead's spacing,
 /// nothing else.
 fn plain(mut s: PrintSettings, v: f64) -> PrintSettings {
     s.speeds = Speeds::uniform(v);
@@ -423,11 +424,20 @@ fn without_acceleration_limits_the_time_is_eq28_from_the_toolpath() {
         height_mm: d,
     }
     .spacing_mm();
+    // The model's lines pass through the centre of the part's box.
     let geometry = InfillSettings {
         line_width: spacing,
+        origin: [100.0, 100.0],
         ..s.infill
     };
-    let paths = toolpaths(&slices, &geometry).unwrap();
+    let paths = shells::toolpaths(
+        &slices,
+        &geometry,
+        s.infill.line_width,
+        &s.shells,
+        &s.anchors,
+    )
+    .unwrap();
     // Per layer: the extrusion at V_F, the jumps between paths, the jump
     // from the previous layer's last point and the layer change at the
     // travel speed.
@@ -487,10 +497,17 @@ fn solid_shells_fill_the_top_and_bottom_and_cost_time() {
         width_mm: s.infill.line_width,
         height_mm: d,
     };
-    // The infill region inside two walls: a square of side 20 - 4 s.
-    let side = 20.0 - 4.0 * bead.spacing_mm();
-    let per_layer = side * side * d;
-    let extra = 6.0 * per_layer * (1.0 - 0.2);
+    // The infill region inside two walls: a square of side 20 - 4 s; the
+    // sparse lines end w/2 - s/4 further in (PrusaSlicer's fill surface
+    // shrunk by half a spacing, slice::shells::toolpaths).
+    // The sparse lines (y = 100 + i s / 0.2: through the centre of the
+    // box) are the n inside that square, each sparse_side long.
+    let sp = bead.spacing_mm();
+    let side = 20.0 - 4.0 * sp;
+    let sparse_side = side - 2.0 * (0.5 * s.infill.line_width - 0.25 * sp);
+    let half_lines = (0.5 * sparse_side / (sp / 0.2)).floor();
+    let sparse_layer = (2.0 * half_lines + 1.0) * sparse_side * bead.area_mm2();
+    let extra = 6.0 * (side * side * d - sparse_layer);
     assert!(
         rel(shelled.volume_mm3 - sparse.volume_mm3, extra, 0.03),
         "{} vs {extra}",
@@ -514,8 +531,10 @@ fn solid_shells_fill_the_top_and_bottom_and_cost_time() {
     s.shells.solid_below_area_mm2 = side * side + 1.0;
     let small = estimate(&box_mesh(), &pla, &p, &s).unwrap();
     let full = estimate(&box_mesh(), &pla, &p, &plain(settings_100(&pla), 40.0)).unwrap();
+    // (Within 2 %: the solid lines turn to 45 and 135 degrees, the full
+    // density's stay at 0, so their links along the walls differ.)
     assert!(
-        rel(small.volume_mm3, full.volume_mm3, 0.01),
+        rel(small.volume_mm3, full.volume_mm3, 0.02),
         "{} vs {}",
         small.volume_mm3,
         full.volume_mm3

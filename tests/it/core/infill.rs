@@ -39,6 +39,7 @@ fn settings(pattern: Pattern, density: f64, angle_deg: f64, perimeters: usize) -
         angle_deg,
         line_width: 0.4,
         perimeters,
+        origin: [0.0, 0.0],
     }
 }
 
@@ -93,6 +94,42 @@ fn square_infill_length_counts_the_grid_lines_inside() {
         1e-5,
         "grid, twice",
     );
+}
+
+#[test]
+fn the_lines_pass_through_the_pattern_origin() {
+    // Lines at angle 0 are y = o_y + i s: moving the origin by a fraction
+    // of the spacing moves every line with it, and the count of lines
+    // across the square is that of the grid shifted to the origin.
+    let (x0, y0, a) = (0.0, 0.0, 10.0);
+    let sq = [lp(rect(x0, y0, x0 + a, y0 + a))];
+    let s1 = 0.4 / 0.25;
+    for oy in [0.0, 0.37, -1.1, 1e3 + 0.5] {
+        let st = InfillSettings {
+            origin: [5.0, oy],
+            ..settings(Pattern::Lines, 0.25, 0.0, 0)
+        };
+        let p = layer_paths(&sq, &st).unwrap();
+        assert_eq!(
+            p.infill.len(),
+            lines_inside(y0 - oy, y0 + a - oy, s1),
+            "origin y {oy}"
+        );
+        for g in &p.infill {
+            let k = (g[0][1] - oy) / s1;
+            assert!(
+                (k - k.round()).abs() < 1e-9,
+                "origin y {oy}: a line at y {}",
+                g[0][1]
+            );
+        }
+    }
+    let bad = InfillSettings {
+        origin: [f64::NAN, 0.0],
+        ..settings(Pattern::Lines, 0.25, 0.0, 0)
+    };
+    let e = layer_paths(&sq, &bad).unwrap_err();
+    assert!(e.to_string().contains("origin"), "{e}");
 }
 
 #[test]
