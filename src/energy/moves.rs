@@ -10,10 +10,11 @@
 //!
 //! 1. the layer change: Z up by the layer thickness at the travel speed;
 //! 2. on the skirt's first layers ([`crate::energy::model::Skirt`]), its loops;
-//! 3. the walls (external perimeters at their speed, a loop shorter than
-//!    [`SMALL_PERIMETER_MM`] at the small-perimeter speed), the top surface,
-//!    the other solid infill and the sparse infill, each at its speed; on
-//!    the first layer every print move at the first-layer speed;
+//! 3. island by island ([`crate::slice::islands`]), the walls (external
+//!    perimeters at their speed, a loop shorter than [`SMALL_PERIMETER_MM`]
+//!    at the small-perimeter speed), the top surface, the other solid
+//!    infill and the sparse infill, each at its speed; on the first layer
+//!    every print move at the first-layer speed;
 //! 4. between paths a travel at the travel speed; one longer than
 //!    [`Retraction::min_travel_mm`] is preceded by a retraction (the
 //!    filament pulled back [`Retraction::length_mm`] at its speed, then the
@@ -35,6 +36,7 @@ use super::gcode::planner::{Junction, Limits, Planner, Sink};
 use super::printer::Printer;
 use crate::error::{Error, Result};
 use crate::slice::infill::{polyline_length, LayerPaths};
+use crate::slice::islands::Feature;
 use crate::slice::simplify;
 
 /// A closed wall shorter than this prints at the small-perimeter speed, mm
@@ -295,9 +297,6 @@ pub(crate) struct MoveSettings<'a> {
     pub filament_mm2: f64,
 }
 
-/// Paths of one feature, their speed (mm/s) and whether they are walls.
-type Group<'a> = (&'a [Vec<[f64; 2]>], f64, bool);
-
 /// Adds each finished block's time to its layer.
 struct PerLayer(Vec<f64>);
 
@@ -329,20 +328,37 @@ pub(crate) fn layer_times(layers: &[LayerMoves], s: &MoveSettings) -> Vec<f64> {
         let speed = |v: f64| if first { sp.first_layer_mm_s } else { v };
         let p = l.paths;
         let ext = p.external_perimeters.min(p.perimeters.len());
-        let groups: [Group; 6] = [
-            (l.skirt, speed(sp.skirt_mm_s), false),
-            (
-                &p.perimeters[..ext],
-                speed(sp.external_perimeter_mm_s),
-                true,
-            ),
-            (&p.perimeters[ext..], speed(sp.perimeter_mm_s), true),
-            (&p.top_solid, speed(sp.top_solid_infill_mm_s), false),
-            (&p.solid, speed(sp.solid_infill_mm_s), false),
-            (&p.infill, speed(sp.infill_mm_s), false),
-        ];
-        for (paths, v, wall) in groups {
-            for path in paths {
+        // (path, speed, a wall) in print order: the skirt, then the
+        // layer's paths in its order (island by island).
+        let of = |f: Feature, i: usize| -> (f64, bool) {
+            match f {
+                Feature::Perimeter if i < ext => (speed(sp.external_perimeter_mm_s), true),
+                Feature::Perimeter => (speed(sp.perimeter_mm_s), true),
+                Feature::TopSolid => (speed(sp.top_solid_infill_mm_s), false),
+                Feature::Solid => (speed(sp.solid_infill_mm_s), false),
+                Feature::Infill => (speed(sp.infill_mm_s), false),
+            }
+        };
+        let skirt = l.skirt.iter().map(|q| (q, speed(sp.skirt_mm_s), false));
+        let listed: Vec<(Feature, usize)> = if p.order.is_empty() {
+            [
+                (Feature::Perimeter, p.perimeters.len()),
+                (Feature::TopSolid, p.top_solid.len()),
+                (Feature::Solid, p.solid.len()),
+                (Feature::Infill, p.infill.len()),
+            ]
+            .into_iter()
+            .flat_map(|(f, n)| (0..n).map(move |i| (f, i)))
+            .collect()
+        } else {
+            p.order.clone()
+        };
+        let layer_paths = listed.into_iter().map(|(f, i)| {
+            let (v, wall) = of(f, i);
+            (&p.list(f)[i], v, wall)
+        });
+        {
+            for (path, v, wall) in skirt.chain(layer_paths) {
                 let Some(&start) = path.first() else { continue };
                 if let Some(at) = pos {
                     travel(&mut moves, at, start, s);

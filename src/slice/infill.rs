@@ -72,6 +72,7 @@
 //! layer of the WebXR hand); clipping and ordering are small beside them.
 
 use crate::slice::connect::{self, Anchors};
+use crate::slice::islands::Feature;
 use crate::slice::polygon;
 use crate::slice::scanline;
 use crate::slice::{Loop, Slices};
@@ -280,17 +281,37 @@ pub struct LayerPaths {
     pub travel_length: f64,
     /// n_point: turning points of the layer's whole toolpath (module doc).
     pub turning_points: usize,
+    /// The print order when the layer has more than one island
+    /// ([`crate::slice::islands`]): every path once, as its list and its
+    /// index there. Empty: perimeters, top solid, solid, then sparse infill.
+    pub order: Vec<(Feature, usize)>,
 }
 
 impl LayerPaths {
-    /// Every path in print order: perimeters, top solid, solid, then sparse
-    /// infill.
-    pub fn paths(&self) -> impl Iterator<Item = &Vec<[f64; 2]>> {
-        self.perimeters
-            .iter()
-            .chain(&self.top_solid)
-            .chain(&self.solid)
-            .chain(&self.infill)
+    /// Every path in print order: [`LayerPaths::order`], or when it is
+    /// empty perimeters, top solid, solid, then sparse infill.
+    pub fn paths(&self) -> Box<dyn Iterator<Item = &Vec<[f64; 2]>> + '_> {
+        if self.order.is_empty() {
+            Box::new(
+                self.perimeters
+                    .iter()
+                    .chain(&self.top_solid)
+                    .chain(&self.solid)
+                    .chain(&self.infill),
+            )
+        } else {
+            Box::new(self.order.iter().map(|&(f, i)| &self.list(f)[i]))
+        }
+    }
+
+    /// The list of `feature`'s paths.
+    pub fn list(&self, feature: Feature) -> &[Vec<[f64; 2]>] {
+        match feature {
+            Feature::Perimeter => &self.perimeters,
+            Feature::TopSolid => &self.top_solid,
+            Feature::Solid => &self.solid,
+            Feature::Infill => &self.infill,
+        }
     }
 }
 

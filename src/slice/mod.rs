@@ -34,6 +34,7 @@ pub mod connect;
 pub mod deviation;
 pub mod features;
 pub mod infill;
+pub mod islands;
 pub mod mask;
 pub(crate) mod polygon;
 mod scanline;

@@ -30,6 +30,7 @@
 
 use crate::slice::connect::Anchors;
 use crate::slice::infill::{self, InfillSettings, LayerPaths, Pattern};
+use crate::slice::islands;
 use crate::slice::polygon;
 use crate::slice::simplify;
 use crate::slice::Slices;
@@ -618,6 +619,7 @@ pub fn toolpaths(
             out.solid_length = lt + ls;
             out.infill_length = lf;
             out.extrusion_length += lt + ls + lf;
+            islands::order(&mut out);
             out.turning_points = infill::turning_points(out.paths());
             Ok(out)
         })
