@@ -91,8 +91,13 @@ impl Contour<'_> {
         self.arc[self.pts.len()]
     }
 
+    /// Vertex `i` (`i <= n`: vertex `n` is vertex 0 again).
     fn vertex(&self, i: usize) -> [f64; 2] {
-        self.pts[i % self.pts.len()]
+        if i < self.pts.len() {
+            self.pts[i]
+        } else {
+            self.pts[i - self.pts.len()]
+        }
     }
 
     /// The boundary from arc position `s0` forward to `s1` (wrapping; less
@@ -235,9 +240,16 @@ impl EdgeGrid {
 
 impl EdgeGrid {
     /// Every (contour, edge) within `r` of the segment `a b` (and maybe a
-    /// few more), sorted, each once: the cells within `r` and half a cell
-    /// of points half a cell apart along it.
-    fn near_segment(&self, a: [f64; 2], b: [f64; 2], r: f64, out: &mut Vec<(u32, u32)>) {
+    /// few more), each once: the cells within `r` and half a cell of points
+    /// half a cell apart along it.
+    /// `seen[first[c] + e]` marks edge `e` of contour `c` as found for the
+    /// query `id` (a stamp, so no clearing between queries).
+    fn near_segment(
+        &self,
+        (a, b, r): ([f64; 2], [f64; 2], f64),
+        (first, seen, id): (&[usize], &mut [u32], u32),
+        out: &mut Vec<(u32, u32)>,
+    ) {
         out.clear();
         // An edge point within r of the segment is within r + cell / 2 of a
         // sample point of both (each within a quarter cell of its cell's
@@ -254,12 +266,16 @@ impl EdgeGrid {
             last = (cx, cy);
             for y in cy.saturating_sub(k)..=(cy + k).min(self.ny - 1) {
                 for x in cx.saturating_sub(k)..=(cx + k).min(self.nx - 1) {
-                    out.extend_from_slice(&self.cells[y * self.nx + x]);
+                    for &(c, e) in &self.cells[y * self.nx + x] {
+                        let slot = &mut seen[first[c as usize] + e as usize];
+                        if *slot != id {
+                            *slot = id;
+                            out.push((c, e));
+                        }
+                    }
                 }
             }
         }
-        out.sort_unstable();
-        out.dedup();
     }
 }
 
@@ -672,7 +688,16 @@ pub fn join(
     if let Some(s) = spacing_mm {
         let (r, clip) = (COVER_SPACINGS * s, END_SPACINGS * s);
         let mut near = Vec::new();
-        for g in segs {
+        let first: Vec<usize> = contours
+            .iter()
+            .scan(0, |n, c| {
+                let f = *n;
+                *n += c.pts.len();
+                Some(f)
+            })
+            .collect();
+        let mut seen = vec![0u32; contours.iter().map(|c| c.pts.len()).sum()];
+        for (id, g) in segs.iter().enumerate() {
             let l = dist(g[0], g[1]);
             if l <= 2.0 * clip {
                 continue;
@@ -680,7 +705,7 @@ pub fn join(
             let u = [(g[1][0] - g[0][0]) / l, (g[1][1] - g[0][1]) / l];
             let a0 = [g[0][0] + clip * u[0], g[0][1] + clip * u[1]];
             let b0 = [g[1][0] - clip * u[0], g[1][1] - clip * u[1]];
-            grid.near_segment(a0, b0, r, &mut near);
+            grid.near_segment((a0, b0, r), (&first, &mut seen, id as u32 + 1), &mut near);
             for &(c, e) in &near {
                 let (c, e) = (c as usize, e as usize);
                 if along[c].is_empty() {
