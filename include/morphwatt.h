@@ -708,7 +708,8 @@ typedef struct MwEnergyLayer {
   double z;
   // Thickness (mm). A slicer: Z above the previous layer's.
   double thickness;
-  // Nozzle set-point (K). A slicer: NaN.
+  // Nozzle set-point (K). A slicer: the hot end's set-point where the
+  // layer starts (the room temperature when it is off).
   double nozzle_temp_k;
   // Extrusion length (mm). A slicer: NaN.
   double extrusion_mm;

@@ -84,13 +84,15 @@ pub(crate) struct AnnotateReport {
 }
 
 /// One layer of the `gcode` JSON: its z (null when it extrudes nothing),
-/// time (s), filament (mm) and energy (kJ).
+/// time (s), filament (mm), the hot end's set-point where it starts (K) and
+/// energy (kJ).
 #[derive(Serialize)]
 struct GcodeLayerReport {
     index: usize,
     z: Option<f64>,
     time_s: f64,
     filament_mm: f64,
+    nozzle_temp_k: f64,
     energy_kj: f64,
 }
 
@@ -288,6 +290,7 @@ pub(crate) fn gcode_report(
                 z: l.z.is_finite().then_some(l.z),
                 time_s: l.time_s,
                 filament_mm: l.filament_mm,
+                nozzle_temp_k: l.nozzle_temp_k,
                 energy_kj: l.energy.total_j() / 1e3,
             })
             .collect(),

@@ -224,7 +224,8 @@ pub struct MwEnergyLayer {
     pub z: f64,
     /// Thickness (mm). A slicer: Z above the previous layer's.
     pub thickness: f64,
-    /// Nozzle set-point (K). A slicer: NaN.
+    /// Nozzle set-point (K). A slicer: the hot end's set-point where the
+    /// layer starts (the room temperature when it is off).
     pub nozzle_temp_k: f64,
     /// Extrusion length (mm). A slicer: NaN.
     pub extrusion_mm: f64,
@@ -620,7 +621,7 @@ fn gcode_layers(g: &GcodeEstimate) -> Vec<MwEnergyLayer> {
             MwEnergyLayer {
                 z: l.z,
                 thickness,
-                nozzle_temp_k: f64::NAN,
+                nozzle_temp_k: l.nozzle_temp_k,
                 extrusion_mm: f64::NAN,
                 travel_mm: f64::NAN,
                 volume_mm3: l.filament_mm * area_mm2,

@@ -116,7 +116,8 @@ static void check_real_slice(const char *name, const MwMesh *m, const MwPrintSet
                 CHECK(layer.z == gl.z && layer.filament_mm == gl.filament_mm);
                 CHECK_REL(layer.time_s, gl.time_s, 1e-12);
                 CHECK_REL(layer.energy.total, gl.energy.total, 1e-12);
-                CHECK(isnan(layer.nozzle_temp_k));
+                /* the hot end's set-point in the G-code: PLA's, 400-600 K */
+                CHECK(layer.nozzle_temp_k > 400.0 && layer.nozzle_temp_k < 600.0);
                 layer_time += layer.time_s;
             }
             CHECK(layer_time > 0.0 && layer_time <= sum.time_s);

@@ -221,6 +221,9 @@ pub struct GcodeLayer {
     pub time_s: f64,
     /// Filament pushed in this layer, mm.
     pub filament_mm: f64,
+    /// The hot end's set-point where the layer starts (K); the room
+    /// temperature when it is off.
+    pub nozzle_temp_k: f64,
     /// Energy drawn during the layer, J at the wall.
     pub energy: Breakdown,
 }

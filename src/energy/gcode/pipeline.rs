@@ -137,6 +137,11 @@ impl<'a> Account<'a> {
                 z,
                 time_s: 0.0,
                 filament_mm: 0.0,
+                nozzle_temp_k: self
+                    .machine
+                    .hot_end
+                    .set_k
+                    .unwrap_or(self.machine.ambient_k()),
                 energy: Breakdown::default(),
             });
             self.layer_start = Some((self.machine.energy, self.machine.time_s, self.filament_mm));

@@ -273,7 +273,10 @@ fn real_slice_matches_the_cli(
         assert_eq!(l.filament_mm, gl.filament_mm, "layer {k} filament");
         near(l.thickness, l.z - below, "layer thickness");
         below = l.z;
-        assert!(l.nozzle_temp_k.is_nan() && l.travel_mm.is_nan());
+        // The hot end's set-point from the G-code, as the CLI reads it.
+        let cli_t = v["layers"][k]["nozzle_temp_k"].as_f64();
+        assert_eq!(Some(l.nozzle_temp_k), cli_t, "layer {k} nozzle set-point");
+        assert!(l.nozzle_temp_k > 400.0 && l.nozzle_temp_k < 600.0 && l.travel_mm.is_nan());
         time += l.time_s;
     }
     // The layers' times cover the job from the first layer on.
