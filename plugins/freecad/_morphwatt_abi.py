@@ -701,7 +701,8 @@ class MwEnergyLayer(Struct):
 
     - ``z`` (double): Cutting-plane height (mm). A slicer: the layer's Z.
     - ``thickness`` (double): Thickness (mm). A slicer: Z above the previous layer's.
-    - ``nozzle_temp_k`` (double): Nozzle set-point (K). A slicer: NaN.
+    - ``nozzle_temp_k`` (double): Nozzle set-point (K). A slicer: the hot end's set-point where
+      the layer starts (the room temperature when it is off).
     - ``extrusion_mm`` (double): Extrusion length (mm). A slicer: NaN.
     - ``travel_mm`` (double): Travel length (mm). A slicer: NaN.
     - ``volume_mm3`` (double): Deposited volume (mm^3). A slicer: the filament's volume.

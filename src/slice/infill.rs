@@ -471,22 +471,7 @@ fn drop_edge_lines(region: &[Vec<[f64; 2]>], s: &InfillSettings, segs: &mut Vec<
     let extents: Vec<(Bbox, Vec<(f64, f64)>)> = outers
         .iter()
         .map(|o| {
-            let bb = o.iter().fold(
-                [
-                    f64::INFINITY,
-                    f64::INFINITY,
-                    f64::NEG_INFINITY,
-                    f64::NEG_INFINITY,
-                ],
-                |m, p| {
-                    [
-                        m[0].min(p[0]),
-                        m[1].min(p[1]),
-                        m[2].max(p[0]),
-                        m[3].max(p[1]),
-                    ]
-                },
-            );
+            let bb = crate::slice::bbox(o.iter());
             let ext = normals
                 .iter()
                 .map(|n| {

@@ -12,7 +12,7 @@
 //! sparse infill, each in the order it had.
 
 use crate::slice::infill::{dist, LayerPaths};
-use crate::slice::{contains, signed_area};
+use crate::slice::{bbox, contains, signed_area};
 
 /// Which of a layer's path lists ([`LayerPaths`]) a path is in.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -40,22 +40,7 @@ pub fn order(p: &mut LayerPaths) {
         .filter_map(|(i, c)| {
             let a = signed_area(c);
             (a > 0.0).then(|| {
-                let b = c.iter().fold(
-                    [
-                        f64::INFINITY,
-                        f64::INFINITY,
-                        f64::NEG_INFINITY,
-                        f64::NEG_INFINITY,
-                    ],
-                    |m, q| {
-                        [
-                            m[0].min(q[0]),
-                            m[1].min(q[1]),
-                            m[2].max(q[0]),
-                            m[3].max(q[1]),
-                        ]
-                    },
-                );
+                let b = bbox(c.iter());
                 (i, b, a)
             })
         })

@@ -204,6 +204,27 @@ pub fn signed_area(pts: &[[f64; 2]]) -> f64 {
     0.5 * s
 }
 
+/// The box of `pts`: min x, min y, max x, max y (mm); infinities the wrong
+/// way round when there are none.
+pub(crate) fn bbox<'a>(pts: impl IntoIterator<Item = &'a [f64; 2]>) -> [f64; 4] {
+    pts.into_iter().fold(
+        [
+            f64::INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NEG_INFINITY,
+        ],
+        |m, p| {
+            [
+                m[0].min(p[0]),
+                m[1].min(p[1]),
+                m[2].max(p[0]),
+                m[3].max(p[1]),
+            ]
+        },
+    )
+}
+
 /// Whether `q` lies inside the closed polygon `pts` (even-odd crossing rule).
 pub fn contains(pts: &[[f64; 2]], q: [f64; 2]) -> bool {
     let mut inside = false;

@@ -205,24 +205,7 @@ pub const EXTERNAL_INFILL_MARGIN_MM: f64 = 3.0;
 
 /// Whether the bounding boxes of `a` and `b` overlap (touching counts).
 fn boxes_meet(a: &Region, b: &Region) -> bool {
-    let bbox = |r: &Region| {
-        r.iter().flatten().fold(
-            [
-                f64::INFINITY,
-                f64::INFINITY,
-                f64::NEG_INFINITY,
-                f64::NEG_INFINITY,
-            ],
-            |m, p| {
-                [
-                    m[0].min(p[0]),
-                    m[1].min(p[1]),
-                    m[2].max(p[0]),
-                    m[3].max(p[1]),
-                ]
-            },
-        )
-    };
+    let bbox = |r: &Region| crate::slice::bbox(r.iter().flatten());
     let (p, q) = (bbox(a), bbox(b));
     p[0] <= q[2] && q[0] <= p[2] && p[1] <= q[3] && q[1] <= p[3]
 }
@@ -586,33 +569,15 @@ pub fn toolpaths(
             };
             let ss = solid_settings(k);
             let prefix = |e: Error| e.prefixed(&format!("layer {k} (z {}): ", slices.layers[k].z));
-            let (t, lt) = infill::fill(
-                top,
-                &ss,
-                &solid_anchors,
-                false,
-                &mut pos,
-                &mut out.travel_length,
-            )
-            .map_err(prefix)?;
-            let (sd, ls) = infill::fill(
-                solid,
-                &ss,
-                &solid_anchors,
-                false,
-                &mut pos,
-                &mut out.travel_length,
-            )
-            .map_err(prefix)?;
-            let (f, lf) = infill::fill(
-                sparse,
-                infill,
-                if full { &solid_anchors } else { anchors },
-                !full,
-                &mut pos,
-                &mut out.travel_length,
-            )
-            .map_err(prefix)?;
+            let mut travel = out.travel_length;
+            let mut fill = |r: &Region, s: &InfillSettings, a: &Anchors, sparse: bool| {
+                infill::fill(r, s, a, sparse, &mut pos, &mut travel).map_err(prefix)
+            };
+            let (t, lt) = fill(top, &ss, &solid_anchors, false)?;
+            let (sd, ls) = fill(solid, &ss, &solid_anchors, false)?;
+            let sparse_anchors = if full { &solid_anchors } else { anchors };
+            let (f, lf) = fill(sparse, infill, sparse_anchors, !full)?;
+            out.travel_length = travel;
             out.top_solid = t;
             out.solid = sd;
             out.infill = f;
