@@ -442,9 +442,14 @@ fn obb_unscaled(points: &[[f64; 3]], o: [f64; 3]) -> Obb {
             best_r = r;
         }
     }
-    // Local refinement by small rotations about the box's own axes.
+    // Local refinement by small rotations about the box's own axes, at most
+    // MAX_ROUNDS rounds: a nearly flat set can keep shrinking by tiny
+    // amounts at one step for ever (a fuzzed 15 KB STL ran for minutes).
+    const MAX_ROUNDS: usize = 4096;
     let mut step = 2.0f64.to_radians();
-    while step > 1e-6 {
+    let mut rounds = 0;
+    while step > 1e-6 && rounds < MAX_ROUNDS {
+        rounds += 1;
         let mut improved = false;
         for axis in 0..3 {
             for sgn in [1.0, -1.0] {
