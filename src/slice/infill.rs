@@ -203,6 +203,22 @@ impl InfillSettings {
         self.pattern.families().len() as f64 * self.line_width / self.density
     }
 
+    /// Each line family's direction `d`, normal `n` and phase `c` (its lines
+    /// are `n . p = c + i s`, through the origin; see the module doc).
+    fn line_families(&self) -> Vec<([f64; 2], [f64; 2], f64)> {
+        let spacing = self.spacing();
+        self.pattern
+            .families()
+            .iter()
+            .map(|&(a, phase)| {
+                let (sn, cs) = ((self.angle_deg + a) * PI / 180.0).sin_cos();
+                // n . (p - origin) = c + i s
+                let c = phase * spacing + (-sn * self.origin[0] + cs * self.origin[1]);
+                ([cs, sn], [-sn, cs], c)
+            })
+            .collect()
+    }
+
     /// Check the settings: a density in (0, 1], a finite angle and origin,
     /// a positive finite line width, at most [`MAX_PERIMETERS`] perimeters.
     /// The error is an [`Error::InvalidSetting`] naming the field
@@ -457,15 +473,7 @@ fn drop_edge_lines(region: &[Vec<[f64; 2]>], s: &InfillSettings, segs: &mut Vec<
         return;
     }
     let margin = 0.5 * s.line_width;
-    let normals: Vec<[f64; 2]> = s
-        .pattern
-        .families()
-        .iter()
-        .map(|&(a, _)| {
-            let (sn, cs) = ((s.angle_deg + a) * PI / 180.0).sin_cos();
-            [-sn, cs]
-        })
-        .collect();
+    let normals: Vec<[f64; 2]> = s.line_families().iter().map(|f| f.1).collect();
     let dot = |u: [f64; 2], v: &[f64; 2]| u[0] * v[0] + u[1] * v[1];
     // Per outer contour: its box, and its extent along each family's normal.
     let extents: Vec<(Bbox, Vec<(f64, f64)>)> = outers
@@ -571,18 +579,7 @@ fn paths_of(loops: &[Loop], s: &InfillSettings) -> Result<LayerPaths> {
 /// The pattern's lines clipped to the region: straight segments, unordered.
 fn clip_pattern(region: &[Vec<[f64; 2]>], s: &InfillSettings) -> Result<Vec<[[f64; 2]; 2]>> {
     let spacing = s.spacing();
-    let fams: Vec<([f64; 2], [f64; 2], f64)> = s
-        .pattern
-        .families()
-        .iter()
-        .map(|&(a, phase)| {
-            let phi = (s.angle_deg + a) * PI / 180.0;
-            let (sn, cs) = phi.sin_cos();
-            // n . (p - origin) = c + i s
-            let c = phase * spacing + (-sn * s.origin[0] + cs * s.origin[1]);
-            ([cs, sn], [-sn, cs], c)
-        })
-        .collect();
+    let fams = s.line_families();
     let proj = |v: [f64; 2], p: &[f64; 2]| v[0] * p[0] + v[1] * p[1];
     let range = |v: [f64; 2]| {
         region
