@@ -28,6 +28,7 @@ pub mod error;
 pub mod ffi;
 pub mod file;
 pub mod grasp;
+pub mod learn;
 pub mod mesh;
 pub mod morph;
 pub mod power;

@@ -5,6 +5,7 @@
 //! path (JSON or human text, quiet on a closed stdout) in [`output`].
 
 mod args;
+mod dataset;
 mod demo;
 mod energy;
 mod features;
@@ -48,6 +49,7 @@ enum Cmd {
     LayerError(slice::LayerErrorArgs),
     Gcode(gcode::GcodeArgs),
     Energy(energy::EnergyArgs),
+    Dataset(dataset::DatasetArgs),
     Meter(power::MeterArgs),
     Integrate(power::IntegrateArgs),
     Generate(mesh::GenerateArgs),
@@ -79,6 +81,7 @@ fn run(cmd: Cmd) -> morphwatt::Result<()> {
         Cmd::LayerError(a) => slice::run_layer_error(&a),
         Cmd::Gcode(a) => gcode::run_gcode(&a),
         Cmd::Energy(a) => energy::run_energy(&a),
+        Cmd::Dataset(a) => dataset::run_dataset(&a),
         Cmd::Meter(a) => power::run_meter(&a),
         Cmd::Integrate(a) => power::run_integrate(&a),
         Cmd::Generate(a) => mesh::run_generate(&a),

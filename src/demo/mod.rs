@@ -26,7 +26,7 @@ pub mod report;
 
 use crate::energy::material::Material;
 use crate::energy::model::{self, Estimate, PrintSettings};
-use crate::energy::orient::{self, Orient, Placement};
+use crate::energy::orient::{self, Placement};
 use crate::energy::printer::Printer;
 use crate::grasp::pose::{PoseSettings, Poser};
 use crate::grasp::rig::Rig;
@@ -354,31 +354,15 @@ pub fn run(
             format!("slicing and estimating the pose at t = {t:.2}"),
         );
         let m = p.mesh.clone().scaled(s)?;
-        // Into the build volume: as it is when it fits, else turned
-        // (`energy::orient`, mode fit), then set on the bed.
-        let (m, placement) = orient::place(&m, &settings.printer, Orient::Fit, &|_| {
-            Err(Error::InvalidArgument(
-                "the fit mode estimates nothing".into(),
-            ))
-        })
-        .map_err(|e| match e {
+        // Into the build volume (turned only when it does not fit), on the
+        // bed, as its STL file holds it (`orient::on_bed`): the report's
+        // figures are then those of `morphwatt energy` on that file.
+        let (m, placement, lift) = orient::on_bed(&m, &settings.printer).map_err(|e| match e {
             Error::InvalidSetting { message, .. } => {
                 Error::InvalidArgument(format!("the pose at t = {t:.2}: {message}"))
             }
             other => other,
         })?;
-        let lift = -m.measures().aabb.min[2];
-        // The pose as its STL file holds it (float32 coordinates), so the
-        // report's figures are those of `morphwatt energy` on that file: the
-        // slicer model's discrete choices (which infill lines join, where a
-        // path is simplified) can tip on the last bits of a coordinate.
-        let m = Mesh::new(
-            m.positions()
-                .iter()
-                .map(|q| [q[0], q[1], q[2] + lift].map(|c| c as f32 as f64))
-                .collect(),
-            m.faces().to_vec(),
-        )?;
         let t3 = Instant::now();
         let slices = slice::slice(&m, &SliceSettings::uniform(settings.print.layer_height_mm))
             .map_err(|e| e.renamed("heights", "layer_height_mm"))?;

@@ -339,6 +339,31 @@ pub fn place(
     ))
 }
 
+/// `mesh` (mm) as a slicer would print it: placed by [`Orient::Fit`] (as it
+/// is when it fits, else turned), raised so its lowest point is on the bed
+/// (z = 0), and its coordinates rounded to f32, as an STL file holds them,
+/// so that `morphwatt energy` on the file written from it gives the same
+/// figures (the slicer's discrete choices can tip on the last bits of a
+/// coordinate). Returns the mesh, the placement and the lift (mm).
+///
+/// Errors: as [`place`].
+pub fn on_bed(mesh: &Mesh, printer: &Printer) -> Result<(Mesh, Placement, f64)> {
+    let (m, placement) = place(mesh, printer, Orient::Fit, &|_| {
+        Err(Error::InvalidArgument(
+            "the fit mode estimates nothing".into(),
+        ))
+    })?;
+    let lift = -m.measures().aabb.min[2];
+    let m = Mesh::new(
+        m.positions()
+            .iter()
+            .map(|q| [q[0], q[1], q[2] + lift].map(|c| c as f32 as f64))
+            .collect(),
+        m.faces().to_vec(),
+    )?;
+    Ok((m, placement, lift))
+}
+
 /// `mesh` turned by `c` and set on the bed, centred: the mesh and the
 /// translation.
 fn apply(mesh: &Mesh, c: &Candidate, volume: [f64; 3]) -> Result<(Mesh, [f64; 3])> {

@@ -1,0 +1,75 @@
+//! NumPy `.npy` arrays (format 1.0, C order, little-endian) in memory, for
+//! the data set's files (`numpy.load` reads them), through the `npyz` crate.
+
+use crate::{Error, Result};
+use npyz::WriterBuilder;
+
+/// The `.npy` bytes of `data` with `shape` (whose product is `data.len()`).
+pub fn to_bytes<T: npyz::AutoSerialize + Clone>(shape: &[usize], data: &[T]) -> Result<Vec<u8>> {
+    if shape.iter().product::<usize>() != data.len() {
+        return Err(Error::Internal(format!(
+            "an array of shape {shape:?} given {} values",
+            data.len()
+        )));
+    }
+    let mut bytes = Vec::new();
+    let io = |e: std::io::Error| Error::Internal(format!("writing an npy array: {e}"));
+    let shape: Vec<u64> = shape.iter().map(|&n| n as u64).collect();
+    let mut w = npyz::WriteOptions::new()
+        .default_dtype()
+        .shape(&shape)
+        .writer(&mut bytes)
+        .begin_nd()
+        .map_err(io)?;
+    w.extend(data.iter().cloned()).map_err(io)?;
+    w.finish().map_err(io)?;
+    Ok(bytes)
+}
+
+/// The array in `bytes` (named `name` in errors) with its shape, refused
+/// unless its element type is `T` and its shape is `shape` (`None`: any
+/// length along that axis).
+pub fn from_bytes<T: npyz::Deserialize>(
+    bytes: &[u8],
+    name: &str,
+    shape: &[Option<usize>],
+) -> Result<(Vec<usize>, Vec<T>)> {
+    let bad = |m: String| Error::InvalidArgument(format!("{name}: {m}"));
+    let f = npyz::NpyFile::new(bytes).map_err(|e| bad(format!("not an npy array ({e})")))?;
+    let got: Vec<usize> = f.shape().iter().map(|&n| n as usize).collect();
+    let fits = got.len() == shape.len()
+        && got
+            .iter()
+            .zip(shape)
+            .all(|(g, s)| s.is_none_or(|s| s == *g));
+    if !fits {
+        return Err(bad(format!("shape {got:?}, expected {shape:?}")));
+    }
+    let dtype = f.dtype();
+    let data = f.into_vec::<T>().map_err(|e| {
+        bad(format!(
+            "element type {dtype:?} unreadable as expected ({e})"
+        ))
+    })?;
+    Ok((got, data))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn arrays_round_trip_and_wrong_shapes_or_types_are_refused() {
+        let a: Vec<f32> = (0..6).map(|i| i as f32 * 0.5).collect();
+        let b = to_bytes(&[2, 3], &a).unwrap();
+        // The npy magic and version 1.0.
+        assert_eq!(&b[..8], b"\x93NUMPY\x01\x00");
+        let (shape, back) = from_bytes::<f32>(&b, "a.npy", &[None, Some(3)]).unwrap();
+        assert_eq!((shape, back), (vec![2, 3], a.clone()));
+        assert!(from_bytes::<f32>(&b, "a.npy", &[None, Some(4)]).is_err());
+        assert!(from_bytes::<f64>(&b, "a.npy", &[None, Some(3)]).is_err());
+        assert!(from_bytes::<f32>(&b[..b.len() - 1], "a.npy", &[None, Some(3)]).is_err());
+        assert!(from_bytes::<f32>(b"not npy", "a.npy", &[None]).is_err());
+        assert!(to_bytes(&[2, 2], &a).is_err());
+    }
+}
