@@ -11,6 +11,7 @@ mod energy;
 mod features;
 mod gcode;
 mod grasp;
+mod learn;
 mod mesh;
 mod morph;
 mod output;
@@ -50,6 +51,8 @@ enum Cmd {
     Gcode(gcode::GcodeArgs),
     Energy(energy::EnergyArgs),
     Dataset(dataset::DatasetArgs),
+    Train(learn::TrainArgs),
+    Predict(learn::PredictArgs),
     Meter(power::MeterArgs),
     Integrate(power::IntegrateArgs),
     Generate(mesh::GenerateArgs),
@@ -82,6 +85,8 @@ fn run(cmd: Cmd) -> morphwatt::Result<()> {
         Cmd::Gcode(a) => gcode::run_gcode(&a),
         Cmd::Energy(a) => energy::run_energy(&a),
         Cmd::Dataset(a) => dataset::run_dataset(&a),
+        Cmd::Train(a) => learn::run_train(&a),
+        Cmd::Predict(a) => learn::run_predict(&a),
         Cmd::Meter(a) => power::run_meter(&a),
         Cmd::Integrate(a) => power::run_integrate(&a),
         Cmd::Generate(a) => mesh::run_generate(&a),

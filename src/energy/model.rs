@@ -329,6 +329,25 @@ fn kj<S: serde::Serializer>(j: &f64, s: S) -> std::result::Result<S::Ok, S::Erro
     s.serialize_f64(j / 1e3)
 }
 
+/// The heat-up before the first layer of a print in `material` on `printer`
+/// with `settings`, as [`estimate`] counts it: its time (s) and wall energy
+/// (J). It does not depend on the part.
+///
+/// Errors: a set-point a heater cannot reach ([`Error::InvalidArgument`]).
+pub fn heat_up(
+    material: &Material,
+    printer: &Printer,
+    settings: &PrintSettings,
+) -> Result<(f64, f64)> {
+    let bed_k = settings.bed_temp_k.unwrap_or(material.bed_temp_k);
+    let mut m = Machine::new(printer, settings.ambient_k);
+    m.set_fan(0.0);
+    let s = settings
+        .heat_order
+        .heat(&mut m, Some(bed_k), Some(settings.nozzle_temp_k))?;
+    Ok((s, m.energy.total_j()))
+}
+
 /// Estimate a print of `mesh` (mm) in `material` on `printer` with `settings`.
 ///
 /// Errors: a mesh that is not closed (the slicer reports open chains), no

@@ -265,6 +265,7 @@ pub fn build(
         material: src.material.name.clone(),
         printer: src.printer.name.clone(),
         settings_sha256: settings_sha256(src.base),
+        perimeter_speed_mm_s: src.base.speeds.perimeter_mm_s,
         family: job.family.clone(),
         ranges: job.ranges,
         frame: job.frame,

@@ -10,9 +10,15 @@
 //! * [`dataset`]: the family posed, sliced and labelled by the physics
 //!   model (`energy::model`), written as npy arrays and a JSON manifest,
 //!   in shards that merge to the one-machine run byte for byte.
+//! * [`model`]: the residual CNN over a layer's mask and scalars (Eq
+//!   32-35) and its safetensors file; [`train`]: its training (MSE, Eq 36;
+//!   Adam, Eq 37) with a validation split and early stopping.
 
 pub mod dataset;
 pub mod family;
 pub mod layers;
+pub mod model;
 pub mod npy;
+pub mod predict;
 pub mod store;
+pub mod train;

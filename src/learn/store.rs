@@ -131,6 +131,9 @@ pub struct Manifest {
     /// SHA-256 of the fixed print settings (every setting not drawn):
     /// data sets merge and train together only when equal.
     pub settings_sha256: String,
+    /// The fixed settings' perimeter speed, mm/s: what a speed factor of 1
+    /// is.
+    pub perimeter_speed_mm_s: f64,
     /// The family.
     pub family: FamilySpec,
     /// The bounds of the drawn settings.
