@@ -258,6 +258,8 @@ pub struct Model {
 
 /// The inputs of a batch of layers.
 pub struct Batch<'a> {
+    /// Side of the masks in pixels (the model's frame's, or an error).
+    pub resolution: usize,
     /// Masks, `layers x R x R`, 0 to 255.
     pub masks: &'a [u8],
     /// Scalars, `layers x SCALAR_COUNT`, raw (the model normalises them).
@@ -322,6 +324,12 @@ impl Model {
     /// on a scalar that is NaN or infinite (its layer and column named).
     pub fn tensors(&self, batch: &Batch) -> Result<(Tensor, Tensor, usize)> {
         let r = self.meta.frame.resolution;
+        if batch.resolution != r {
+            return Err(Error::InvalidArgument(format!(
+                "the masks are {0} x {0}, the model reads {r} x {r} masks (over {1} mm)",
+                batch.resolution, self.meta.frame.side_mm
+            )));
+        }
         let per = r * r;
         if batch.masks.len() % per != 0 || batch.scalars.len() % SCALAR_COUNT != 0 {
             return Err(Error::InvalidArgument(format!(
@@ -380,6 +388,7 @@ impl Model {
         for start in (0..layers).step_by(chunk) {
             let end = (start + chunk).min(layers);
             let (m, s, _) = self.tensors(&Batch {
+                resolution: batch.resolution,
                 masks: &batch.masks[start * per..end * per],
                 scalars: &batch.scalars[start * SCALAR_COUNT..end * SCALAR_COUNT],
             })?;

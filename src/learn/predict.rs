@@ -152,6 +152,7 @@ pub fn predict(
     }
     let x = layers::inputs(&slices, settings, &draw, &model.meta.frame)?;
     let y = model.predict(&Batch {
+        resolution: x.frame.resolution,
         masks: &x.masks,
         scalars: &x.scalars,
     })?;

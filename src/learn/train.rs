@@ -138,6 +138,7 @@ fn mse(model: &Model, x: &Layers, norm: &Standard) -> Result<f64> {
     for start in (0..n).step_by(1024) {
         let end = (start + 1024).min(n);
         let (m, s, _) = model.tensors(&Batch {
+            resolution: model.meta.frame.resolution,
             masks: &x.masks[start * per..end * per],
             scalars: &x.scalars[start * SCALAR_COUNT..end * SCALAR_COUNT],
         })?;
@@ -298,6 +299,7 @@ pub fn train(
                 }
             }
             let (m, s, b) = model.tensors(&Batch {
+                resolution: model.meta.frame.resolution,
                 masks: &masks,
                 scalars: &scalars,
             })?;

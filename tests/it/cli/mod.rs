@@ -10,6 +10,7 @@ mod house;
 mod infill;
 mod integrate;
 mod kinematics;
+mod learn;
 mod meter;
 mod real_slicer;
 mod real_slicer_cura;

@@ -10,6 +10,7 @@ mod grasp_space;
 pub(crate) mod infill;
 mod integrate;
 pub(crate) mod kinematics;
+mod learn;
 mod morph;
 mod orient;
 mod real_meshes;
