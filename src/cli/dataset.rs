@@ -19,7 +19,7 @@ use std::path::PathBuf;
 /// then random poses near them), draw print settings within bounds for
 /// each pose, slice it, and write each layer's mask, scalars and the
 /// physics model's energy and time (J, s) as npy arrays with a JSON
-/// manifest (docs/dataset.md). The same seed gives the same bytes;
+/// manifest (docs/learn.md). The same seed gives the same bytes;
 /// `--shard i/n` writes one part, `dataset merge` joins the parts.
 #[derive(clap::Args)]
 #[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
@@ -32,7 +32,7 @@ pub struct DatasetArgs {
     /// Rig file (JSON, format morphwatt-rig; see data/rigs/).
     #[arg(long, required = true)]
     rig: Option<PathBuf>,
-    /// Samples in the family [default: 200].
+    /// Samples in the family.
     #[arg(long, default_value_t = 200)]
     poses: usize,
     /// Seed of every draw.
