@@ -1,5 +1,5 @@
 //! The morphed family as a data set (paper section 4.2): each sample of a
-//! [`family`](crate::learn::family) posed by the rig (`grasp::pose`, ARAP),
+//! [`family`] posed by the rig (`grasp::pose`, ARAP),
 //! placed on the bed as `morphwatt energy` places a part
 //! (`energy::orient::on_bed`), sliced at its drawn layer thickness, its
 //! layers' inputs taken (`learn::layers`) and labelled by the physics

@@ -139,6 +139,39 @@ pub struct Meta {
 }
 
 impl Meta {
+    /// The metadata of an untrained network of `shape` reading masks in
+    /// `frame`: identity normalisation, no training set (for benchmarks and
+    /// tests of the network itself).
+    pub fn untrained(frame: Frame, shape: Shape) -> Meta {
+        let identity = |n: usize| Standard {
+            mean: vec![0.0; n],
+            std: vec![1.0; n],
+        };
+        Meta {
+            format: FORMAT.into(),
+            architecture: ARCHITECTURE.into(),
+            architecture_version: ARCHITECTURE_VERSION,
+            shape,
+            frame,
+            scalars: SCALARS.iter().map(|s| s.to_string()).collect(),
+            labels: LABELS.iter().map(|s| s.to_string()).collect(),
+            scalar_norm: identity(SCALAR_COUNT),
+            label_norm: identity(LABELS.len()),
+            ranges: Ranges {
+                nozzle_temp_k: [0.0, 0.0],
+                temp_gradient_k_mm: [0.0, 0.0],
+                speed_factor: [1.0, 1.0],
+                layer_height_mm: [0.0, 0.0],
+            },
+            material: String::new(),
+            printer: String::new(),
+            settings_sha256: String::new(),
+            perimeter_speed_mm_s: 0.0,
+            datasets_sha256: Vec::new(),
+            training: serde_json::Value::Null,
+        }
+    }
+
     /// Check that `self` is a model this build can run: format,
     /// architecture and version, columns, a frame, norms of the right
     /// widths.
@@ -165,7 +198,7 @@ impl Meta {
             )));
         }
         self.frame.validate().map_err(|e| bad(e.to_string()))?;
-        if self.frame.resolution % 4 != 0 {
+        if !self.frame.resolution.is_multiple_of(4) {
             return Err(bad(format!(
                 "mask resolution {}: the network needs a multiple of 4",
                 self.frame.resolution
@@ -331,7 +364,9 @@ impl Model {
             )));
         }
         let per = r * r;
-        if batch.masks.len() % per != 0 || batch.scalars.len() % SCALAR_COUNT != 0 {
+        if !batch.masks.len().is_multiple_of(per)
+            || !batch.scalars.len().is_multiple_of(SCALAR_COUNT)
+        {
             return Err(Error::InvalidArgument(format!(
                 "{} mask bytes and {} scalars are not whole layers of {r} x {r} masks and \
                  {SCALAR_COUNT} scalars",

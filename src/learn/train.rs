@@ -144,9 +144,9 @@ fn mse(model: &Model, x: &Layers, norm: &Standard) -> Result<f64> {
         })?;
         let y = model.forward(&m, &s)?.to_vec2::<f32>().map_err(candle)?;
         for (k, row) in y.iter().enumerate() {
-            for j in 0..LABELS.len() {
+            for (j, &v) in row.iter().enumerate() {
                 let t = (x.labels[(start + k) * LABELS.len() + j] - norm.mean[j]) / norm.std[j];
-                sum += (row[j] as f64 - t).powi(2);
+                sum += (v as f64 - t).powi(2);
             }
         }
     }
