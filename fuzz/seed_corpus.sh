@@ -7,7 +7,7 @@ set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 data="$here/../tests/data"
 rigs="$here/../data/rigs"
-targets=(fuzz_stl_binary fuzz_stl_ascii fuzz_obj fuzz_off fuzz_any fuzz_morph fuzz_rig fuzz_dh fuzz_points fuzz_slice fuzz_power_log fuzz_gcode fuzz_slicer_config)
+targets=(fuzz_stl_binary fuzz_stl_ascii fuzz_obj fuzz_off fuzz_any fuzz_morph fuzz_rig fuzz_dh fuzz_points fuzz_slice fuzz_power_log fuzz_gcode fuzz_slicer_config fuzz_learn)
 for t in "${targets[@]}"; do mkdir -p "$here/corpus/$t"; done
 add() { # add TARGET FILE...
     local t="$1"; shift
@@ -22,7 +22,7 @@ for t in fuzz_stl_binary fuzz_stl_ascii fuzz_obj fuzz_off; do
     add "$t" "$here/seeds/$t"/*
 done
 # Handle, rig, DH, point files, power logs and G-code (not meshes: not copied to fuzz_any).
-for t in fuzz_morph fuzz_rig fuzz_dh fuzz_points fuzz_slice fuzz_power_log fuzz_gcode fuzz_slicer_config; do
+for t in fuzz_morph fuzz_rig fuzz_dh fuzz_points fuzz_slice fuzz_power_log fuzz_gcode fuzz_slicer_config fuzz_learn; do
     for f in "$here/seeds/$t"/*; do
         [ -f "$f" ] && cp -n "$f" "$here/corpus/$t/$(basename "$f")"
     done

@@ -17,11 +17,12 @@
 //! through exactly the same cases and checks.
 //!
 //! One file per target family: `mesh.rs` (the loaders), `morph.rs`, `rig.rs`
-//! (rig and DH files), `points.rs`, `slice.rs`, `power_log.rs`, `gcode.rs`, `slicer_config.rs`;
+//! (rig and DH files), `points.rs`, `slice.rs`, `power_log.rs`, `gcode.rs`, `slicer_config.rs`, `learn.rs`;
 //! this file re-exports them. (When included with `#[path]`, the files beside
 //! it are found as its submodules.)
 
 mod gcode;
+mod learn;
 mod mesh;
 mod morph;
 mod points;
@@ -34,6 +35,8 @@ mod slicer_config;
 // this file as a private module, uses only some.
 #[allow(unused_imports)]
 pub use gcode::run_gcode;
+#[allow(unused_imports)]
+pub use learn::run_learn;
 #[allow(unused_imports)]
 pub use mesh::{
     cases, check, check_error, check_mesh, check_obb_encloses, consistent_stl, hint_of,
@@ -70,6 +73,7 @@ pub const STRUCTURED_TARGETS: &[&str] = &[
     "fuzz_slice",
     "fuzz_gcode",
     "fuzz_power_log",
+    "fuzz_learn",
 ];
 
 /// Run structured target `target` (one of [`STRUCTURED_TARGETS`]) on `data`.
@@ -86,6 +90,7 @@ pub fn run_structured(target: &str, data: &[u8]) {
         "fuzz_slice" => run_slice(data),
         "fuzz_power_log" => run_power_log(data),
         "fuzz_slicer_config" => run_slicer_config(data),
+        "fuzz_learn" => run_learn(data),
         other => panic!("unknown structured fuzz target `{other}`"),
     }
 }

@@ -61,6 +61,14 @@ enum Cmd {
 }
 
 fn main() -> ExitCode {
+    // candle reads RAYON_NUM_THREADS before each matrix product and, when it
+    // is unset, re-reads /proc/cpuinfo every time: `predict` took 0.28 s on
+    // the demo hand unset and 0.12 s set (docs/learn.md). Set it to rayon's
+    // own default, before any thread starts.
+    if std::env::var_os("RAYON_NUM_THREADS").is_none() {
+        let n = std::thread::available_parallelism().map_or(1, |n| n.get());
+        std::env::set_var("RAYON_NUM_THREADS", n.to_string());
+    }
     let cli = Cli::parse();
     match run(cli.cmd) {
         Ok(()) => ExitCode::SUCCESS,

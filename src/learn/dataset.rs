@@ -125,16 +125,22 @@ pub fn mesh_sha256(mesh: &Mesh) -> String {
     store::sha256(&b)
 }
 
-/// SHA-256 of the settings a data set fixes: `base` with the drawn fields
-/// set to 0, by its Rust debug text (every field, round-trip precision).
+/// SHA-256 of the settings a data set fixes but its speeds: `base` with the
+/// drawn fields and the feature speeds set to 0, by its Rust debug text
+/// (every field, round-trip precision). The speeds are compared by value
+/// (a factor times the data set's, [`crate::learn::store::Manifest`]'s
+/// `speeds_mm_s`).
 pub fn settings_sha256(base: &PrintSettings) -> String {
-    let s = family::Draw {
+    let mut s = family::Draw {
         nozzle_temp_k: 0.0,
         temp_gradient_k_mm: 0.0,
         speed_factor: 1.0,
         layer_height_mm: 0.0,
     }
     .apply(base);
+    for v in family::feature_speeds(&mut s.speeds) {
+        *v = 0.0;
+    }
     store::sha256(format!("{s:?}").as_bytes())
 }
 
@@ -265,7 +271,7 @@ pub fn build(
         material: src.material.name.clone(),
         printer: src.printer.name.clone(),
         settings_sha256: settings_sha256(src.base),
-        perimeter_speed_mm_s: src.base.speeds.perimeter_mm_s,
+        speeds_mm_s: family::speed_values(&src.base.speeds),
         family: job.family.clone(),
         ranges: job.ranges,
         frame: job.frame,
@@ -304,7 +310,7 @@ mod tests {
     }
 
     #[test]
-    fn the_fixed_settings_hash_ignores_the_drawn_ones_only() {
+    fn the_fixed_settings_hash_ignores_the_drawn_ones_and_the_feature_speeds() {
         let m = crate::energy::material::resolve("tpu").unwrap();
         let b = PrintSettings::for_material(&m);
         let drawn = family::Draw {
@@ -320,6 +326,8 @@ mod tests {
         assert_ne!(settings_sha256(&b), settings_sha256(&other));
         let mut faster = b;
         faster.speeds.infill_mm_s *= 2.0;
+        assert_eq!(settings_sha256(&b), settings_sha256(&faster));
+        faster.travel_speed_mm_s *= 2.0;
         assert_ne!(settings_sha256(&b), settings_sha256(&faster));
     }
 }

@@ -19,6 +19,7 @@
 //!   how many there are or on which machine computes it.
 
 use crate::energy::model::PrintSettings;
+use crate::energy::moves::Speeds;
 use crate::grasp::rig::Rig;
 use crate::{Error, Result};
 use rand_chacha::ChaCha8Rng;
@@ -151,23 +152,34 @@ impl Draw {
         s.nozzle_temp_k = self.nozzle_temp_k;
         s.temp_gradient_k_mm = self.temp_gradient_k_mm;
         s.layer_height_mm = self.layer_height_mm;
-        let f = self.speed_factor;
-        let sp = &mut s.speeds;
-        for v in [
-            &mut sp.perimeter_mm_s,
-            &mut sp.external_perimeter_mm_s,
-            &mut sp.small_perimeter_mm_s,
-            &mut sp.infill_mm_s,
-            &mut sp.solid_infill_mm_s,
-            &mut sp.top_solid_infill_mm_s,
-            &mut sp.support_mm_s,
-            &mut sp.first_layer_mm_s,
-            &mut sp.skirt_mm_s,
-        ] {
-            *v *= f;
+        for v in feature_speeds(&mut s.speeds) {
+            *v *= self.speed_factor;
         }
         s
     }
+}
+
+/// The nine feature speeds of `sp` (mm/s) in field order: perimeters,
+/// external and small perimeters, infill, solid and top solid infill,
+/// supports, first layer, skirt. Travel is not a feature speed.
+pub fn feature_speeds(sp: &mut Speeds) -> [&mut f64; 9] {
+    [
+        &mut sp.perimeter_mm_s,
+        &mut sp.external_perimeter_mm_s,
+        &mut sp.small_perimeter_mm_s,
+        &mut sp.infill_mm_s,
+        &mut sp.solid_infill_mm_s,
+        &mut sp.top_solid_infill_mm_s,
+        &mut sp.support_mm_s,
+        &mut sp.first_layer_mm_s,
+        &mut sp.skirt_mm_s,
+    ]
+}
+
+/// The values of [`feature_speeds`], mm/s.
+pub fn speed_values(sp: &Speeds) -> [f64; 9] {
+    let mut c = *sp;
+    feature_speeds(&mut c).map(|v| *v)
 }
 
 /// How a sample's pose was chosen.

@@ -130,8 +130,9 @@ pub struct Meta {
     pub printer: String,
     /// SHA-256 of the training set's fixed settings.
     pub settings_sha256: String,
-    /// The training set's perimeter speed at a speed factor of 1, mm/s.
-    pub perimeter_speed_mm_s: f64,
+    /// The training set's feature speeds at a speed factor of 1, mm/s
+    /// (`learn::family::feature_speeds`' order).
+    pub speeds_mm_s: [f64; 9],
     /// SHA-256 of each training set's manifest.
     pub datasets_sha256: Vec<String>,
     /// How it was trained.
@@ -166,7 +167,7 @@ impl Meta {
             material: String::new(),
             printer: String::new(),
             settings_sha256: String::new(),
-            perimeter_speed_mm_s: 0.0,
+            speeds_mm_s: [0.0; 9],
             datasets_sha256: Vec::new(),
             training: serde_json::Value::Null,
         }

@@ -45,6 +45,17 @@ pub fn from_bytes<T: npyz::Deserialize>(
     if !fits {
         return Err(bad(format!("shape {got:?}, expected {shape:?}")));
     }
+    // The header's shape must fit the bytes there are, before anything is
+    // allocated for it.
+    let need = got
+        .iter()
+        .try_fold(std::mem::size_of::<T>(), |a, &n| a.checked_mul(n));
+    if need.is_none_or(|n| n > bytes.len()) {
+        return Err(bad(format!(
+            "shape {got:?} needs more than the file's {} bytes",
+            bytes.len()
+        )));
+    }
     let dtype = f.dtype();
     let data = f.into_vec::<T>().map_err(|e| {
         bad(format!(

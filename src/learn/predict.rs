@@ -6,7 +6,7 @@
 //!
 //! The settings are read as the training set drew them: the set-point,
 //! gradient and layer thickness as they are, the speed as a factor on the
-//! training set's perimeter speed. A prediction says where it
+//! training set's feature speeds. A prediction says where it
 //! extrapolates: a drawn setting outside the trained bounds, other fixed
 //! settings, material or printer than the training set's.
 
@@ -14,7 +14,7 @@ use crate::energy::material::Material;
 use crate::energy::model::{self, PrintSettings};
 use crate::energy::printer::Printer;
 use crate::learn::dataset::settings_sha256;
-use crate::learn::family::Draw;
+use crate::learn::family::{speed_values, Draw};
 use crate::learn::layers;
 use crate::learn::model::{Batch, Model};
 use crate::mesh::Mesh;
@@ -64,12 +64,25 @@ pub fn read_settings(
 ) -> (Draw, Vec<String>) {
     let meta = &model.meta;
     let mut warnings = Vec::new();
-    let base_v = meta.perimeter_speed_mm_s;
-    let factor = if base_v > 0.0 {
-        s.speeds.perimeter_mm_s / base_v
+    // The speed factor: the perimeter speed's, when every feature's is the
+    // same factor (to a relative 1e-9) of the training set's.
+    let given = speed_values(&s.speeds);
+    let base = meta.speeds_mm_s;
+    let factor = if base[0] > 0.0 {
+        given[0] / base[0]
     } else {
         1.0
     };
+    let uniform = given
+        .iter()
+        .zip(&base)
+        .all(|(g, b)| (g - factor * b).abs() <= 1e-9 * g.abs().max(factor * b));
+    if !uniform {
+        warnings.push(format!(
+            "the feature speeds {given:?} mm/s are not one factor times the training set's \
+             {base:?}"
+        ));
+    }
     let draw = Draw {
         speed_factor: factor,
         ..Draw::of(s)
@@ -100,25 +113,10 @@ pub fn read_settings(
             printer.name, meta.printer
         ));
     }
-    // The fixed settings: these with the speeds divided back by the factor.
-    let mut base = *s;
-    for v in [
-        &mut base.speeds.perimeter_mm_s,
-        &mut base.speeds.external_perimeter_mm_s,
-        &mut base.speeds.small_perimeter_mm_s,
-        &mut base.speeds.infill_mm_s,
-        &mut base.speeds.solid_infill_mm_s,
-        &mut base.speeds.top_solid_infill_mm_s,
-        &mut base.speeds.support_mm_s,
-        &mut base.speeds.first_layer_mm_s,
-        &mut base.speeds.skirt_mm_s,
-    ] {
-        *v /= factor;
-    }
-    if settings_sha256(&base) != meta.settings_sha256 {
+    if settings_sha256(s) != meta.settings_sha256 {
         warnings.push(
-            "settings other than the set-point, gradient, speed factor and layer height differ \
-             from the training set's (infill, walls, speeds of one feature, ...)"
+            "settings other than the set-point, gradient, speeds and layer height differ from \
+             the training set's (infill, walls, travel, ...)"
                 .into(),
         );
     }

@@ -131,9 +131,10 @@ pub struct Manifest {
     /// SHA-256 of the fixed print settings (every setting not drawn):
     /// data sets merge and train together only when equal.
     pub settings_sha256: String,
-    /// The fixed settings' perimeter speed, mm/s: what a speed factor of 1
-    /// is.
-    pub perimeter_speed_mm_s: f64,
+    /// The fixed settings' feature speeds, mm/s (perimeters, external and
+    /// small perimeters, infill, solid and top solid infill, supports,
+    /// first layer, skirt): a speed factor of 1.
+    pub speeds_mm_s: [f64; 9],
     /// The family.
     pub family: FamilySpec,
     /// The bounds of the drawn settings.
@@ -167,6 +168,40 @@ impl Manifest {
             samples: Vec::new(),
             ..self.clone()
         }
+    }
+
+    /// The manifest in `bytes` (named `name` in errors), checked: format,
+    /// version, columns, frame.
+    pub fn from_bytes(bytes: &[u8], name: &str) -> Result<Manifest> {
+        let m: Manifest = serde_json::from_slice(bytes).map_err(|e| {
+            Error::parse(
+                name,
+                crate::error::Location::Whole,
+                format!("not a data set manifest: {e}"),
+            )
+        })?;
+        let bad = |msg: String| Error::InvalidArgument(format!("{name}: {msg}"));
+        if m.format != FORMAT {
+            return Err(bad(format!("format '{}', not '{FORMAT}'", m.format)));
+        }
+        if m.version != VERSION {
+            return Err(bad(format!(
+                "format version {}, this morphwatt reads version {VERSION}",
+                m.version
+            )));
+        }
+        let scalars: Vec<String> = crate::learn::layers::SCALARS
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        if m.scalars != scalars || m.labels != LABELS.map(String::from) {
+            return Err(bad(format!(
+                "columns {:?} / {:?}, this morphwatt has {:?} / {:?}",
+                m.scalars, m.labels, scalars, LABELS
+            )));
+        }
+        m.frame.validate().map_err(|e| bad(e.to_string()))?;
+        Ok(m)
     }
 
     /// Layers over all samples.
@@ -295,35 +330,7 @@ impl Dataset {
             )));
         }
         let bytes = crate::file::read_bytes(&path, MAX_MANIFEST_BYTES, "data set manifest")?;
-        let name = path.display().to_string();
-        let m: Manifest = serde_json::from_slice(&bytes).map_err(|e| {
-            Error::parse(
-                &name,
-                crate::error::Location::Whole,
-                format!("not a data set manifest: {e}"),
-            )
-        })?;
-        let bad = |msg: String| Error::InvalidArgument(format!("{name}: {msg}"));
-        if m.format != FORMAT {
-            return Err(bad(format!("format '{}', not '{FORMAT}'", m.format)));
-        }
-        if m.version != VERSION {
-            return Err(bad(format!(
-                "format version {}, this morphwatt reads version {VERSION}",
-                m.version
-            )));
-        }
-        let scalars: Vec<String> = crate::learn::layers::SCALARS
-            .iter()
-            .map(|s| s.to_string())
-            .collect();
-        if m.scalars != scalars || m.labels != LABELS.map(String::from) {
-            return Err(bad(format!(
-                "columns {:?} / {:?}, this morphwatt has {:?} / {:?}",
-                m.scalars, m.labels, scalars, LABELS
-            )));
-        }
-        m.frame.validate().map_err(|e| bad(e.to_string()))?;
+        let m = Manifest::from_bytes(&bytes, &path.display().to_string())?;
         Ok(Dataset {
             dir: dir.to_path_buf(),
             manifest: m,

@@ -44,16 +44,17 @@ pub struct TrainSettings {
 }
 
 impl Default for TrainSettings {
-    /// 40 epochs at most, batches of 64, step 2e-3, a tenth held out, a
-    /// patience of 6: the default model.
+    /// 15 epochs at most (about 9 minutes on 2 cores for a 200-pose family
+    /// of the demo hand), batches of 64, step 2e-3, a tenth held out, a
+    /// patience of 4: the default model.
     fn default() -> Self {
         TrainSettings {
-            epochs: 40,
+            epochs: 15,
             seed: 1,
             batch: 64,
             learning_rate: 2e-3,
             validation: 0.1,
-            patience: 6,
+            patience: 4,
             shape: Shape::default(),
         }
     }
@@ -248,7 +249,7 @@ pub fn train(
         material: m0.material.clone(),
         printer: m0.printer.clone(),
         settings_sha256: m0.settings_sha256.clone(),
-        perimeter_speed_mm_s: m0.perimeter_speed_mm_s,
+        speeds_mm_s: m0.speeds_mm_s,
         datasets_sha256: sets
             .iter()
             .map(|d| d.manifest.to_bytes().map(|b| store::sha256(&b)))

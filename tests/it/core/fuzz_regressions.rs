@@ -372,3 +372,28 @@ fn fuzz_slicer_config_regressions_and_seeds() {
             .map_err(|e| e.to_string())
     });
 }
+
+/// `fuzz_learn`: the seeds (a model file, a data set manifest, arrays of
+/// masks, scalars and labels, each after its selector byte) load through
+/// their readers, and the seeds and saved inputs replay through
+/// `run_learn` without a panic.
+#[test]
+fn fuzz_learn_regressions_and_seeds() {
+    use morphwatt::learn::{layers::SCALAR_COUNT, model::Model, npy, store::Manifest};
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/seeds/fuzz_learn");
+    let seeds = files_in(&dir);
+    assert!(seeds.len() >= 5, "{seeds:?}");
+    for s in &seeds {
+        let b = std::fs::read(s).unwrap();
+        let (kind, rest) = b.split_first().unwrap();
+        let ok = match kind % 5 {
+            0 => Model::from_bytes(rest, "seed").map(|_| ()),
+            1 => Manifest::from_bytes(rest, "seed").map(|_| ()),
+            2 => npy::from_bytes::<u8>(rest, "seed", &[None, None, None]).map(|_| ()),
+            3 => npy::from_bytes::<f32>(rest, "seed", &[None, Some(SCALAR_COUNT)]).map(|_| ()),
+            _ => npy::from_bytes::<f64>(rest, "seed", &[None, Some(2)]).map(|_| ()),
+        };
+        assert!(ok.is_ok(), "{}: {}", s.display(), ok.unwrap_err());
+    }
+    replay_structured("fuzz_learn", Vec::new(), |_| Ok(()));
+}
