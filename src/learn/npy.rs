@@ -35,6 +35,7 @@ pub fn from_bytes<T: npyz::Deserialize>(
     shape: &[Option<usize>],
 ) -> Result<(Vec<usize>, Vec<T>)> {
     let bad = |m: String| Error::InvalidArgument(format!("{name}: {m}"));
+    check_header(bytes).map_err(bad)?;
     let f = npyz::NpyFile::new(bytes).map_err(|e| bad(format!("not an npy array ({e})")))?;
     let got: Vec<usize> = f.shape().iter().map(|&n| n as usize).collect();
     let fits = got.len() == shape.len()
@@ -63,6 +64,42 @@ pub fn from_bytes<T: npyz::Deserialize>(
         ))
     })?;
     Ok((got, data))
+}
+
+/// The header of an npy file is a Python dict literal; `npyz` parses it
+/// with a general literal parser whose time grows exponentially with nested
+/// brackets (a 389-byte header of `[[[[...` took over 30 s). Refuse, before
+/// that parser, any header but the flat form NumPy writes: `{'descr': ...,
+/// 'fortran_order': ..., 'shape': (...), }`, ASCII, one brace pair, one
+/// pair of parentheses, no brackets, at most 64 KiB.
+fn check_header(bytes: &[u8]) -> std::result::Result<(), String> {
+    if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
+        return Err("not an npy array (no \\x93NUMPY magic)".into());
+    }
+    let (len, start): (usize, usize) = match bytes[6] {
+        1 => (u16::from_le_bytes([bytes[8], bytes[9]]) as usize, 10),
+        2 | 3 if bytes.len() >= 12 => (
+            u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize,
+            12,
+        ),
+        v => return Err(format!("npy format version {v} is not 1, 2 or 3")),
+    };
+    let header = bytes
+        .get(start..start.saturating_add(len))
+        .ok_or("the npy header runs past the end of the file")?;
+    let count = |c: u8| header.iter().filter(|&&b| b == c).count();
+    let flat = len <= 65536
+        && header.is_ascii()
+        && count(b'{') == 1
+        && count(b'}') == 1
+        && count(b'(') == 1
+        && count(b')') == 1
+        && count(b'[') == 0
+        && count(b']') == 0;
+    if !flat {
+        return Err("the npy header is not the flat dict NumPy writes".into());
+    }
+    Ok(())
 }
 
 #[cfg(test)]
